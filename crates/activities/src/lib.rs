@@ -1,0 +1,2 @@
+//! The activities of Interactive Dynamics.
+pub mod units;

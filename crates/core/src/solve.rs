@@ -1,0 +1,609 @@
+//! The integration driver: one loop for every method; fixed and adaptive runs differ only
+//! in how the next step size is chosen.
+//!
+//! Adaptive step control is Hairer's, as in `dopri5.f` and `dop853.f` (HNW I §II.4 and the
+//! codes' documentation): the stabilised controller
+//! `h_new = h / clamp(err^(1/(q+1) − 0.75β) / err_old^β / safety, 1/fac_max, 1/fac_min)`,
+//! no growth right after a rejection, the step stretched onto t_end when it would end
+//! within 1 % of it, and the initial step of `HINIT`. Fixed-step runs take the steps
+//! t_k = t0 + k·dt, the last one shortened to end on t_end.
+
+use crate::SolveError;
+use crate::events::{Action, Event, EventHit, brent};
+use crate::options::{Method, Options};
+use crate::rk::{self, RkScheme};
+use crate::solution::{Dense, Solution, Stats, Status, eval_nested};
+use crate::system::{State, System};
+use crate::tableau::{ErrorEstimate, Tableau};
+use crate::verlet::VerletScheme;
+
+/// What the driver needs of a one-step method.
+pub(crate) trait Scheme<S: State> {
+    /// Number of coefficient vectors of the interpolant of one step.
+    fn ncoef(&self) -> usize;
+    /// Where f(t_n, y_n) lives (set by the driver at the start).
+    fn f0_mut(&mut self) -> &mut S;
+    /// f(t_{n+1}, y_{n+1}) after [`Scheme::finish`].
+    fn fnew(&self) -> &S;
+    /// Computes y_{n+1}; returns the scaled error norm (0 for fixed-step schemes), which
+    /// is not finite when a stage was.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt<Sys: System>(
+        &mut self,
+        sys: &Sys,
+        t: f64,
+        h: f64,
+        y: &S,
+        ynew: &mut S,
+        atol: &[f64],
+        rtol: &[f64],
+        n_rhs: &mut usize,
+    ) -> Result<f64, SolveError>;
+    /// After acceptance: f(t_{n+1}, y_{n+1}).
+    fn finish<Sys: System>(&mut self, sys: &Sys, t_new: f64, ynew: &S, n_rhs: &mut usize);
+    /// Interpolation coefficients of the accepted step, `ncoef × n` numbers.
+    #[allow(clippy::too_many_arguments)]
+    fn dense<Sys: System>(
+        &mut self,
+        sys: &Sys,
+        t: f64,
+        h: f64,
+        y: &S,
+        ynew: &S,
+        out: &mut [f64],
+        n_rhs: &mut usize,
+    );
+    /// f(t_{n+1}, y_{n+1}) becomes the next step's f(t_n, y_n).
+    fn advance(&mut self);
+}
+
+/// Solves `y' = f(t, y)`, `y(t0) = y0` on `[t0, t_end]`, watching `events`.
+///
+/// ```
+/// use dynlab_core::{solve, FnSystem, Options, Method, Event, Direction};
+/// // A ball dropped from H = 2 m hits the ground at sqrt(2H/g).
+/// let g = 9.81;
+/// let ball = FnSystem::new(2, move |_t, y: &[f64], dy: &mut [f64]| { dy[0] = y[1]; dy[1] = -g; });
+/// let ground = Event::stop("ground", Direction::Falling, |_t, y: &[f64]| y[0]);
+/// let sol = solve(&ball, (0.0, 10.0), [2.0, 0.0], &Options::method(Method::Dopri5), &[ground]).unwrap();
+/// assert!((sol.t_end() - (2.0 * 2.0 / g).sqrt()).abs() < 1e-12);
+/// ```
+pub fn solve<Sys: System, S: State>(
+    sys: &Sys,
+    (t0, t_end): (f64, f64),
+    y0: S,
+    opts: &Options,
+    events: &[Event<'_>],
+) -> Result<Solution, SolveError> {
+    let n = validate(sys, t0, t_end, y0.as_slice(), opts)?;
+    let atol = opts.atol.expand(n);
+    let rtol = opts.rtol.expand(n);
+    let ctx = Ctx {
+        sys,
+        t0,
+        t_end,
+        opts,
+        events,
+        atol: &atol,
+        rtol: &rtol,
+    };
+    match opts.method {
+        Method::Euler => ctx.run(
+            RkScheme::<rk::Euler, S>::new(&y0),
+            rk_control::<rk::Euler>(opts),
+            y0,
+        ),
+        Method::Heun => ctx.run(
+            RkScheme::<rk::Heun, S>::new(&y0),
+            rk_control::<rk::Heun>(opts),
+            y0,
+        ),
+        Method::Midpoint => ctx.run(
+            RkScheme::<rk::Midpoint, S>::new(&y0),
+            rk_control::<rk::Midpoint>(opts),
+            y0,
+        ),
+        Method::Rk4 => ctx.run(
+            RkScheme::<rk::Rk4, S>::new(&y0),
+            rk_control::<rk::Rk4>(opts),
+            y0,
+        ),
+        Method::Bs23 => ctx.run(
+            RkScheme::<rk::Bs23, S>::new(&y0),
+            rk_control::<rk::Bs23>(opts),
+            y0,
+        ),
+        Method::Dopri5 => ctx.run(
+            RkScheme::<rk::Dopri5, S>::new(&y0),
+            rk_control::<rk::Dopri5>(opts),
+            y0,
+        ),
+        Method::Dop853 => ctx.run(
+            RkScheme::<rk::Dop853, S>::new(&y0),
+            rk_control::<rk::Dop853>(opts),
+            y0,
+        ),
+        Method::Verlet => {
+            let velocity_dependent = sys.second_order().is_some_and(|s| s.velocity_dependent);
+            ctx.run(
+                VerletScheme::new(&y0, velocity_dependent),
+                Control::Fixed,
+                y0,
+            )
+        }
+    }
+}
+
+/// How step sizes are chosen.
+#[derive(Debug, Clone, Copy)]
+enum Control {
+    Fixed,
+    Adaptive { tab: &'static Tableau },
+}
+
+fn rk_control<M: rk::Rk>(opts: &Options) -> Control {
+    if opts.dt.is_some() || !M::T.is_adaptive() {
+        Control::Fixed
+    } else {
+        Control::Adaptive { tab: M::T }
+    }
+}
+
+fn positive(field: &str, v: Option<f64>) -> Result<(), SolveError> {
+    match v {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(SolveError::invalid(
+            field,
+            format!("must be a positive finite number, got {v}"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn validate<Sys: System>(
+    sys: &Sys,
+    t0: f64,
+    t_end: f64,
+    y0: &[f64],
+    opts: &Options,
+) -> Result<usize, SolveError> {
+    let n = sys.dim();
+    if n == 0 {
+        return Err(SolveError::invalid(
+            "y0",
+            "the system has no state components",
+        ));
+    }
+    if y0.len() != n {
+        return Err(SolveError::invalid(
+            "y0",
+            format!("has {} components, the system has {n}", y0.len()),
+        ));
+    }
+    if let Some(i) = y0.iter().position(|v| !v.is_finite()) {
+        return Err(SolveError::invalid(
+            format!("y0[{i}]"),
+            format!("is not finite ({})", y0[i]),
+        ));
+    }
+    if !t0.is_finite() {
+        return Err(SolveError::invalid(
+            "t0",
+            format!("must be finite, got {t0}"),
+        ));
+    }
+    if !(t_end.is_finite() && t_end > t0) {
+        return Err(SolveError::invalid(
+            "t_end",
+            format!("must be a finite time after t0 = {t0} s, got {t_end}"),
+        ));
+    }
+    positive("dt", opts.dt)?;
+    positive("h0", opts.h0)?;
+    positive("h_max", opts.h_max)?;
+    if opts.max_steps == 0 {
+        return Err(SolveError::invalid("max_steps", "must be at least 1"));
+    }
+    for (field, tol, min) in [
+        ("rtol", &opts.rtol, 10.0 * f64::EPSILON),
+        ("atol", &opts.atol, 0.0),
+    ] {
+        let v = tol.expand(n);
+        if v.len() != n {
+            return Err(SolveError::invalid(
+                field,
+                format!("has {} components, the system has {n}", v.len()),
+            ));
+        }
+        for &x in &v {
+            let ok = x.is_finite() && if field == "rtol" { x >= min } else { x >= 0.0 };
+            if !ok {
+                let need = if field == "rtol" {
+                    "a finite number ≥ 2.2e-15 (10 × machine epsilon)"
+                } else {
+                    "a finite number ≥ 0"
+                };
+                return Err(SolveError::invalid(
+                    field,
+                    format!("must be {need}, got {x}"),
+                ));
+            }
+        }
+    }
+    if opts.is_fixed_step() && opts.dt.is_none() {
+        return Err(SolveError::invalid(
+            "dt",
+            format!(
+                "{} is a fixed-step method: give a step size dt > 0",
+                opts.method
+            ),
+        ));
+    }
+    if opts.method == Method::Verlet && (sys.second_order().is_none() || !n.is_multiple_of(2)) {
+        return Err(SolveError::invalid(
+            "method",
+            "verlet integrates second-order systems (state [q, q']); this system is not declared second-order",
+        ));
+    }
+    Ok(n)
+}
+
+struct Ctx<'a, 'e, Sys> {
+    sys: &'a Sys,
+    t0: f64,
+    t_end: f64,
+    opts: &'a Options,
+    events: &'a [Event<'e>],
+    atol: &'a [f64],
+    rtol: &'a [f64],
+}
+
+/// Hairer's `HINIT` (HNW I §II.4, "Starting step size"), `order` = the method's order.
+#[allow(clippy::too_many_arguments)]
+fn initial_step<Sys: System, S: State>(
+    sys: &Sys,
+    t: f64,
+    y: &S,
+    f0: &S,
+    order: u32,
+    h_max: f64,
+    atol: &[f64],
+    rtol: &[f64],
+    n_rhs: &mut usize,
+) -> f64 {
+    let (ys, fs) = (y.as_slice(), f0.as_slice());
+    let sk = |i: usize| (atol[i] + rtol[i] * ys[i].abs()).max(f64::MIN_POSITIVE);
+    let (mut dnf, mut dny) = (0.0, 0.0);
+    for i in 0..ys.len() {
+        dnf += (fs[i] / sk(i)).powi(2);
+        dny += (ys[i] / sk(i)).powi(2);
+    }
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(h_max);
+    let mut y1 = y.clone();
+    for (i, v) in y1.as_mut_slice().iter_mut().enumerate() {
+        *v = ys[i] + h * fs[i];
+    }
+    let mut f1 = f0.zeros_like();
+    sys.rhs(t + h, y1.as_slice(), f1.as_mut_slice());
+    *n_rhs += 1;
+    let mut der2 = 0.0;
+    for (i, &f1i) in f1.as_slice().iter().enumerate() {
+        der2 += ((f1i - fs[i]) / sk(i)).powi(2);
+    }
+    let der2 = der2.sqrt() / h;
+    let der12 = der2.abs().max(dnf.sqrt());
+    let h1 = if der12.is_nan() || der12 <= 1e-15 {
+        (h * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(1.0 / order as f64)
+    };
+    (100.0 * h).min(h1).min(h_max)
+}
+
+fn first_non_finite(v: &[f64]) -> Option<usize> {
+    v.iter().position(|x| !x.is_finite())
+}
+
+/// The buffers of one run, allocated once: the hot loop allocates nothing but the
+/// growth of the stored solution.
+struct Work<S> {
+    sol: Solution,
+    y: S,
+    ynew: S,
+    /// Interpolation coefficients of the current step.
+    coef: Vec<f64>,
+    /// A state evaluated from `coef` during event location.
+    u: Vec<f64>,
+    g_prev: Vec<f64>,
+    g_new: Vec<f64>,
+    hits: Vec<EventHit>,
+}
+
+impl<Sys: System> Ctx<'_, '_, Sys> {
+    fn run<S: State, Sc: Scheme<S>>(
+        &self,
+        mut scheme: Sc,
+        control: Control,
+        y0: S,
+    ) -> Result<Solution, SolveError> {
+        let (sys, opts, t_end) = (self.sys, self.opts, self.t_end);
+        let n = y0.as_slice().len();
+        let fixed = matches!(control, Control::Fixed);
+        let mut t = self.t0;
+        sys.rhs(t, y0.as_slice(), scheme.f0_mut().as_mut_slice());
+        if let Some(c) = first_non_finite(scheme.f0_mut().as_slice()) {
+            return Err(SolveError::NonFinite { t, component: c });
+        }
+        let ncoef = scheme.ncoef();
+        let g0: Vec<f64> = self
+            .events
+            .iter()
+            .map(|e| (e.g)(t, y0.as_slice()))
+            .collect();
+        let mut w = Work {
+            sol: Solution {
+                dim: n,
+                t: vec![t],
+                y: y0.as_slice().to_vec(),
+                dense: opts.dense.then(|| Dense {
+                    ncoef,
+                    coef: Vec::new(),
+                }),
+                events: Vec::new(),
+                stats: Stats {
+                    n_rhs: 1,
+                    ..Stats::default()
+                },
+                status: Status::Finished,
+                method: opts.method,
+                fixed_step: fixed,
+            },
+            ynew: y0.zeros_like(),
+            y: y0,
+            coef: vec![0.0; ncoef * n],
+            u: vec![0.0; n],
+            g_new: g0.clone(),
+            g_prev: g0,
+            hits: Vec::new(),
+        };
+
+        // Fixed steps: t_k = t0 + k dt, the last step ending on t_end.
+        let fixed_steps = match (control, opts.dt) {
+            (Control::Fixed, Some(dt)) => {
+                let r = (t_end - self.t0) / dt;
+                let k = if (r - r.round()).abs() <= 1e-9 * r.max(1.0) {
+                    r.round()
+                } else {
+                    r.ceil()
+                };
+                if k > opts.max_steps as f64 {
+                    return Err(SolveError::MaxStepsExceeded {
+                        max_steps: opts.max_steps,
+                        t,
+                    });
+                }
+                (k as usize).max(1)
+            }
+            _ => 0,
+        };
+
+        // Adaptive state (Hairer's variables).
+        let h_max = opts.h_max.unwrap_or(t_end - self.t0).min(t_end - self.t0);
+        let mut h = match control {
+            Control::Fixed => 0.0,
+            Control::Adaptive { tab } => match opts.h0 {
+                Some(h0) => h0.min(h_max),
+                None => {
+                    let f0 = scheme.f0_mut().clone();
+                    let (atol, rtol) = (self.atol, self.rtol);
+                    initial_step(
+                        sys,
+                        t,
+                        &w.y,
+                        &f0,
+                        tab.order,
+                        h_max,
+                        atol,
+                        rtol,
+                        &mut w.sol.stats.n_rhs,
+                    )
+                }
+            },
+        };
+        let mut facold: f64 = 1e-4;
+        let mut reject = false;
+        let mut saw_non_finite = false;
+
+        loop {
+            let stats = &mut w.sol.stats;
+            let last;
+            let t_next;
+            if fixed {
+                let k = stats.n_accepted;
+                last = k + 1 == fixed_steps;
+                t_next = if last {
+                    t_end
+                } else {
+                    self.t0 + (k + 1) as f64 * opts.dt.unwrap_or(0.0)
+                };
+                h = t_next - t;
+            } else {
+                if stats.n_steps >= opts.max_steps {
+                    return Err(SolveError::MaxStepsExceeded {
+                        max_steps: opts.max_steps,
+                        t,
+                    });
+                }
+                if 0.1 * h.abs() <= t.abs() * f64::EPSILON || h <= 0.0 || !h.is_finite() {
+                    if saw_non_finite {
+                        let c = first_non_finite(w.ynew.as_slice()).unwrap_or(0);
+                        return Err(SolveError::NonFinite { t, component: c });
+                    }
+                    return Err(SolveError::StepSizeUnderflow { t, h });
+                }
+                // Stretch the step onto t_end when it would end within 1 % of it.
+                last = t + 1.01 * h - t_end >= 0.0;
+                if last {
+                    h = t_end - t;
+                }
+                t_next = if last { t_end } else { t + h };
+            }
+            stats.n_steps += 1;
+            let err = scheme.attempt(
+                sys,
+                t,
+                h,
+                &w.y,
+                &mut w.ynew,
+                self.atol,
+                self.rtol,
+                &mut stats.n_rhs,
+            )?;
+
+            let mut h_next = h;
+            if let Control::Adaptive { tab } = control {
+                let c = tab.controller;
+                if !err.is_finite() {
+                    // A stage overflowed: retreat as far as the controller allows.
+                    saw_non_finite = true;
+                    stats.n_rejected += 1;
+                    reject = true;
+                    h *= c.fac_min;
+                    continue;
+                }
+                let q = match tab.error {
+                    ErrorEstimate::Embedded { .. } => tab.embedded_order.unwrap_or(1) as f64,
+                    ErrorEstimate::Dop853 { .. } => 7.0,
+                    ErrorEstimate::None => 1.0,
+                };
+                let expo1 = 1.0 / (q + 1.0) - c.beta * 0.75;
+                let fac11 = err.powf(expo1);
+                let fac = (fac11 / facold.powf(c.beta) / c.safety)
+                    .clamp(1.0 / c.fac_max, 1.0 / c.fac_min);
+                if err > 1.0 {
+                    h /= (1.0 / c.fac_min).min(fac11 / c.safety);
+                    reject = true;
+                    stats.n_rejected += 1;
+                    continue;
+                }
+                facold = err.max(1e-4);
+                h_next = (h / fac).min(h_max);
+                if reject {
+                    h_next = h_next.min(h);
+                }
+                reject = false;
+                saw_non_finite = false;
+            }
+            self.accept(&mut scheme, &mut w, t, h, t_next, fixed)?;
+            h = h_next;
+            t = t_next;
+            if last || matches!(w.sol.status, Status::Stopped(_)) {
+                break;
+            }
+        }
+        Ok(w.sol)
+    }
+
+    /// Bookkeeping of an accepted step from (t, y) to (t_next, ynew): f at the new point,
+    /// finiteness, events, dense coefficients, the stored step point. Leaves y = y_{n+1}.
+    fn accept<S: State, Sc: Scheme<S>>(
+        &self,
+        scheme: &mut Sc,
+        w: &mut Work<S>,
+        t: f64,
+        h: f64,
+        t_next: f64,
+        fixed: bool,
+    ) -> Result<(), SolveError> {
+        let sys = self.sys;
+        let stats = &mut w.sol.stats;
+        stats.n_accepted += 1;
+        if let Some(c) = first_non_finite(w.ynew.as_slice()) {
+            return Err(SolveError::NonFinite {
+                t: t_next,
+                component: c,
+            });
+        }
+        scheme.finish(sys, t_next, &w.ynew, &mut stats.n_rhs);
+        if let Some(c) = first_non_finite(scheme.fnew().as_slice()) {
+            return Err(SolveError::NonFinite {
+                t: t_next,
+                component: c,
+            });
+        }
+
+        // Events: sign changes between the step's ends.
+        w.hits.clear();
+        let mut have_coef = false;
+        for (i, ev) in self.events.iter().enumerate() {
+            w.g_new[i] = (ev.g)(t_next, w.ynew.as_slice());
+            if !ev.crosses(w.g_prev[i], w.g_new[i]) {
+                continue;
+            }
+            let (ys, yn) = (w.y.as_slice(), w.ynew.as_slice());
+            let (te, ye) = if fixed {
+                // The spreadsheet way: linear interpolation between the two step points.
+                let s = w.g_prev[i] / (w.g_prev[i] - w.g_new[i]);
+                let te = t + s * (t_next - t);
+                (
+                    te,
+                    ys.iter().zip(yn).map(|(a, b)| a + s * (b - a)).collect(),
+                )
+            } else {
+                if !have_coef {
+                    scheme.dense(sys, t, h, &w.y, &w.ynew, &mut w.coef, &mut stats.n_rhs);
+                    have_coef = true;
+                }
+                let ncoef = scheme.ncoef();
+                let (coef, u) = (&w.coef, &mut w.u);
+                let phi = |tau: f64| {
+                    eval_nested(coef, ncoef, (tau - t) / h, u);
+                    (ev.g)(tau, u)
+                };
+                let te = brent(phi, t, t_next, w.g_prev[i], w.g_new[i], 0.0);
+                let mut ye = vec![0.0; ys.len()];
+                eval_nested(coef, ncoef, (te - t) / h, &mut ye);
+                (te, ye)
+            };
+            w.hits.push(EventHit {
+                index: i,
+                t: te,
+                y: ye,
+            });
+        }
+        w.hits.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let stop = w
+            .hits
+            .iter()
+            .position(|e| self.events[e.index].action == Action::Stop);
+        if let Some(p) = stop {
+            w.hits.truncate(p + 1);
+        }
+
+        if let Some(d) = &mut w.sol.dense {
+            if !have_coef {
+                scheme.dense(sys, t, h, &w.y, &w.ynew, &mut w.coef, &mut stats.n_rhs);
+            }
+            d.coef.push(h);
+            d.coef.extend_from_slice(&w.coef);
+        }
+        w.sol.events.extend(w.hits.iter().cloned());
+        if let Some(p) = stop {
+            let e = &w.hits[p];
+            w.sol.t.push(e.t);
+            w.sol.y.extend_from_slice(&e.y);
+            w.sol.status = Status::Stopped(e.index);
+        } else {
+            w.sol.t.push(t_next);
+            w.sol.y.extend_from_slice(w.ynew.as_slice());
+        }
+        w.g_prev.copy_from_slice(&w.g_new);
+        std::mem::swap(&mut w.y, &mut w.ynew);
+        scheme.advance();
+        Ok(())
+    }
+}

@@ -1,0 +1,144 @@
+//! Bad input is refused with an error naming the field; divergence is reported, never
+//! returned as NaN.
+
+mod common;
+use common::*;
+use dynlab_core::{FnSystem, Method, Options, SolveError, Tolerance, solve};
+
+fn field_of(e: SolveError) -> String {
+    match e {
+        SolveError::InvalidOption { field, .. } => field,
+        other => panic!("expected InvalidOption, got {other:?}"),
+    }
+}
+
+#[test]
+fn invalid_options_name_their_field() {
+    let sys = exp_sin();
+    let run = |opts: Options, t_end: f64, y0: f64| {
+        solve(&sys, (0.0, t_end), [y0], &opts, &[]).unwrap_err()
+    };
+    let rk4 = Options::method(Method::Rk4);
+    assert_eq!(field_of(run(rk4.clone().with_dt(0.0), 1.0, 1.0)), "dt");
+    assert_eq!(field_of(run(rk4.clone().with_dt(-1e-3), 1.0, 1.0)), "dt");
+    assert_eq!(field_of(run(rk4.clone().with_dt(f64::NAN), 1.0, 1.0)), "dt");
+    assert_eq!(field_of(run(rk4.clone(), 1.0, 1.0)), "dt"); // fixed-step method without dt
+    assert_eq!(
+        field_of(run(Options::default().with_tol(0.0, 1e-9), 1.0, 1.0)),
+        "rtol"
+    );
+    assert_eq!(
+        field_of(run(Options::default().with_tol(-1e-6, 1e-9), 1.0, 1.0)),
+        "rtol"
+    );
+    assert_eq!(
+        field_of(run(
+            Options::default().with_tol(1e-6, f64::INFINITY),
+            1.0,
+            1.0
+        )),
+        "atol"
+    );
+    assert_eq!(field_of(run(Options::default(), 0.0, 1.0)), "t_end");
+    assert_eq!(field_of(run(Options::default(), -1.0, 1.0)), "t_end");
+    assert_eq!(field_of(run(Options::default(), f64::NAN, 1.0)), "t_end");
+    assert_eq!(field_of(run(Options::default(), 1.0, f64::NAN)), "y0[0]");
+    assert_eq!(
+        field_of(run(
+            Options {
+                max_steps: 0,
+                ..Options::default()
+            },
+            1.0,
+            1.0
+        )),
+        "max_steps"
+    );
+    let bad_len = Options {
+        atol: Tolerance::PerComponent(vec![1e-9, 1e-9]),
+        ..Options::default()
+    };
+    assert_eq!(field_of(run(bad_len, 1.0, 1.0)), "atol");
+    let e = solve(&sys, (0.0, 1.0), vec![1.0, 2.0], &Options::default(), &[]).unwrap_err();
+    assert_eq!(field_of(e), "y0");
+}
+
+#[test]
+fn too_many_steps_is_an_error_not_a_hang() {
+    let opts = Options {
+        max_steps: 1000,
+        ..Options::method(Method::Euler).with_dt(1e-6)
+    };
+    let e = solve(&exp_sin(), (0.0, 1.0), [1.0], &opts, &[]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SolveError::MaxStepsExceeded {
+                max_steps: 1000,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let opts = Options {
+        max_steps: 50,
+        ..Options::method(Method::Dopri5).with_tol(1e-12, 1e-12)
+    };
+    let e = solve(&arenstorf(), (0.0, ARENSTORF_T), ARENSTORF_Y0, &opts, &[]).unwrap_err();
+    assert!(
+        matches!(e, SolveError::MaxStepsExceeded { max_steps: 50, .. }),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn blow_up_is_reported_with_its_time() {
+    // y' = y², y(0) = 1: y = 1/(1 − t) blows up at t = 1.
+    let sys = FnSystem::new(1, |_t, y: &[f64], dy: &mut [f64]| dy[0] = y[0] * y[0]);
+    let e = solve(
+        &sys,
+        (0.0, 2.0),
+        [1.0],
+        &Options::method(Method::Dopri5),
+        &[],
+    )
+    .unwrap_err();
+    match e {
+        SolveError::StepSizeUnderflow { t, .. } | SolveError::NonFinite { t, .. } => {
+            assert!((t - 1.0).abs() < 1e-3, "stopped at {t}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // Fixed-step Euler overflows past the singularity; the error says when.
+    let e = solve(
+        &sys,
+        (0.0, 2.0),
+        [1.0],
+        &Options::method(Method::Euler).with_dt(0.01),
+        &[],
+    )
+    .unwrap_err();
+    let SolveError::NonFinite { t, component } = e else {
+        panic!("{e:?}")
+    };
+    assert!(t > 1.0 && t <= 2.0 && component == 0, "{t}");
+}
+
+#[test]
+fn dense_output_outside_the_interval_is_refused() {
+    let s = solve(&exp_sin(), (0.0, 1.0), [1.0], &Options::default(), &[]).unwrap();
+    assert!(matches!(s.at(1.5), Err(SolveError::OutOfRange { .. })));
+    assert!(s.at(f64::NAN).is_err());
+    let s = solve(
+        &exp_sin(),
+        (0.0, 1.0),
+        [1.0],
+        &Options {
+            dense: false,
+            ..Options::default()
+        },
+        &[],
+    )
+    .unwrap();
+    assert!(s.at(0.5).is_err());
+}
