@@ -1,4 +1,6 @@
 //! Test problems with known solutions, shared by the core's tests.
+// Problem data keep the digits their sources publish.
+#![allow(clippy::excessive_precision)]
 #![allow(dead_code)]
 
 use dynlab_core::{FnSystem, System};

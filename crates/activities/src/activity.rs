@@ -1,0 +1,240 @@
+//! What every activity offers: a problem statement, a parameter table, the results it
+//! answers, and a run that computes them.
+
+use crate::param::{ParamError, ParamSpec, Params};
+use dynlab_core::{Method, Options, Solution, SolveError, Stats};
+
+/// One answer an activity gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResultSpec {
+    /// The key in `--json` output (the public contract of ACTIVITIES.md).
+    pub key: &'static str,
+    /// SI unit ("" for pure numbers).
+    pub unit: &'static str,
+    /// One line of meaning.
+    pub meaning: &'static str,
+}
+
+/// A result's value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ResultValue {
+    /// A number in SI units.
+    Number(f64),
+    /// Several numbers (one per ball, say).
+    List(Vec<f64>),
+    /// The event never happened in this run (`null` in JSON).
+    Missing,
+}
+
+impl From<f64> for ResultValue {
+    fn from(v: f64) -> Self {
+        ResultValue::Number(v)
+    }
+}
+
+impl From<Option<f64>> for ResultValue {
+    fn from(v: Option<f64>) -> Self {
+        v.map_or(ResultValue::Missing, ResultValue::Number)
+    }
+}
+
+impl From<Vec<f64>> for ResultValue {
+    fn from(v: Vec<f64>) -> Self {
+        ResultValue::List(v)
+    }
+}
+
+/// A column of a table: a name, an SI unit, values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Header without unit (`t`, `R`, `theta`).
+    pub name: &'static str,
+    /// SI unit ("" for pure numbers).
+    pub unit: &'static str,
+    /// The values.
+    pub values: Vec<f64>,
+}
+
+/// A table of numbers: an activity's time series, or its per-body table.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    /// The columns, all of one length.
+    pub columns: Vec<Column>,
+}
+
+impl Table {
+    /// A table with these column headers (name, unit) and no rows.
+    pub fn with_columns(headers: &[(&'static str, &'static str)]) -> Self {
+        Self {
+            columns: headers
+                .iter()
+                .map(|&(name, unit)| Column {
+                    name,
+                    unit,
+                    values: Vec::new(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Appends a row; `row` has one value per column.
+    pub fn push(&mut self, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        for (c, v) in self.columns.iter_mut().zip(row) {
+            c.values.push(*v);
+        }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.values.len())
+    }
+
+    /// The column named `name`.
+    pub fn column(&self, name: &str) -> Option<&Column> {
+        self.columns.iter().find(|c| c.name == name)
+    }
+}
+
+/// How to integrate: the method and its step or tolerances.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Numerics {
+    /// The method.
+    pub method: Method,
+    /// Fixed step (required by fixed-step methods).
+    pub dt: Option<f64>,
+    /// Relative tolerance (adaptive methods).
+    pub rtol: f64,
+    /// Absolute tolerance (adaptive methods).
+    pub atol: f64,
+}
+
+impl Default for Numerics {
+    /// DOP853 at rtol = atol = 1e-12: every result printed to 6 significant digits is
+    /// right to the last digit, at a cost of a millisecond or so per run.
+    fn default() -> Self {
+        Self {
+            method: Method::Dop853,
+            dt: None,
+            rtol: 1e-12,
+            atol: 1e-12,
+        }
+    }
+}
+
+impl Numerics {
+    /// The solver options these numerics mean.
+    pub fn options(&self) -> Options {
+        Options {
+            method: self.method,
+            dt: self.dt,
+            ..Options::default()
+        }
+        .with_tol(self.rtol, self.atol)
+    }
+
+    /// True when results are taken at step points (the spreadsheet way).
+    pub fn is_fixed_step(&self) -> bool {
+        self.options().is_fixed_step()
+    }
+}
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ActivityError {
+    /// A parameter was refused.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// The integration failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
+
+impl ActivityError {
+    /// The field at fault, when there is one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ActivityError::Param(p) => Some(&p.field),
+            ActivityError::Solve(SolveError::InvalidOption { field, .. }) => Some(field),
+            ActivityError::Solve(_) => None,
+        }
+    }
+}
+
+/// What a run produces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// One value per [`ResultSpec`], in the same order.
+    pub results: Vec<(&'static str, ResultValue)>,
+    /// Integration counters (None for the activities that integrate nothing).
+    pub stats: Option<Stats>,
+    /// The time series at the step points (or the activity's table).
+    pub table: Table,
+}
+
+impl Outcome {
+    /// The value of result `key`.
+    pub fn get(&self, key: &str) -> Option<&ResultValue> {
+        self.results.iter().find(|(k, _)| *k == key).map(|(_, v)| v)
+    }
+
+    /// The number of result `key` (None when missing or not a number).
+    pub fn number(&self, key: &str) -> Option<f64> {
+        match self.get(key) {
+            Some(ResultValue::Number(v)) => Some(*v),
+            _ => None,
+        }
+    }
+}
+
+/// An activity of the course.
+pub trait Activity: Sync {
+    /// The id users type (`elastic-pendulum`).
+    fn id(&self) -> &'static str;
+    /// A title.
+    fn title(&self) -> &'static str;
+    /// One line.
+    fn summary(&self) -> &'static str;
+    /// The problem in a few lines: model, coordinates, equations.
+    fn statement(&self) -> &'static str;
+    /// The parameter table.
+    fn params(&self) -> &'static [ParamSpec];
+    /// The results it answers.
+    fn results(&self) -> &'static [ResultSpec];
+    /// Checks that involve several parameters (after each was checked on its own).
+    fn check(&self, _p: &Params) -> Result<(), ParamError> {
+        Ok(())
+    }
+    /// Computes every result.
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError>;
+
+    /// The default parameters.
+    fn defaults(&self) -> Params {
+        Params::defaults(self.params())
+    }
+}
+
+/// Largest value of `q(t, y)` over a run, and when.
+///
+/// Fixed-step runs take it over the step points, the numbers a spreadsheet gives.
+/// Adaptive runs also consider every recorded hit of the event `peak_event`, whose function
+/// must be dq/dt falling through zero: those are the local maxima, located on the dense
+/// interpolant, so the maximum is exact to the accuracy of the integration.
+pub fn maximum(sol: &Solution, peak_event: usize, q: impl Fn(f64, &[f64]) -> f64) -> (f64, f64) {
+    let mut best = (f64::NAN, f64::NEG_INFINITY);
+    let mut consider = |t: f64, y: &[f64]| {
+        let v = q(t, y);
+        if v > best.1 {
+            best = (t, v);
+        }
+    };
+    for (t, y) in sol.steps() {
+        consider(t, y);
+    }
+    if !sol.fixed_step {
+        for e in sol.events_of(peak_event) {
+            consider(e.t, &e.y);
+        }
+    }
+    best
+}
