@@ -16,6 +16,7 @@
 
 pub mod activity;
 pub mod param;
+pub mod report;
 pub mod units;
 
 pub mod elastic_pendulum;

@@ -1,0 +1,190 @@
+//! The command line end to end: the real binary, real files.
+
+use std::process::{Command, Output};
+
+fn dynlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dynlab"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn list_shows_the_activities() {
+    let o = dynlab(&["list"]);
+    assert!(o.status.success());
+    for id in ["elastic-pendulum", "whirling-mass"] {
+        assert!(stdout(&o).contains(id), "{}", stdout(&o));
+    }
+}
+
+#[test]
+fn show_prints_the_parameter_table() {
+    let o = dynlab(&["show", "elastic-pendulum"]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    assert!(s.contains("R̈ = R θ̇² + g sin θ − (k/m)(R − L0)"));
+    assert!(s.contains("0.25 kg") && s.contains("> 0 kg") && s.contains("max_speed"));
+}
+
+#[test]
+fn run_json_is_the_contract_object() {
+    let o = dynlab(&[
+        "run",
+        "elastic-pendulum",
+        "--json",
+        "--set",
+        "k=12 N/m",
+        "--set",
+        "m=300g",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["activity"], "elastic-pendulum");
+    assert_eq!(v["method"]["name"], "dop853");
+    assert_eq!(v["params"]["k"], 12.0);
+    assert!((v["params"]["m"].as_f64().unwrap() - 0.3).abs() < 1e-15);
+    for key in [
+        "max_speed",
+        "t_max_speed",
+        "max_R",
+        "t_max_R",
+        "slack_t",
+        "slack_theta",
+    ] {
+        assert!(
+            v["results"][key].is_number(),
+            "{key}: {}",
+            v["results"][key]
+        );
+    }
+    assert!(v["stats"]["n_rhs"].as_u64().unwrap() > 100);
+}
+
+#[test]
+fn a_missing_event_is_null_in_json() {
+    let o = dynlab(&["run", "whirling-mass", "--json", "--set", "t_end=1"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(v["results"]["settle_t"].is_null());
+}
+
+#[test]
+fn fixed_step_methods_take_dt() {
+    let o = dynlab(&[
+        "run",
+        "elastic-pendulum",
+        "--method",
+        "heun",
+        "--dt",
+        "1ms",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["method"]["name"], "heun");
+    assert_eq!(v["method"]["dt"], 1e-3);
+    assert_eq!(v["stats"]["n_accepted"], 10_000);
+}
+
+#[test]
+fn csv_has_every_state_variable_with_units() {
+    let dir = std::env::temp_dir().join(format!("dynlab-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("pendulum.csv");
+    let o = dynlab(&["run", "elastic-pendulum", "--csv", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t [s],R [m],theta [rad],Rdot [m/s],thetadot [rad/s],x [m],y [m],speed [m/s]"
+    );
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(first, vec![0.0, 0.75, 0.0, 0.0, 0.0, 0.75, -0.0, 0.0]);
+    assert!(text.lines().count() > 100);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_is_refused_naming_the_field() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["run", "elastic-pendulm"],
+            "unknown activity 'elastic-pendulm'. Did you mean 'elastic-pendulum'?",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "kk=3"],
+            "kk: unknown parameter; did you mean 'k'?",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "k=twelve"],
+            "k: expects a stiffness",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "m=NaN"],
+            "m: expects a mass",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "m=inf"],
+            "m: expects a mass",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "t_end=0"],
+            "t_end: must be > 0 s, got 0 s",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "t_end=-2"],
+            "t_end: must be > 0 s",
+        ),
+        (
+            &["run", "elastic-pendulum", "--method", "euler", "--dt", "0"],
+            "--dt must be positive",
+        ),
+        (
+            &[
+                "run",
+                "elastic-pendulum",
+                "--method",
+                "euler",
+                "--dt",
+                "-1e-3",
+            ],
+            "--dt must be positive",
+        ),
+        (
+            &["run", "elastic-pendulum", "--rtol", "0"],
+            "--rtol must be a positive finite number",
+        ),
+        (
+            &["run", "elastic-pendulum", "--rtol", "-1"],
+            "--rtol must be a positive finite number",
+        ),
+        (
+            &["run", "elastic-pendulum", "--method", "leapfrog"],
+            "--method: unknown method 'leapfrog'",
+        ),
+        (
+            &["run", "elastic-pendulum", "--set", "R0=3 kg"],
+            "R0: expects a length; '3 kg' is a mass",
+        ),
+    ];
+    for (args, message) in cases {
+        let o = dynlab(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+}
