@@ -19,6 +19,8 @@ pub mod param;
 pub mod units;
 
 pub mod elastic_pendulum;
+pub mod pendulum_g;
+pub mod spring_throw;
 pub mod whirling_mass;
 
 pub use activity::{
@@ -31,6 +33,8 @@ pub fn all() -> &'static [&'static dyn Activity] {
     &[
         &elastic_pendulum::ElasticPendulum,
         &whirling_mass::WhirlingMass,
+        &spring_throw::SpringThrow,
+        &pendulum_g::PendulumG,
     ]
 }
 
