@@ -16,7 +16,8 @@
 //! - `period_exact` = 4 √(L/g) K(sin(θ0/2)), K the complete elliptic integral of the
 //!   first kind with modulus k = sin(θ0/2) (the classical result, e.g. Whittaker & Watson;
 //!   DLMF §19.2). K is computed by [`elliptic_k`] from the arithmetic–geometric mean,
-//!   K(k) = π / (2 AGM(1, √(1 − k²))) (Abramowitz & Stegun 17.6; DLMF 19.8.5);
+//!   K(k) = π / (2 AGM(1, √(1 − k²))) (Abramowitz & Stegun 17.6; DLMF 19.8.5), started
+//!   from k' = √(1 − k²) = cos(θ0/2) directly so that amplitudes near π keep their digits;
 //! - `period_numeric`: the equation integrated over [0, 2 period_exact] (the table
 //!   shows two full swings), and the period taken as the first return to +θ0, located as a
 //!   turning point. Which zero of θ̇ that is: released at +θ0, θ̇ turns negative at once;
@@ -27,6 +28,11 @@
 //!   crossing (θ̇ starts at exactly 0). Adaptive runs locate it on the dense interpolant;
 //!   fixed-step runs by linear interpolation of θ̇ between step points.
 //! - `period_ratio` = period_exact / period_small = (2/π) K(sin(θ0/2)).
+//!
+//! `period_numeric` is null if the integration shows no return within its two periods
+//! (only possible with a fixed step too coarse to resolve the swing). The table holds
+//! t, θ, θ̇ and the bob's position x = L sin θ, y = −L cos θ (pivot at the origin, y up)
+//! at the step points over [0, 2 period_exact].
 //!
 //! From a measured period (optional `T_measured`, with optional uncertainties `sigma_T`,
 //! `sigma_L`):
@@ -155,7 +161,21 @@ const RESULTS: &[ResultSpec] = &[
 /// assert!((elliptic_k(0.5f64.sqrt()) - 1.8540746773013719).abs() < 1e-15);
 /// ```
 pub fn elliptic_k(k: f64) -> f64 {
-    let (mut a, mut b) = (1.0_f64, ((1.0 - k) * (1.0 + k)).sqrt());
+    elliptic_k_from_complement(((1.0 - k) * (1.0 + k)).sqrt())
+}
+
+/// K as a function of the complementary modulus k' = √(1 − k²), 0 < k' ≤ 1: the AGM
+/// starts from (1, k'), so amplitudes near π (k' = cos(θ0/2) small) keep every digit
+/// that forming 1 − k² would lose.
+///
+/// ```
+/// use dynlab_activities::pendulum_g::elliptic_k_from_complement;
+/// // Near k = 1, K ≈ ln(4/k') (A&S 17.3.26).
+/// let kp = 1e-7;
+/// assert!((elliptic_k_from_complement(kp) - (4.0f64 / kp).ln()).abs() < 1e-12);
+/// ```
+pub fn elliptic_k_from_complement(kp: f64) -> f64 {
+    let (mut a, mut b) = (1.0_f64, kp);
     for _ in 0..64 {
         if (a - b).abs() <= 2.0 * f64::EPSILON * a {
             break;
@@ -217,7 +237,8 @@ impl Activity for PendulumG {
 
     fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
         let (l, theta0, g) = (p.num("L"), p.num("theta0"), p.num("g"));
-        let kk = elliptic_k((0.5 * theta0).sin());
+        // K(sin(θ0/2)), from k' = cos(θ0/2) for accuracy near θ0 = π.
+        let kk = elliptic_k_from_complement((0.5 * theta0).cos());
         let period_small = 2.0 * PI * (l / g).sqrt();
         let period_exact = 4.0 * (l / g).sqrt() * kk;
 

@@ -34,7 +34,8 @@
 //! Results: the hit (`hit_t`, `hit_mass`, `hit_x`, `com_x_hit`, `distance` =
 //! com_x_hit − com_x(0)) is located by a stopping event per mass, `y_i` falling through
 //! zero; without a hit before t_end (always when g = 0 and the masses rise or drift) these
-//! keys are null and the run ends at t_end. `energy_drift` is max |E(t) − E0| / |E0| over
+//! keys are null and the run ends at t_end. Should both masses land at the very same
+//! instant, the hit is reported for mass 1. `energy_drift` is max |E(t) − E0| / |E0| over
 //! the step points of the run, a measure of the integration's error (an adaptive run's
 //! stopping point, on the dense interpolant, is included; a fixed-step run's, a linear
 //! interpolation between two steps whose energy error is the interpolation's, order dt²,
@@ -345,9 +346,7 @@ impl Activity for SpringThrow {
             if h <= 0.0 {
                 return Err(ParamError::new(
                     name,
-                    format!(
-                        "mass {mass} must start above the ground ({name} > 0 m), got {h} m"
-                    ),
+                    format!("mass {mass} must start above the ground ({name} > 0 m), got {h} m"),
                 ));
             }
         }
@@ -376,13 +375,17 @@ impl Activity for SpringThrow {
         ];
         let events = [
             // y1 falling through 0: mass 1 reaches the ground; the throw ends.
-            Event::stop("mass 1 hits the ground", Direction::Falling, |_t, y: &[f64]| {
-                y[1]
-            }),
+            Event::stop(
+                "mass 1 hits the ground",
+                Direction::Falling,
+                |_t, y: &[f64]| y[1],
+            ),
             // y2 falling through 0: mass 2 reaches the ground; the throw ends.
-            Event::stop("mass 2 hits the ground", Direction::Falling, |_t, y: &[f64]| {
-                y[3]
-            }),
+            Event::stop(
+                "mass 2 hits the ground",
+                Direction::Falling,
+                |_t, y: &[f64]| y[3],
+            ),
         ];
         let sol = solve(
             &model,

@@ -128,7 +128,11 @@ fn defaults_give_every_key_and_the_com_parabola_at_the_hit() {
     assert!(i == 1.0 || i == 2.0);
     // The centre of mass is on its parabola at the hit, x and y.
     let (xc, yc) = ini.com_at(t, G);
-    assert!(rel(num(&o, "com_x_hit"), xc) < 1e-12, "{} vs {xc}", num(&o, "com_x_hit"));
+    assert!(
+        rel(num(&o, "com_x_hit"), xc) < 1e-12,
+        "{} vs {xc}",
+        num(&o, "com_x_hit")
+    );
     assert!((last(&o, "com_y") - yc).abs() < 1e-10);
     assert!((num(&o, "distance") - (xc - ini.com_at(0.0, G).0)).abs() < 1e-10);
     // The hitting mass is on the ground then; the other is not below it.
@@ -138,11 +142,19 @@ fn defaults_give_every_key_and_the_com_parabola_at_the_hit() {
         (last(&o, "y2"), last(&o, "y1"))
     };
     assert!(yh.abs() < 1e-10 && yo > 0.0);
-    let xh = if i == 1.0 { last(&o, "x1") } else { last(&o, "x2") };
+    let xh = if i == 1.0 {
+        last(&o, "x1")
+    } else {
+        last(&o, "x2")
+    };
     assert_eq!(num(&o, "hit_x"), xh);
     assert_eq!(last(&o, "t"), t);
     // Energy conserved to the integration's accuracy.
-    assert!(num(&o, "energy_drift") < 1e-10, "{}", num(&o, "energy_drift"));
+    assert!(
+        num(&o, "energy_drift") < 1e-10,
+        "{}",
+        num(&o, "energy_drift")
+    );
     // E0 by hand: ½ (1·(64+64) + 0.5·(64+196)) + 9.81·(1·2 + 0.5·2) + 0 (rod at L0).
     let e0 = 0.5 * (128.0 + 0.5 * 260.0) + G * 3.0;
     assert!(rel(num(&o, "E0"), e0) < 1e-15);
@@ -244,7 +256,11 @@ fn a_very_soft_rod_leaves_two_free_projectiles() {
     let (t1, t2) = (projectile_hit(2.0, 8.0, G), projectile_hit(1.0, 5.0, G));
     assert!(t2 < t1);
     assert_eq!(num(&o, "hit_mass"), 2.0);
-    assert!(rel(num(&o, "hit_t"), t2) < 1e-9, "{} vs {t2}", num(&o, "hit_t"));
+    assert!(
+        rel(num(&o, "hit_t"), t2) < 1e-9,
+        "{} vs {t2}",
+        num(&o, "hit_t")
+    );
     assert!(rel(num(&o, "hit_x"), 0.5 + 3.0 * t2) < 1e-9);
     // With the defaults' velocities mass 1 lands first.
     let o = run(&[("k", 1e-12)]);
@@ -271,9 +287,13 @@ fn a_rod_at_rest_length_with_equal_velocities_translates_rigidly() {
     let o = run(&set);
     let t = projectile_hit(2.0, 3.0, G);
     assert_eq!(num(&o, "hit_mass"), 2.0);
-    assert!(rel(num(&o, "hit_t"), t) < 1e-12, "{} vs {t}", num(&o, "hit_t"));
+    assert!(
+        rel(num(&o, "hit_t"), t) < 1e-12,
+        "{} vs {t}",
+        num(&o, "hit_t")
+    );
     assert!(rel(num(&o, "hit_x"), 0.4 + 5.0 * t) < 1e-12);
-    // The centre of mass is 2/3 of the way... x_c0 = (1·0 + 0.5·0.4)/1.5.
+    // The centre of mass starts at x_c0 = (1·0 + 0.5·0.4)/1.5 and moves at 5 m/s.
     assert!(rel(num(&o, "distance"), 5.0 * t) < 1e-12);
     assert!(rel(num(&o, "com_x_hit"), 0.2 / 1.5 + 5.0 * t) < 1e-12);
 }
@@ -291,7 +311,7 @@ fn a_very_stiff_rod_behaves_as_a_rigid_dumbbell() {
     let landing = |f: &dyn Fn(f64) -> f64| {
         // First sign change on a fine grid, then Brent.
         let mut a = 0.0;
-        while f(a + 1e-3) > 0.0 {
+        while f(a + 1e-3) > 0.0 && a < 10.0 {
             a += 1e-3;
         }
         brent(f, a, a + 1e-3, f(a), f(a + 1e-3), 1e-15)
@@ -307,7 +327,11 @@ fn a_very_stiff_rod_behaves_as_a_rigid_dumbbell() {
     assert_eq!(num(&o, "hit_mass"), mass);
     // A finite k stretches the rod by ≈ μ ω² L0 / k ≈ 2.4e-6 m (μ = m1 m2 / M), which
     // slows the rotation by a relative 2 δ / L0 ≈ 1e-5.
-    assert!(rel(num(&o, "hit_t"), t_rigid) < 1e-5, "{} vs {t_rigid}", num(&o, "hit_t"));
+    assert!(
+        rel(num(&o, "hit_t"), t_rigid) < 1e-5,
+        "{} vs {t_rigid}",
+        num(&o, "hit_t")
+    );
     let len = |r: usize| {
         let c = |n: &str| o.table.column(n).unwrap().values[r];
         (c("x2") - c("x1")).hypot(c("y2") - c("y1"))
@@ -334,14 +358,20 @@ fn fixed_step_energy_drift_is_the_methods_error() {
     let (d1, d2) = (at(Method::Rk4, 2e-3), at(Method::Rk4, 1e-3));
     assert!(d2 > 0.0 && d2 < 1e-6, "rk4 dt=1e-3 drift {d2}");
     let order = (d1 / d2).log2();
-    assert!((3.7..5.5).contains(&order), "measured order {order} ({d1}, {d2})");
+    assert!(
+        (3.7..5.5).contains(&order),
+        "measured order {order} ({d1}, {d2})"
+    );
     // Of the size the estimate gives: ω = √(500·3), T ≈ 1.85 s, vibration energy ≤ E0.
     let w = (500.0f64 * 3.0).sqrt();
     assert!(d2 < (w * 1e-3).powi(5) * w * 1.85 / 72.0 * 10.0, "{d2}");
     // Velocity Verlet: bounded energy error of order dt².
     let (v1, v2) = (at(Method::Verlet, 2e-3), at(Method::Verlet, 1e-3));
     let order = (v1 / v2).log2();
-    assert!((order - 2.0).abs() < 0.5, "verlet order {order} ({v1}, {v2})");
+    assert!(
+        (order - 2.0).abs() < 0.5,
+        "verlet order {order} ({v1}, {v2})"
+    );
     // Fixed-step hits are the spreadsheet's linear interpolation: close to the exact hit.
     let exact = num(&run(&[]), "hit_t");
     let n = Numerics {
@@ -361,7 +391,14 @@ fn refusals_name_the_parameter_and_the_rule() {
     assert!(e.message.contains("> 0"), "{}", e.message);
     let e = p.set_text("y2", "-1 m").unwrap_err();
     assert_eq!(e.field, "y2");
-    for (name, v) in [("m1", 0.0), ("m2", -1.0), ("k", 0.0), ("L0", 0.0), ("g", -1.0), ("t_end", 0.0)] {
+    for (name, v) in [
+        ("m1", 0.0),
+        ("m2", -1.0),
+        ("k", 0.0),
+        ("L0", 0.0),
+        ("g", -1.0),
+        ("t_end", 0.0),
+    ] {
         let e = p.set_number(name, v).unwrap_err();
         assert_eq!(e.field, name);
     }
