@@ -20,6 +20,8 @@ pub mod report;
 pub mod units;
 
 pub mod elastic_pendulum;
+pub mod pendulum_g;
+pub mod spring_throw;
 pub mod whirling_mass;
 
 pub use activity::{
@@ -32,6 +34,8 @@ pub fn all() -> &'static [&'static dyn Activity] {
     &[
         &elastic_pendulum::ElasticPendulum,
         &whirling_mass::WhirlingMass,
+        &spring_throw::SpringThrow,
+        &pendulum_g::PendulumG,
     ]
 }
 
