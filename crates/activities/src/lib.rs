@@ -18,7 +18,9 @@ pub mod activity;
 pub mod param;
 pub mod units;
 
+pub mod ballistic_pendulum;
 pub mod elastic_pendulum;
+pub mod stacked_balls;
 pub mod whirling_mass;
 
 pub use activity::{
@@ -31,6 +33,8 @@ pub fn all() -> &'static [&'static dyn Activity] {
     &[
         &elastic_pendulum::ElasticPendulum,
         &whirling_mass::WhirlingMass,
+        &stacked_balls::StackedBalls,
+        &ballistic_pendulum::BallisticPendulum,
     ]
 }
 

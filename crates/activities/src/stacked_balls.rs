@@ -1,0 +1,328 @@
+//! # Stacked balls dropped together (paper §3.4.1)
+//!
+//! ```text
+//!        ○ m3         n balls, ball 1 at the bottom, touching, are dropped together from
+//!        ◯ m2         height h and all reach the floor at V = √(2gh) downward.
+//!       ◯◯◯ m1        The impacts are taken in sequence, bottom first:
+//!     ▔▔▔▔▔▔▔▔▔       ball 1 hits the floor and rebounds with e[0] V;
+//!       floor         then ball 2, still falling at V, meets ball 1 (restitution e[1]),
+//!                     then ball 3, still falling at V, meets ball 2 (e[2]), and so on.
+//! ```
+//!
+//! Velocities are up positive. Each collision is 1-D: ball i (below, velocity u) meets
+//! ball i+1 (above, velocity w = −V) with restitution e:
+//!
+//! ```text
+//! m_i u' + m_{i+1} w' = m_i u + m_{i+1} w            (momentum)
+//! w' − u'            = e (u − w)                      (Newton's restitution law)
+//! u' = [m_i u + m_{i+1} w − e m_{i+1} (u − w)] / (m_i + m_{i+1})
+//! w' = [m_i u + m_{i+1} w + e m_i     (u − w)] / (m_i + m_{i+1})
+//! ```
+//!
+//! With e = 1 and m[i+1]/m[i] → 0 each collision doubles the approach speed and adds it:
+//! w' = 2u + V, so ball k leaves at (2^k − 1) V and the top ball rises (2ⁿ − 1)² h.
+//!
+//! ## What this model leaves out (documented interpretation)
+//! Each pair collides exactly once, in order. After being struck from above, a lower
+//! ball may move down (or slower than the one beneath); any later collision that would
+//! cause is not modelled: `speeds` are the velocities right after the sequence, the
+//! numbers the paper's hand calculation gives. `top_speed` is the top ball's *signed*
+//! upward velocity (negative if it still moves down, e.g. plastic impacts with a heavy
+//! top ball), and `rebound_height` is 0 when it does not rise.
+//!
+//! The coefficient of restitution of a ball is measured by dropping it on the floor from
+//! h_drop: it rebounds to e² h_drop, so e = √(h_rebound / h_drop), see
+//! [`restitution_from_drop`].
+
+use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
+use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
+use crate::units::Dimension::*;
+
+/// The activity.
+pub struct StackedBalls;
+
+/// Largest number of balls: (2ⁿ − 1)² h is already 10¹² h at n = 20.
+pub const MAX_BALLS: usize = 20;
+
+const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        name: "n",
+        symbol: "n",
+        kind: Kind::Integer,
+        default: Default::Number(3.0),
+        min: Bound::Inclusive(1.0),
+        max: Bound::Inclusive(MAX_BALLS as f64),
+        meaning: "number of balls in the stack",
+    },
+    ParamSpec {
+        name: "m",
+        symbol: "mᵢ",
+        kind: Kind::List(Mass),
+        default: Default::List(&[0.60, 0.06, 0.02]),
+        min: Bound::Exclusive(0.0),
+        max: Bound::None,
+        meaning: "masses, bottom to top (one per ball)",
+    },
+    ParamSpec {
+        name: "e",
+        symbol: "eᵢ",
+        kind: Kind::List(Dimensionless),
+        default: Default::List(&[0.80, 0.85, 0.90]),
+        min: Bound::Inclusive(0.0),
+        max: Bound::Inclusive(1.0),
+        meaning: "coefficients of restitution: floor–1, 1–2, 2–3, … (one per ball)",
+    },
+    ParamSpec {
+        name: "h",
+        symbol: "h",
+        kind: Kind::Quantity(Length),
+        default: Default::Number(1.0),
+        min: Bound::Exclusive(0.0),
+        max: Bound::None,
+        meaning: "drop height (of the bottom of the stack above the floor)",
+    },
+    ParamSpec {
+        name: "g",
+        symbol: "g",
+        kind: Kind::Quantity(Acceleration),
+        default: Default::Number(9.81),
+        min: Bound::Exclusive(0.0),
+        max: Bound::None,
+        meaning: "gravity",
+    },
+];
+
+const RESULTS: &[ResultSpec] = &[
+    ResultSpec {
+        key: "top_speed",
+        unit: "m/s",
+        meaning: "top ball's upward velocity after its impact (negative if it still moves down)",
+    },
+    ResultSpec {
+        key: "rebound_height",
+        unit: "m",
+        meaning: "top_speed² / 2g above the impact point (0 if the top ball does not rise)",
+    },
+    ResultSpec {
+        key: "ideal_height",
+        unit: "m",
+        meaning: "(2ⁿ − 1)² h: the limit of e = 1 and m[i+1]/m[i] → 0",
+    },
+    ResultSpec {
+        key: "speeds",
+        unit: "m/s",
+        meaning: "every ball's velocity after the sequence, bottom to top, up positive",
+    },
+];
+
+/// The coefficient of restitution from a drop test: a ball dropped on the floor from
+/// `h_drop` reaches the floor at √(2 g h_drop), leaves at e times that, and rises to
+/// e² h_drop, so e = √(h_rebound / h_drop).
+///
+/// Meant for `h_drop > 0` and `0 ≤ h_rebound`; other inputs give NaN or infinity.
+///
+/// ```
+/// use dynlab_activities::stacked_balls::restitution_from_drop;
+/// assert!((restitution_from_drop(1.0, 0.64) - 0.8).abs() < 1e-15);
+/// ```
+pub fn restitution_from_drop(h_drop: f64, h_rebound: f64) -> f64 {
+    (h_rebound / h_drop).sqrt()
+}
+
+/// One 1-D collision: ball `low` (mass, velocity) below, ball `high` above, restitution e.
+/// Returns the velocities after it, `(u', w')`, up positive.
+///
+/// ```
+/// use dynlab_activities::stacked_balls::collide;
+/// // Equal masses, perfectly elastic: they swap velocities.
+/// let (u, w) = collide((1.0, 2.0), (1.0, -3.0), 1.0);
+/// assert!((u + 3.0).abs() < 1e-15 && (w - 2.0).abs() < 1e-15);
+/// ```
+pub fn collide(low: (f64, f64), high: (f64, f64), e: f64) -> (f64, f64) {
+    let ((m1, u), (m2, w)) = (low, high);
+    let total = m1 + m2;
+    let p = m1 * u + m2 * w; // momentum, conserved
+    let approach = u - w; // closing speed (> 0 when they meet)
+    // u' = [p − e m2 (u − w)] / (m1 + m2),  w' = [p + e m1 (u − w)] / (m1 + m2):
+    // then m1 u' + m2 w' = p and w' − u' = e (u − w).
+    (
+        (p - e * m2 * approach) / total,
+        (p + e * m1 * approach) / total,
+    )
+}
+
+/// One ball's history through the sequence, up positive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ball {
+    /// Velocity just before it is struck from below (the floor for ball 1): −√(2gh).
+    pub v_in: f64,
+    /// Velocity just after that impact.
+    pub v_out: f64,
+    /// Velocity after the whole sequence (after the ball above struck it; `v_out` for the
+    /// top ball).
+    pub v_final: f64,
+}
+
+/// The stack with the paper's symbols.
+pub struct Model {
+    /// Masses, bottom to top (kg).
+    pub m: Vec<f64>,
+    /// Restitution coefficients: floor–1, 1–2, … .
+    pub e: Vec<f64>,
+    /// Drop height (m).
+    pub h: f64,
+    /// Gravity (m/s²).
+    pub g: f64,
+}
+
+impl Model {
+    /// From the parameter values (after [`StackedBalls::check`]).
+    pub fn new(p: &Params) -> Self {
+        Self {
+            m: p.list("m").to_vec(),
+            e: p.list("e").to_vec(),
+            h: p.num("h"),
+            g: p.num("g"),
+        }
+    }
+
+    /// The impact speed after the drop, V = √(2gh).
+    pub fn drop_speed(&self) -> f64 {
+        (2.0 * self.g * self.h).sqrt()
+    }
+
+    /// The sequence of impacts, bottom first; one [`Ball`] per ball.
+    pub fn impacts(&self) -> Vec<Ball> {
+        let n = self.m.len().min(self.e.len());
+        let v = -self.drop_speed(); // every ball falls at V before its impact
+        let mut balls: Vec<Ball> = Vec::with_capacity(n);
+        for i in 0..n {
+            let v_out = match balls.last_mut() {
+                // Ball 1 on the (immovable) floor: v' = −e v.
+                None => -self.e[0] * v,
+                // Ball i+1 (falling at V) meets ball i (moving at its v_out).
+                Some(below) => {
+                    let (u_after, w_after) =
+                        collide((self.m[i - 1], below.v_out), (self.m[i], v), self.e[i]);
+                    below.v_final = u_after;
+                    w_after
+                }
+            };
+            balls.push(Ball {
+                v_in: v,
+                v_out,
+                v_final: v_out,
+            });
+        }
+        balls
+    }
+}
+
+/// The height a ball moving up at `v` rises (0 if it moves down).
+fn rise(v: f64, g: f64) -> f64 {
+    if v > 0.0 { v * v / (2.0 * g) } else { 0.0 }
+}
+
+impl Activity for StackedBalls {
+    fn id(&self) -> &'static str {
+        "stacked-balls"
+    }
+    fn title(&self) -> &'static str {
+        "Elastic impact of stacked balls"
+    }
+    fn summary(&self) -> &'static str {
+        "A stack of balls dropped together: how high does the top one rebound?"
+    }
+    fn statement(&self) -> &'static str {
+        "n balls stacked (ball 1 at the bottom, masses m, bottom to top) are dropped together from\n\
+         height h and reach the floor at V = √(2gh). The impacts are taken in sequence, bottom first:\n\
+         ball 1 rebounds from the floor with e[0] V; then ball i+1, still falling at V, meets ball i\n\
+         with restitution e[i]. Each collision is 1-D: momentum is conserved and the separation\n\
+         speed is e times the approach speed. Find the top ball's speed and rebound height, and\n\
+         compare with the ideal (2ⁿ − 1)² h of e = 1 and m[i+1] ≪ m[i].\n\
+         A ball's e from a drop test: e = √(h_rebound / h_drop)."
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+    fn results(&self) -> &'static [ResultSpec] {
+        RESULTS
+    }
+
+    /// One mass and one restitution coefficient per ball.
+    fn check(&self, p: &Params) -> Result<(), ParamError> {
+        let n = p.num("n");
+        if !(n >= 1.0 && n <= MAX_BALLS as f64 && n.fract() == 0.0) {
+            return Err(ParamError::new(
+                "n",
+                format!("must be a whole number from 1 to {MAX_BALLS}, got {n}"),
+            ));
+        }
+        let n = n as usize;
+        for (name, what) in [
+            ("m", "one mass per ball, bottom to top"),
+            ("e", "one restitution coefficient per ball: floor–1, 1–2, …"),
+        ] {
+            let len = p.list(name).len();
+            if len != n {
+                let hint = if p.is_set(name) {
+                    String::new()
+                } else {
+                    format!(
+                        " (the default list is for n = {len}; set {name} too when you change n)"
+                    )
+                };
+                return Err(ParamError::new(
+                    name,
+                    format!("has {len} values but n = {n}; give {what}{hint}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn run(&self, p: &Params, _numerics: &Numerics) -> Result<Outcome, ActivityError> {
+        self.check(p)?;
+        let model = Model::new(p);
+        let balls = model.impacts();
+        let g = model.g;
+        let n = balls.len();
+        let top = balls[n - 1].v_final;
+        // (2ⁿ − 1)² h, n ≤ 20 so 2ⁿ is exact.
+        let ideal = (2f64.powi(n as i32) - 1.0).powi(2) * model.h;
+
+        let mut table = Table::with_columns(&[
+            ("ball", ""),
+            ("m", "kg"),
+            ("e", ""),
+            ("v_before", "m/s"),
+            ("v_after_impact", "m/s"),
+            ("v_final", "m/s"),
+            ("rebound_height", "m"),
+        ]);
+        for (i, b) in balls.iter().enumerate() {
+            table.push(&[
+                (i + 1) as f64,
+                model.m[i],
+                model.e[i],
+                b.v_in,
+                b.v_out,
+                b.v_final,
+                rise(b.v_final, g),
+            ]);
+        }
+        Ok(Outcome {
+            results: vec![
+                ("top_speed", top.into()),
+                ("rebound_height", rise(top, g).into()),
+                ("ideal_height", ideal.into()),
+                (
+                    "speeds",
+                    balls.iter().map(|b| b.v_final).collect::<Vec<f64>>().into(),
+                ),
+            ],
+            stats: None,
+            table,
+        })
+    }
+}
