@@ -35,9 +35,10 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 ///   m1 a + m2 b = m1 u + m2 w      (momentum)
 ///   −a  +   b   = e (u − w)        (restitution)
 fn collide_by_cramer(m1: f64, u: f64, m2: f64, w: f64, e: f64) -> (f64, f64) {
+    let [[a11, a12], [a21, a22]] = [[m1, m2], [-1.0, 1.0]];
     let (r1, r2) = (m1 * u + m2 * w, e * (u - w));
-    let det = m1 * 1.0 - m2 * (-1.0);
-    ((r1 * 1.0 - m2 * r2) / det, (m1 * r2 - (-1.0) * r1) / det)
+    let det = a11 * a22 - a12 * a21;
+    ((r1 * a22 - a12 * r2) / det, (a11 * r2 - a21 * r1) / det)
 }
 
 #[test]
