@@ -19,9 +19,11 @@ pub mod param;
 pub mod report;
 pub mod units;
 
+pub mod ballistic_pendulum;
 pub mod elastic_pendulum;
 pub mod pendulum_g;
 pub mod spring_throw;
+pub mod stacked_balls;
 pub mod whirling_mass;
 
 pub use activity::{
@@ -36,6 +38,8 @@ pub fn all() -> &'static [&'static dyn Activity] {
         &whirling_mass::WhirlingMass,
         &spring_throw::SpringThrow,
         &pendulum_g::PendulumG,
+        &stacked_balls::StackedBalls,
+        &ballistic_pendulum::BallisticPendulum,
     ]
 }
 
