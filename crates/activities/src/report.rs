@@ -84,8 +84,8 @@ pub fn write_csv(table: &Table, out: impl std::io::Write) -> Result<(), csv::Err
 /// A result for people: 7 significant digits.
 pub fn human(v: &ResultValue) -> String {
     let one = |x: f64| {
-        if x == 0.0 {
-            "0".to_string()
+        if x.fract() == 0.0 && x.abs() < 1e15 {
+            format!("{x:.0}")
         } else if (1e-3..1e7).contains(&x.abs()) {
             let decimals = (6 - x.abs().log10().floor() as i32).max(0) as usize;
             format!("{x:.decimals$}")
