@@ -165,3 +165,49 @@ fn not_settled_by_t_end_is_null() {
         Some(&dynlab_activities::ResultValue::Missing)
     );
 }
+
+#[test]
+fn euler_and_heun_give_the_spreadsheets_numbers() {
+    // The spreadsheet rows of R, θ, Ṙ, θ̇ with the paper's equations, dt = 1 ms to t = 5 s.
+    let acc = |s: [f64; 4]| {
+        let [r, _, rd, thd] = s;
+        [
+            rd,
+            thd,
+            r * thd * thd + (-K * (r - L) - C * rd) / M,
+            ((MOMENT / r - C * r * thd) / M - 2.0 * rd * thd) / r,
+        ]
+    };
+    for (heun, method) in [(false, Method::Euler), (true, Method::Heun)] {
+        let dt = 1e-3;
+        let mut s = [0.1, 0.0, 0.0, 0.0];
+        for _ in 0..5000 {
+            let f = acc(s);
+            let pred: [f64; 4] = std::array::from_fn(|i| s[i] + dt * f[i]);
+            s = if heun {
+                let f2 = acc(pred);
+                std::array::from_fn(|i| s[i] + dt / 2.0 * (f[i] + f2[i]))
+            } else {
+                pred
+            };
+        }
+        let a = find("whirling-mass").unwrap();
+        let out = a
+            .run(
+                &a.defaults(),
+                &Numerics {
+                    method,
+                    dt: Some(dt),
+                    ..Numerics::default()
+                },
+            )
+            .unwrap();
+        for (key, want) in [("final_R", s[0]), ("final_omega", s[3])] {
+            let got = out.number(key).unwrap();
+            assert!(
+                ((got - want) / want).abs() < 1e-9,
+                "{method} {key}: {got} vs {want}"
+            );
+        }
+    }
+}
