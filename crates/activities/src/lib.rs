@@ -22,6 +22,7 @@ pub mod units;
 pub mod ballistic_pendulum;
 pub mod elastic_pendulum;
 pub mod pendulum_g;
+pub mod slider_crank;
 pub mod spring_throw;
 pub mod stacked_balls;
 pub mod whirling_mass;
@@ -40,6 +41,7 @@ pub fn all() -> &'static [&'static dyn Activity] {
         &pendulum_g::PendulumG,
         &stacked_balls::StackedBalls,
         &ballistic_pendulum::BallisticPendulum,
+        &slider_crank::SliderCrank,
     ]
 }
 
