@@ -75,12 +75,17 @@
 //! force the forces and torque jump at θ = 0 and θ = π: the cycle is then split into the two
 //! closed pieces [0, π] and [π, 2π], each evaluated with its own constant P, so a maximum at
 //! a jump is the larger of the two one-sided limits and its angle is that of the jump.
+//! When two angles give the same maximum (|φ̈| at θ = ±π/2, by symmetry) the first one in
+//! [0, 2π) is reported.
 //! `mean_torque` is the mean over θ (θ is uniform in time at constant ω) by composite
 //! 10-point Gauss–Legendre on each smooth piece, panels doubled until two estimates agree
 //! to 1e-13. Over a cycle the kinetic energy returns to its start, so the mean power equals
-//! the gas work per cycle over the period: 4500 r ω0/(2π) for the piecewise force, and
-//! (by the symmetry of x_C about θ = π/2) for every Fourier truncation too.
-//! Extra result keys (limiting positions of the rod, the paper's question): 
+//! the gas work per cycle over the period: 4500 r ω0/(2π) for the piecewise force, and for
+//! every Fourier truncation with `fourier_terms` ≥ 2 too: −dx_C/dθ = r sin θ + r² sin θ cos θ/q,
+//! only the sin θ term of P works against r sin θ, and sin θ cos θ/q is odd about θ = π/2
+//! while every odd harmonic is even about it (the constant alone, `fourier_terms = 1`, does
+//! no work).
+//! Extra result keys (limiting positions of the rod, the paper's question):
 //! `theta_max_rod_alpha`, `theta_max_aD`.
 //!
 //! ## Time series
@@ -390,7 +395,7 @@ pub struct Kinematics {
     pub rod_omega: f64,
     /// Rod angular acceleration φ̈ (rad/s²).
     pub rod_alpha: f64,
-    /// Crank pin B (m), its velocity and acceleration.
+    /// Crank pin B (m).
     pub b: [f64; 2],
     /// Velocity of B (m/s).
     pub v_b: [f64; 2],
@@ -528,7 +533,10 @@ impl Model {
         let point = |at: f64| {
             (
                 [b[0] + at * u[0], b[1] + at * u[1]],
-                [v_b[0] + at * rod_omega * n[0], v_b[1] + at * rod_omega * n[1]],
+                [
+                    v_b[0] + at * rod_omega * n[0],
+                    v_b[1] + at * rod_omega * n[1],
+                ],
                 [
                     a_b[0] + at * rod_alpha * n[0] - at * rod_omega * rod_omega * u[0],
                     a_b[1] + at * rod_alpha * n[1] - at * rod_omega * rod_omega * u[1],
@@ -599,7 +607,7 @@ impl Model {
     }
 
     /// The smooth pieces of a steady cycle: (θ start, θ end, P on the piece, or None for
-    /// the Fourier force), and whether the single piece is periodic.
+    /// the Fourier force, whose single piece is a whole period).
     fn cycle_pieces(&self) -> Vec<(f64, f64, Option<f64>)> {
         match self.pressure {
             Pressure::Fourier(_) => vec![(0.0, TWO_PI, None)],
@@ -911,8 +919,8 @@ impl Activity for SliderCrank {
         // Time series over [0, t_end].
         let t_end = p.num("t_end");
         let revs = t_end * w0 / TWO_PI;
-        let rows = ((revs * ROWS_PER_REV).ceil() + 1.0).clamp(MIN_ROWS as f64, MAX_ROWS as f64)
-            as usize;
+        let rows =
+            ((revs * ROWS_PER_REV).ceil() + 1.0).clamp(MIN_ROWS as f64, MAX_ROWS as f64) as usize;
         let mut table = Table::with_columns(&[
             ("t", "s"),
             ("theta", "rad"),

@@ -187,6 +187,24 @@ fn piston_acceleration_classical_formula_and_evenness() {
     let got = out.number("max_piston_accel").unwrap();
     assert!(close(got, expect, 1e-12 * expect), "{got} vs {expect}");
     assert_eq!(out.number("theta_max_piston_accel").unwrap().abs(), 0.0);
+    // Hand values at the limiting positions: at θ = π/2 the rod is momentarily not
+    // turning (φ̇ = 0), so φ̈ = r ω²/√(l² − r²); at θ = 0 (φ = 0, φ̈ = 0, φ̇ = −r ω/l)
+    // a_D = −r ω² (1 + d r/l²) along x.
+    let d = 0.05;
+    let alpha = r * W0 * W0 / (l * l - r * r).sqrt();
+    assert!(close(
+        out.number("max_rod_alpha").unwrap(),
+        alpha,
+        1e-12 * alpha
+    ));
+    assert!(close(
+        out.number("theta_max_rod_alpha").unwrap(),
+        PI / 2.0,
+        1e-12
+    ));
+    let a_d = r * W0 * W0 * (1.0 + d * r / (l * l));
+    assert!(close(out.number("max_aD").unwrap(), a_d, 1e-12 * a_d));
+    assert_eq!(out.number("theta_max_aD").unwrap().abs(), 0.0);
 }
 
 #[test]
@@ -217,10 +235,11 @@ fn solve5(mut a: [[f64; 5]; 5], mut b: [f64; 5]) -> [f64; 5] {
             .unwrap();
         a.swap(col, piv);
         b.swap(col, piv);
+        let pivot = a[col];
         for row in col + 1..5 {
-            let f = a[row][col] / a[col][col];
-            for k in col..5 {
-                a[row][k] -= f * a[col][k];
+            let f = a[row][col] / pivot[col];
+            for (x, p) in a[row][col..].iter_mut().zip(&pivot[col..]) {
+                *x -= f * p;
             }
             b[row] -= f * b[col];
         }
@@ -241,11 +260,11 @@ fn check_newton_euler(m: &Model, k: &Kinematics, p: f64) {
     );
     // Unknowns [F_Bx, F_By, F_Cx, F_Cy, N].
     let a = [
-        [1.0, 0.0, 1.0, 0.0, 0.0],          // rod x
-        [0.0, 1.0, 0.0, 1.0, 0.0],          // rod y
+        [1.0, 0.0, 1.0, 0.0, 0.0],           // rod x
+        [0.0, 1.0, 0.0, 1.0, 0.0],           // rod y
         [-bd[1], bd[0], -cd[1], cd[0], 0.0], // rod moment about D
-        [0.0, 0.0, -1.0, 0.0, 0.0],         // piston x
-        [0.0, 0.0, 0.0, -1.0, 1.0],         // piston y
+        [0.0, 0.0, -1.0, 0.0, 0.0],          // piston x
+        [0.0, 0.0, 0.0, -1.0, 1.0],          // piston y
     ];
     let rhs = [
         m.m_rod * k.a_d[0],
@@ -258,7 +277,12 @@ fn check_newton_euler(m: &Model, k: &Kinematics, p: f64) {
     let scale = 1e-11 * (p.abs() + (m.m_rod + m.m_piston) * m.r * m.omega0 * m.omega0 + 1.0);
     let got = [f.f_b[0], f.f_b[1], f.f_c[0], f.f_c[1], f.n];
     for i in 0..5 {
-        assert!(close(got[i], x[i], scale), "unknown {i}: {} vs {}", got[i], x[i]);
+        assert!(
+            close(got[i], x[i], scale),
+            "unknown {i}: {} vs {}",
+            got[i],
+            x[i]
+        );
     }
     // Moments about A of the rod: B × F_B + C × F_C = I_D φ̈ + D × m_rod a_D.
     let cr = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
@@ -307,7 +331,8 @@ fn power_balance_pointwise() {
             let k = m.kinematics(m.omega0 * t, m.omega0, 0.0);
             [kinetic_energy(&m, &k), 0.0, 0.0, 0.0, 0.0, 0.0]
         };
-        let scale = (m.m_rod + m.m_piston) * (m.r * m.omega0).powi(2) * m.omega0 + 3000.0 * m.r * m.omega0;
+        let scale =
+            (m.m_rod + m.m_piston) * (m.r * m.omega0).powi(2) * m.omega0 + 3000.0 * m.r * m.omega0;
         for i in 0..30 {
             // Transient (α ≠ 0, crank inertia included in the energy).
             let t = 0.0007 + i as f64 * 0.0311;
@@ -323,7 +348,10 @@ fn power_balance_pointwise() {
             let f = m.kinetics(&k, p);
             let (d1, _) = derivatives(ke_steady, ts, 2e-5);
             let expect = -p * k.v_c[0] - d1[0];
-            assert!(close(f.torque * m.omega0, expect, 1e-8 * scale), "steady t={ts}");
+            assert!(
+                close(f.torque * m.omega0, expect, 1e-8 * scale),
+                "steady t={ts}"
+            );
         }
     }
 }
@@ -332,7 +360,14 @@ fn power_balance_pointwise() {
 fn massless_links_give_the_virtual_work_torque() {
     // With no rod or piston inertia the torque is P · (−dx_C/dθ)
     // = P r sin θ (1 + r cos θ / √(l² − r² sin² θ)).
-    let m = model(&["m_rod=0", "I_D=0", "m_piston=0", "r=0.06", "l=0.21", "d=0.1"]);
+    let m = model(&[
+        "m_rod=0",
+        "I_D=0",
+        "m_piston=0",
+        "r=0.06",
+        "l=0.21",
+        "d=0.1",
+    ]);
     for i in 0..100 {
         let theta = -3.0 + i as f64 * 0.0613;
         let k = m.kinematics(theta, m.omega0, 0.0);
@@ -350,7 +385,9 @@ fn massless_links_give_the_virtual_work_torque() {
 fn mean_power_is_the_gas_work_per_cycle() {
     // Gas work per revolution: 3000 N over the stroke 2r inward, 750 N over 2r outward,
     // = 4500 r; power = 4500 r ω0 / 2π. By the symmetry of x_C about θ = π/2 the Fourier
-    // truncations do the same work.
+    // truncations that keep the sin θ term do the same work; the constant alone does none.
+    let out = run(&["fourier_terms=1"]);
+    assert!(out.number("power").unwrap().abs() < 1e-9 * 4500.0 * 0.05 * W0);
     for (sets, r, w0) in [
         (&["pressure=piecewise"][..], 0.05, W0),
         (&[][..], 0.05, W0),
@@ -374,7 +411,10 @@ fn mean_power_is_the_gas_work_per_cycle() {
         let out = run(sets);
         let expect = 4500.0 * r * w0 / (2.0 * PI);
         let power = out.number("power").unwrap();
-        assert!(close(power, expect, 1e-9 * expect), "{sets:?}: {power} vs {expect}");
+        assert!(
+            close(power, expect, 1e-9 * expect),
+            "{sets:?}: {power} vs {expect}"
+        );
         assert!(close(
             out.number("mean_torque").unwrap(),
             4500.0 * r / (2.0 * PI),
@@ -401,8 +441,8 @@ fn fourier_series_with_four_terms_is_the_papers_formula() {
     let m = model(&[]);
     for i in 0..1000 {
         let th = -7.0 + i as f64 * 0.0141;
-        let paper =
-            1875.0 + (4500.0 * th.sin() + 1500.0 * (3.0 * th).sin() + 900.0 * (5.0 * th).sin()) / PI;
+        let paper = 1875.0
+            + (4500.0 * th.sin() + 1500.0 * (3.0 * th).sin() + 900.0 * (5.0 * th).sin()) / PI;
         assert!(close(m.pressure.at(th), paper, 1e-12 * 3000.0), "θ={th}");
     }
     // One term: the mean; many terms converge to the piecewise force away from the jumps.
@@ -410,12 +450,18 @@ fn fourier_series_with_four_terms_is_the_papers_formula() {
     let many = FourierSeries::of_piecewise(200);
     assert_eq!(many.terms.len(), 199);
     for th in [0.5, PI / 2.0, 2.5, 4.0, 5.5] {
-        assert!((many.value(th) - piecewise_pressure(th)).abs() < 10.0, "θ={th}");
+        assert!(
+            (many.value(th) - piecewise_pressure(th)).abs() < 10.0,
+            "θ={th}"
+        );
     }
     assert_eq!(piecewise_pressure(0.0), 3000.0);
     assert_eq!(piecewise_pressure(PI), 750.0);
     assert_eq!(piecewise_pressure(-0.1), 750.0);
 }
+
+/// A steady-cycle quantity of (kinematics, P).
+type Quantity<'a> = Box<dyn Fn(&Kinematics, f64) -> f64 + 'a>;
 
 /// Brute-force maxima over a dense θ grid (lower bounds of the true maxima).
 fn dense_max(m: &Model, q: impl Fn(&Kinematics, f64) -> f64) -> f64 {
@@ -433,7 +479,7 @@ fn maxima_agree_with_brute_force_sampling() {
     for sets in [&[][..], &["pressure=piecewise"][..], OTHER] {
         let m = model(sets);
         let out = run(sets);
-        let checks: [(&str, Box<dyn Fn(&Kinematics, f64) -> f64>); 6] = [
+        let checks: [(&str, Quantity); 6] = [
             ("max_piston_accel", Box::new(|k, _| k.a_c[0])),
             ("max_rod_alpha", Box::new(|k, _| k.rod_alpha)),
             ("max_aD", Box::new(|k, _| k.a_d[0].hypot(k.a_d[1]))),
@@ -486,8 +532,22 @@ fn table_columns_and_grid() {
     let out = run(&[]);
     let t = &out.table;
     for name in [
-        "t", "theta", "omega", "alpha", "x_C", "a_C", "aD_x", "aD_y", "aD", "rod_alpha", "F_B",
-        "F_C", "angle_B", "angle_C", "torque", "P",
+        "t",
+        "theta",
+        "omega",
+        "alpha",
+        "x_C",
+        "a_C",
+        "aD_x",
+        "aD_y",
+        "aD",
+        "rod_alpha",
+        "F_B",
+        "F_C",
+        "angle_B",
+        "angle_C",
+        "torque",
+        "P",
     ] {
         assert!(t.column(name).is_some(), "column {name}");
     }
@@ -497,7 +557,11 @@ fn table_columns_and_grid() {
     assert_eq!(tc[0], 0.0);
     assert!(close(*tc.last().unwrap(), 1.0, 1e-15));
     let om = &t.column("omega").unwrap().values;
-    assert!(close(*om.last().unwrap(), W0 * (1.0 - (-3.0f64).exp()), 1e-9));
+    assert!(close(
+        *om.last().unwrap(),
+        W0 * (1.0 - (-3.0f64).exp()),
+        1e-9
+    ));
     for name in ["angle_B", "angle_C"] {
         for &a in &t.column(name).unwrap().values {
             assert!(a > -PI && a <= PI);
@@ -582,9 +646,11 @@ proptest! {
         for c in &out.table.columns {
             prop_assert!(c.values.iter().all(|v| v.is_finite()), "column {}", c.name);
         }
-        // Work per cycle is 4500 r whatever the masses (kinetic energy is periodic).
+        // Work per cycle is 4500 r whatever the masses (kinetic energy is periodic); the
+        // constant term alone (fourier_terms = 1) does no work.
         let power = out.number("power").unwrap();
         let w0 = rpm * 2.0 * PI / 60.0;
-        prop_assert!(close(power, 4500.0 * r * w0 / (2.0 * PI), 1e-7 * 4500.0 * r * w0));
+        let work = if piecewise || terms >= 2 { 4500.0 * r } else { 0.0 };
+        prop_assert!(close(power, work * w0 / (2.0 * PI), 1e-7 * 4500.0 * r * w0));
     }
 }
