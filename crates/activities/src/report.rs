@@ -1,7 +1,7 @@
 //! Reports of a run: the JSON object of the public contract, CSV tables, numbers for people.
 
 use crate::activity::{Activity, Numerics, Outcome, ResultValue, Table};
-use crate::param::{Params, Value};
+use crate::param::{Kind, Params, Value};
 use serde_json::{Map, Value as Json, json};
 
 fn number(v: f64) -> Json {
@@ -21,6 +21,7 @@ pub fn json(
     let mut p = Map::new();
     for (spec, v) in params.iter() {
         let value = match v {
+            Value::Number(x) if spec.kind == Kind::Integer => json!(*x as i64),
             Value::Number(x) => number(*x),
             Value::List(xs) => Json::Array(xs.iter().map(|x| number(*x)).collect()),
             Value::Choice(w) => Json::String(w.clone()),

@@ -25,7 +25,7 @@
 //!
 //! The radian is kept as a dimension of its own (SI calls it dimensionless) so
 //! that an angle is not accepted as a ratio and `Hz` is not silently taken as
-//! `rad/s`. The one place uom's numbers are not used is [`EXACT`]: uom 0.38
+//! `rad/s`. The one place uom's numbers are not used is `EXACT`: uom 0.38
 //! stores a few US customary units rounded to 7 digits.
 
 use serde::Serialize;
