@@ -22,7 +22,7 @@ use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Ta
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
 use crate::units::Dimension::*;
 use dynlab_core::events::brent;
-use dynlab_core::{Direction, Event, System, solve};
+use dynlab_core::{Direction, Event, SecondOrder, System, solve};
 
 /// The activity.
 pub struct WhirlingMass;
@@ -203,6 +203,12 @@ impl System for Model {
         dy[2] = r * theta_dot * theta_dot + (-k * (r - l) - c * r_dot) / m;
         // m (R θ̈ + 2 Ṙ θ̇) = M/R − c R θ̇
         dy[3] = ((moment / r - c * r * theta_dot) / m - 2.0 * r_dot * theta_dot) / r;
+    }
+
+    fn second_order(&self) -> Option<SecondOrder> {
+        Some(SecondOrder {
+            velocity_dependent: true,
+        })
     }
 }
 

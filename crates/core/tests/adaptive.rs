@@ -185,3 +185,16 @@ fn statistics_add_up() {
     assert_eq!(st.n_rhs, 6 * st.n_steps + 2);
     assert_eq!(s.len(), st.n_accepted + 1);
 }
+
+#[test]
+fn sampling_on_a_grid_follows_the_exact_solution() {
+    let opts = Options::method(Method::Dop853).with_tol(1e-12, 1e-12);
+    let s = solve(&exp_sin(), (0.0, 3.0), [1.0], &opts, &[]).unwrap();
+    let (ts, ys) = s.sample(31).unwrap();
+    assert_eq!(ts.len(), 31);
+    assert_eq!((ts[0], ts[30]), (0.0, 3.0));
+    for (t, y) in ts.iter().zip(&ys) {
+        assert!((y[0] - exp_sin_exact(*t)).abs() < 1e-11, "t = {t}");
+    }
+    assert!(s.sample(1).is_err());
+}
