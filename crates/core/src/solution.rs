@@ -135,6 +135,11 @@ impl Solution {
     }
 
     /// The state at any `t` in the solved interval, from the dense interpolant.
+    ///
+    /// Between step points the interpolant is the method's continuous extension (order 4
+    /// for dopri5, 7 for dop853, cubic Hermite otherwise): one order below the step, so its
+    /// error is typically 10–50 times the tolerance where the step points' is about the
+    /// tolerance.
     pub fn at(&self, t: f64) -> Result<Vec<f64>, SolveError> {
         let mut out = vec![0.0; self.dim];
         self.at_into(t, &mut out)?;

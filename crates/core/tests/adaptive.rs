@@ -193,8 +193,10 @@ fn sampling_on_a_grid_follows_the_exact_solution() {
     let (ts, ys) = s.sample(31).unwrap();
     assert_eq!(ts.len(), 31);
     assert_eq!((ts[0], ts[30]), (0.0, 3.0));
+    // Between step points the continuous extension is of lower order than the step
+    // (7 vs 8): its error is a few tens of times the tolerance, not the tolerance itself.
     for (t, y) in ts.iter().zip(&ys) {
-        assert!((y[0] - exp_sin_exact(*t)).abs() < 1e-11, "t = {t}");
+        assert!((y[0] - exp_sin_exact(*t)).abs() < 1e-10, "t = {t}");
     }
     assert!(s.sample(1).is_err());
 }
