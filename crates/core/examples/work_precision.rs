@@ -1,0 +1,332 @@
+//! Work–precision sweep of dynlab's integrators on the bench-anchors' three problems
+//! (elastic pendulum, Arenstorf orbit, Pleiades), with exactly the equations, initial values,
+//! end times, tolerances, fixed steps and repeat policy of the harness in
+//! `/work/shared/bench-anchors` (`c/problems.h`), so that its rows can sit beside the peers'.
+//!
+//! ```text
+//! cargo run -p dynlab-core --release --example work_precision -- REFERENCE.json [--raw] [PROBLEM...]
+//! ```
+//!
+//! `REFERENCE.json` is the harness's `reference.json` (its `y_ref_float` are the reference
+//! final states). Output on stdout, one row per configuration:
+//!
+//! - default: the harness's `results.csv` format
+//!   `problem,solver,rtol,nfev,nsteps,err,time_s,cpu_s,dt,reps`
+//!   (err = largest absolute final-state error against `y_ref_float`);
+//! - `--raw`: the harness's raw format `problem,solver,rtol,dt,nfev,nsteps,time_s,cpu_s,reps,y`
+//!   (y space-separated), which is what `py/collect.py` reads from `raw/*.csv` — it recomputes
+//!   err itself and rewrites `results.csv` from the raw files, so rows appended to
+//!   `results.csv` alone would be dropped by the next `collect.py` run.
+//!
+//! Timing as in the harness: repeat each solve at least 5 times and until the repeats add up
+//! to 0.2 s of wall time (at most 201), report the median wall time and the median thread CPU
+//! time (`CLOCK_THREAD_CPUTIME_ID`) of the same repeats.
+
+use dynlab_core::{Method, Options, State, System, solve};
+use std::hint::black_box;
+use std::time::Instant;
+
+// ------------------------------------------------------------------ problems (c/problems.h)
+
+const PEND_G: f64 = 9.81;
+const PEND_KM: f64 = 10.0 / 0.25; // k/m = 40
+const PEND_L0: f64 = 0.5;
+
+struct Pendulum;
+impl System for Pendulum {
+    fn dim(&self) -> usize {
+        4
+    }
+    #[inline]
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        let (r, th, rd, thd) = (y[0], y[1], y[2], y[3]);
+        dy[0] = rd;
+        dy[1] = thd;
+        dy[2] = r * thd * thd + PEND_G * th.sin() - PEND_KM * (r - PEND_L0);
+        dy[3] = (PEND_G * th.cos() - 2.0 * rd * thd) / r;
+    }
+}
+
+const AR_MU: f64 = 0.012277471;
+const AR_MUP: f64 = 1.0 - 0.012277471;
+
+struct Arenstorf;
+impl System for Arenstorf {
+    fn dim(&self) -> usize {
+        4
+    }
+    #[inline]
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        let (y1, y2, y1d, y2d) = (y[0], y[1], y[2], y[3]);
+        let a = y1 + AR_MU;
+        let b = y1 - AR_MUP;
+        let mut d1 = a * a + y2 * y2;
+        d1 *= d1.sqrt();
+        let mut d2 = b * b + y2 * y2;
+        d2 *= d2.sqrt();
+        dy[0] = y1d;
+        dy[1] = y2d;
+        dy[2] = y1 + 2.0 * y2d - AR_MUP * a / d1 - AR_MU * b / d2;
+        dy[3] = y2 - 2.0 * y1d - AR_MUP * y2 / d1 - AR_MU * y2 / d2;
+    }
+}
+
+struct Pleiades;
+impl System for Pleiades {
+    fn dim(&self) -> usize {
+        28
+    }
+    #[inline]
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        let (x, yy) = (&y[0..7], &y[7..14]);
+        let mut ax = [0.0f64; 7];
+        let mut ay = [0.0f64; 7];
+        for i in 0..7 {
+            for j in i + 1..7 {
+                let dx = x[j] - x[i];
+                let dyy = yy[j] - yy[i];
+                let r2 = dx * dx + dyy * dyy;
+                let r3 = r2 * r2.sqrt();
+                let inv = 1.0 / r3;
+                let (cx, cy) = (dx * inv, dyy * inv);
+                ax[i] += (j + 1) as f64 * cx;
+                ay[i] += (j + 1) as f64 * cy;
+                ax[j] -= (i + 1) as f64 * cx;
+                ay[j] -= (i + 1) as f64 * cy;
+            }
+        }
+        dy[..14].copy_from_slice(&y[14..28]);
+        dy[14..21].copy_from_slice(&ax);
+        dy[21..28].copy_from_slice(&ay);
+    }
+}
+
+const PEND_Y0: [f64; 4] = [0.75, 0.0, 0.0, 0.0];
+const PEND_T: f64 = 10.0;
+#[allow(clippy::excessive_precision)]
+const AR_T: f64 = 17.0652165601579625588917206249;
+#[allow(clippy::excessive_precision)]
+const AR_Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
+const PL_T: f64 = 3.0;
+const PL_Y0: [f64; 28] = [
+    3.0, 3.0, -1.0, -3.0, 2.0, -2.0, 2.0, 3.0, -3.0, 2.0, 0.0, 0.0, -4.0, 4.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 1.75, -1.5, 0.0, 0.0, 0.0, -1.25, 1.0, 0.0, 0.0,
+];
+
+/// rtol = atol sweep of the harness (TOLS in c/problems.h).
+const TOLS: [f64; 12] = [
+    1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14,
+];
+/// Nominal fixed steps of the harness (DTS); the step taken is t_end / ceil(t_end / dt).
+const DTS: [f64; 7] = [1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5];
+
+// ------------------------------------------------------------------ timing (harness policy)
+
+const MIN_REP: usize = 5;
+const MAX_REP: usize = 201;
+const MIN_TOTAL_S: f64 = 0.2;
+
+/// CPU time of the calling thread in seconds (not inflated by other processes).
+fn cpu_now() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID is supported on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Repeats `run`: (last result, median wall s, median thread-CPU s, repeats).
+fn timed<R>(mut run: impl FnMut() -> R) -> (R, f64, f64, usize) {
+    let (mut walls, mut cpus, mut total) = (Vec::new(), Vec::new(), 0.0);
+    loop {
+        let t0 = Instant::now();
+        let c0 = cpu_now();
+        let r = black_box(run());
+        let el = t0.elapsed().as_secs_f64();
+        cpus.push(cpu_now() - c0);
+        walls.push(el);
+        total += el;
+        if walls.len() >= MIN_REP && (total >= MIN_TOTAL_S || walls.len() >= MAX_REP) {
+            let n = walls.len();
+            return (r, median(&mut walls), median(&mut cpus), n);
+        }
+    }
+}
+
+// ------------------------------------------------------------------ sweep
+
+/// `v` as C's `%.{prec}e` spells it (`1e-03`, `6.110e+00`), as in the harness's results.csv.
+fn c_exp(v: f64, prec: usize) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let s = format!("{v:.prec$e}");
+    let (mant, exp) = s.split_once('e').expect("exponent");
+    let e: i32 = exp.parse().expect("exponent");
+    format!("{mant}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+}
+
+struct Out {
+    raw: bool,
+    y_ref: Vec<f64>,
+}
+
+impl Out {
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        &self,
+        prob: &str,
+        solver: &str,
+        rtol: Option<f64>,
+        dt: Option<f64>,
+        nfev: usize,
+        nsteps: usize,
+        wall: f64,
+        cpu: f64,
+        reps: usize,
+        y: &[f64],
+    ) {
+        let r = rtol.map(|v| format!("{v:.0e}")).unwrap_or_default();
+        let d = dt.map(|v| format!("{v:.0e}")).unwrap_or_default();
+        if self.raw {
+            let ys: Vec<String> = y.iter().map(|v| format!("{v:e}")).collect();
+            println!(
+                "{prob},{solver},{r},{d},{nfev},{nsteps},{wall:.6e},{cpu:.6e},{reps},{}",
+                ys.join(" ")
+            );
+        } else {
+            assert_eq!(y.len(), self.y_ref.len(), "{prob}: state length");
+            let err = y
+                .iter()
+                .zip(&self.y_ref)
+                .map(|(a, b)| {
+                    if a.is_finite() {
+                        (a - b).abs()
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(0.0, f64::max);
+            let r = rtol.map(|v| c_exp(v, 0)).unwrap_or_default();
+            let d = dt.map(|v| c_exp(v, 0)).unwrap_or_default();
+            println!(
+                "{prob},{solver},{r},{nfev},{nsteps},{},{},{},{d},{reps}",
+                c_exp(err, 3),
+                c_exp(wall, 4),
+                c_exp(cpu, 4)
+            );
+        }
+    }
+}
+
+fn sweep<Sys: System, S: State + Copy>(out: &Out, prob: &str, sys: &Sys, y0: S, t_end: f64) {
+    let adaptive = [
+        (Method::Dopri5, "dynlab_dopri5", 14),
+        (Method::Dop853, "dynlab_dop853", 14),
+        (Method::Bs23, "dynlab_bs23", 10),
+    ];
+    for (method, solver, kmax) in adaptive {
+        for &tol in TOLS.iter().filter(|&&t| t >= 0.5 * 10f64.powi(-kmax)) {
+            let opts = Options {
+                dense: false,
+                ..Options::method(method).with_tol(tol, tol)
+            };
+            let (res, wall, cpu, reps) = timed(|| solve(sys, (0.0, t_end), y0, &opts, &[]));
+            match res {
+                Ok(sol) => out.row(
+                    prob,
+                    solver,
+                    Some(tol),
+                    None,
+                    sol.stats.n_rhs,
+                    sol.stats.n_accepted,
+                    wall,
+                    cpu,
+                    reps,
+                    sol.final_state(),
+                ),
+                Err(e) => eprintln!("{prob} {solver} tol={tol:e}: {e}"),
+            }
+        }
+    }
+    for &dt in DTS.iter() {
+        let n = (t_end / dt - 1e-9).ceil();
+        let h = t_end / n;
+        let opts = Options {
+            dense: false,
+            ..Options::method(Method::Rk4).with_dt(h)
+        };
+        let (res, wall, cpu, reps) = timed(|| solve(sys, (0.0, t_end), y0, &opts, &[]));
+        match res {
+            Ok(sol) => out.row(
+                prob,
+                "dynlab_rk4_fixed",
+                None,
+                Some(dt),
+                sol.stats.n_rhs,
+                sol.stats.n_accepted,
+                wall,
+                cpu,
+                reps,
+                sol.final_state(),
+            ),
+            Err(e) => eprintln!("{prob} dynlab_rk4_fixed dt={dt:e}: {e}"),
+        }
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let raw = args.iter().any(|a| a == "--raw");
+    let mut pos = args.iter().filter(|a| !a.starts_with("--"));
+    let Some(ref_path) = pos.next() else {
+        eprintln!("usage: work_precision REFERENCE.json [--raw] [pendulum|arenstorf|pleiades...]");
+        std::process::exit(2);
+    };
+    let wanted: Vec<&String> = pos.collect();
+    let want = |p: &str| wanted.is_empty() || wanted.iter().any(|w| *w == p);
+    let text =
+        std::fs::read_to_string(ref_path).unwrap_or_else(|e| panic!("cannot read {ref_path}: {e}"));
+    let refs: serde_json::Value = serde_json::from_str(&text).expect("reference.json: bad JSON");
+    let y_ref = |p: &str| -> Vec<f64> {
+        refs[p]["y_ref_float"]
+            .as_array()
+            .unwrap_or_else(|| panic!("reference.json: no {p}.y_ref_float"))
+            .iter()
+            .map(|v| v.as_f64().expect("y_ref_float: not a number"))
+            .collect()
+    };
+    if want("pendulum") {
+        let out = Out {
+            raw,
+            y_ref: y_ref("pendulum"),
+        };
+        sweep(&out, "pendulum", &Pendulum, PEND_Y0, PEND_T);
+    }
+    if want("arenstorf") {
+        let out = Out {
+            raw,
+            y_ref: y_ref("arenstorf"),
+        };
+        sweep(&out, "arenstorf", &Arenstorf, AR_Y0, AR_T);
+    }
+    if want("pleiades") {
+        let out = Out {
+            raw,
+            y_ref: y_ref("pleiades"),
+        };
+        sweep(&out, "pleiades", &Pleiades, PL_Y0, PL_T);
+    }
+}
