@@ -28,6 +28,7 @@ def main():
         solvers = sorted(set(r["solver"] for r in pr), key=lambda s: (not s.startswith("dynlab"), s))
         fig, axes = plt.subplots(1, 2, figsize=(15, 6.5))
         cmap = plt.get_cmap("tab20")
+        ours_colors = iter(["black", "tab:red", "tab:blue", "tab:green", "tab:purple"])
         for i, s in enumerate(solvers):
             sr = [r for r in pr if r["solver"] == s and 0 < float(r["err"]) < 1e3]
             sr.sort(key=lambda r: int(r["nfev"]))
@@ -35,7 +36,8 @@ def main():
                 continue
             ours = s.startswith("dynlab")
             style = dict(marker="o" if ours else ".", lw=2.4 if ours else 1.0,
-                         ls="-" if ours else "--", ms=5 if ours else 4, color=cmap(i % 20), label=s)
+                         ls="-" if ours else "--", ms=5 if ours else 4, label=s,
+                         color=next(ours_colors) if ours else cmap((2 * i + 1) % 20), alpha=1 if ours else 0.8)
             err = [float(r["err"]) for r in sr]
             axes[0].loglog([int(r["nfev"]) for r in sr], err, **style)
             axes[1].loglog([float(r["cpu_s"]) for r in sr], err, **style)

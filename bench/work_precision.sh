@@ -12,7 +12,8 @@
 #    alone would be dropped); then reruns `python3 py/collect.py .`, so results.csv and
 #    tables.md hold the peers' rows and dynlab's together;
 # 4. copies results.csv, rhs_cost.csv, tables.md, meta.txt into docs/bench/ and draws
-#    docs/bench/work_precision_<problem>.png (error vs nfev, error vs CPU time; matplotlib).
+#    docs/bench/work_precision_<problem>.png (error vs nfev, error vs CPU time; matplotlib)
+#    and docs/bench/summary.md (bench/summarize.py: the tables of docs/performance.md).
 #
 # Env: ANCHORS=path of the harness, KEEP=1 keeps the temp dir, SKIP_INSTALL=1 passed to run_all.sh.
 set -euo pipefail
@@ -51,4 +52,5 @@ cp "$WORK/raw/meta.txt" "$OUT/meta.txt"
 
 "$PY" -c "import matplotlib" 2>/dev/null || { log "pip install matplotlib"; "$PY" -m pip install -q matplotlib; }
 "$PY" "$REPO/bench/plot_work_precision.py" "$OUT/results.csv" "$OUT"
-log "wrote $OUT: results.csv rhs_cost.csv tables.md meta.txt work_precision_*.png"
+"$PY" "$REPO/bench/summarize.py" "$OUT" > "$OUT/summary.md"
+log "wrote $OUT: results.csv rhs_cost.csv tables.md meta.txt summary.md work_precision_*.png"
