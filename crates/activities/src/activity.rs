@@ -214,6 +214,40 @@ pub trait Activity: Sync {
     }
 }
 
+/// Which way θ turns the position (R cos θ, ±R sin θ) of a polar-coordinate model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PolarSense {
+    /// θ counter-clockwise from x: the point is at (R cos θ, R sin θ).
+    CounterClockwise,
+    /// θ measured below the x axis: the point is at (R cos θ, −R sin θ).
+    BelowX,
+}
+
+/// The time series of a polar model with state `[R, θ, Ṙ, θ̇]` at the step points:
+/// t, R, θ, Ṙ, θ̇, x, y and the speed sqrt(Ṙ² + (R θ̇)²).
+pub fn polar_table(sol: &Solution, sense: PolarSense) -> Table {
+    let mut table = Table::with_columns(&[
+        ("t", "s"),
+        ("R", "m"),
+        ("theta", "rad"),
+        ("Rdot", "m/s"),
+        ("thetadot", "rad/s"),
+        ("x", "m"),
+        ("y", "m"),
+        ("speed", "m/s"),
+    ]);
+    let sign = match sense {
+        PolarSense::CounterClockwise => 1.0,
+        PolarSense::BelowX => -1.0,
+    };
+    for (t, y) in sol.steps() {
+        let (x, yy) = (y[0] * y[1].cos(), sign * y[0] * y[1].sin());
+        let speed = y[2].hypot(y[0] * y[3]);
+        table.push(&[t, y[0], y[1], y[2], y[3], x, yy, speed]);
+    }
+    table
+}
+
 /// Largest value of `q(t, y)` over a run, and when.
 ///
 /// Fixed-step runs take it over the step points, the numbers a spreadsheet gives.

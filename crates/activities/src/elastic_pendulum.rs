@@ -20,7 +20,9 @@
 //! The paper asks for the largest speed, the largest R, and the first θ at which the rod
 //! goes slack (R falls through L0: the rod force vanishes while R decreases).
 
-use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table, maximum};
+use crate::activity::{
+    Activity, ActivityError, Numerics, Outcome, PolarSense, ResultSpec, maximum, polar_table,
+};
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
 use crate::units::Dimension::*;
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
@@ -256,20 +258,7 @@ impl Activity for ElasticPendulum {
         let (t_max_r, max_r) = maximum(&sol, 1, |_t, y| y[0]);
         let slack = sol.events_of(2).next();
 
-        let mut table = Table::with_columns(&[
-            ("t", "s"),
-            ("R", "m"),
-            ("theta", "rad"),
-            ("Rdot", "m/s"),
-            ("thetadot", "rad/s"),
-            ("x", "m"),
-            ("y", "m"),
-            ("speed", "m/s"),
-        ]);
-        for (t, y) in sol.steps() {
-            let (x, yy) = (y[0] * y[1].cos(), -y[0] * y[1].sin());
-            table.push(&[t, y[0], y[1], y[2], y[3], x, yy, Model::speed2(y).sqrt()]);
-        }
+        let table = polar_table(&sol, PolarSense::BelowX);
         Ok(Outcome {
             results: vec![
                 ("max_speed", max_speed2.sqrt().into()),

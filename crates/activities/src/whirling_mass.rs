@@ -18,7 +18,9 @@
 //! Steady state (analytic): a circle at constant θ̇ with R̈ = θ̈ = Ṙ = 0, so
 //! θ̇ = M / (c R²) and m M² = c² k R³ (R − L), the root with R > L.
 
-use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
+use crate::activity::{
+    Activity, ActivityError, Numerics, Outcome, PolarSense, ResultSpec, polar_table,
+};
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
 use crate::units::Dimension::*;
 use dynlab_core::events::brent;
@@ -274,29 +276,7 @@ impl Activity for WhirlingMass {
             None
         };
 
-        let mut table = Table::with_columns(&[
-            ("t", "s"),
-            ("R", "m"),
-            ("theta", "rad"),
-            ("Rdot", "m/s"),
-            ("thetadot", "rad/s"),
-            ("x", "m"),
-            ("y", "m"),
-            ("speed", "m/s"),
-        ]);
-        for (t, y) in sol.steps() {
-            let speed = (y[2] * y[2] + (y[0] * y[3]).powi(2)).sqrt();
-            table.push(&[
-                t,
-                y[0],
-                y[1],
-                y[2],
-                y[3],
-                y[0] * y[1].cos(),
-                y[0] * y[1].sin(),
-                speed,
-            ]);
-        }
+        let table = polar_table(&sol, PolarSense::CounterClockwise);
         Ok(Outcome {
             results: vec![
                 ("steady_R", steady_r.into()),
