@@ -2,6 +2,7 @@
 //! answers, and a run that computes them.
 
 use crate::param::{ParamError, ParamSpec, Params};
+use crate::view::{PlotSpec, Row, Series, Shape, TrailSpec};
 use dynlab_core::{Method, Options, Solution, SolveError, Stats};
 
 /// One answer an activity gives.
@@ -107,6 +108,9 @@ pub struct Numerics {
     pub rtol: f64,
     /// Absolute tolerance (adaptive methods).
     pub atol: f64,
+    /// Time series on this many equally spaced times (from the dense output) instead of
+    /// at the step points; animations need it.
+    pub samples: Option<usize>,
 }
 
 impl Default for Numerics {
@@ -118,6 +122,7 @@ impl Default for Numerics {
             dt: None,
             rtol: 1e-12,
             atol: 1e-12,
+            samples: None,
         }
     }
 }
@@ -137,6 +142,51 @@ impl Numerics {
     pub fn is_fixed_step(&self) -> bool {
         self.options().is_fixed_step()
     }
+
+    /// Checks `samples`: at least 2 points.
+    pub fn check(&self) -> Result<(), ParamError> {
+        match self.samples {
+            Some(n) if n < 2 => Err(ParamError::new(
+                "samples",
+                format!("needs at least 2 points, got {n}"),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// The times of a time series over [t0, t1] computed without an integrator: the
+    /// `samples` grid, or `default_n` points.
+    pub fn grid(&self, t0: f64, t1: f64, default_n: usize) -> Vec<f64> {
+        let n = self.samples.unwrap_or(default_n).max(2);
+        (0..n)
+            .map(|k| {
+                if k == n - 1 {
+                    t1
+                } else {
+                    t0 + (t1 - t0) * k as f64 / (n - 1) as f64
+                }
+            })
+            .collect()
+    }
+}
+
+/// Calls `f(t, y)` at every point of a run's time series: the step points, or the
+/// `samples` grid from the dense output.
+pub fn for_each_point(
+    sol: &Solution,
+    samples: Option<usize>,
+    mut f: impl FnMut(f64, &[f64]),
+) -> Result<(), SolveError> {
+    match samples {
+        None => sol.steps().for_each(|(t, y)| f(t, y)),
+        Some(n) => {
+            let (ts, ys) = sol.sample(n)?;
+            for (t, y) in ts.iter().zip(&ys) {
+                f(*t, y);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Why a run failed.
@@ -170,9 +220,17 @@ pub struct Outcome {
     pub stats: Option<Stats>,
     /// The time series at the step points (or the activity's table).
     pub table: Table,
+    /// The time series of the motion when `table` is not one (the stacked balls' drop and
+    /// rebound, the ballistic pendulum's swing); `None` when `table` is the motion.
+    pub motion: Option<Table>,
 }
 
 impl Outcome {
+    /// The time series of the motion: what plots over time and animations read.
+    pub fn motion(&self) -> &Table {
+        self.motion.as_ref().unwrap_or(&self.table)
+    }
+
     /// The value of result `key`.
     pub fn get(&self, key: &str) -> Option<&ResultValue> {
         self.results.iter().find(|(k, _)| *k == key).map(|(_, v)| v)
@@ -212,6 +270,23 @@ pub trait Activity: Sync {
     fn defaults(&self) -> Params {
         Params::defaults(self.params())
     }
+
+    /// The plots it offers (ACTIVITIES.md's list), the first being the main one.
+    fn plots(&self) -> &'static [PlotSpec];
+    /// Reference curves drawn over plot `plot_id` (an analytic limit, a steady state).
+    fn reference_series(&self, _plot_id: &str, _p: &Params, _outcome: &Outcome) -> Vec<Series> {
+        Vec::new()
+    }
+    /// The apparatus at the instant of one row of the motion table, back to front.
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape>;
+    /// The points whose paths the animation traces.
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[]
+    }
+    /// The playback speed that shows the motion best (1 = real time).
+    fn playback_speed(&self) -> f64 {
+        1.0
+    }
 }
 
 /// Which way θ turns the position (R cos θ, ±R sin θ) of a polar-coordinate model.
@@ -224,8 +299,13 @@ pub enum PolarSense {
 }
 
 /// The time series of a polar model with state `[R, θ, Ṙ, θ̇]` at the step points:
-/// t, R, θ, Ṙ, θ̇, x, y and the speed sqrt(Ṙ² + (R θ̇)²).
-pub fn polar_table(sol: &Solution, sense: PolarSense) -> Table {
+/// t, R, θ, Ṙ, θ̇, x, y and the speed sqrt(Ṙ² + (R θ̇)²); at the step points, or on the
+/// `samples` grid.
+pub fn polar_table(
+    sol: &Solution,
+    sense: PolarSense,
+    samples: Option<usize>,
+) -> Result<Table, SolveError> {
     let mut table = Table::with_columns(&[
         ("t", "s"),
         ("R", "m"),
@@ -240,12 +320,12 @@ pub fn polar_table(sol: &Solution, sense: PolarSense) -> Table {
         PolarSense::CounterClockwise => 1.0,
         PolarSense::BelowX => -1.0,
     };
-    for (t, y) in sol.steps() {
+    for_each_point(sol, samples, |t, y| {
         let (x, yy) = (y[0] * y[1].cos(), sign * y[0] * y[1].sin());
         let speed = y[2].hypot(y[0] * y[3]);
         table.push(&[t, y[0], y[1], y[2], y[3], x, yy, speed]);
-    }
-    table
+    })?;
+    Ok(table)
 }
 
 /// Largest value of `q(t, y)` over a run, and when.

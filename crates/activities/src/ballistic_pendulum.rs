@@ -49,9 +49,14 @@
 //! model uses ((M + m_b) r_b² for the particle), the kinetic energy before and just after
 //! the impact, and the fraction lost.
 
-use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
+use crate::activity::{
+    Activity, ActivityError, Numerics, Outcome, ResultSpec, Table, for_each_point,
+};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
+use crate::pendulum_g::elliptic_k;
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec};
+use dynlab_core::{FnSystem, solve};
 use std::f64::consts::PI;
 
 /// The activity.
@@ -249,6 +254,42 @@ impl Model {
         self.m_rod * self.l_rod / 2.0 + self.big_m * self.d_g() + self.m_b * self.r_b
     }
 
+    /// The swing after the impact, over one period: the rigid pendulum
+    /// I_O φ̈ = −g S sin φ (S the first moment of mass about O), from φ = 0 with
+    /// φ̇ = ω just after the impact. It reaches φ_max by construction of ω, which the
+    /// tests check on the integrated motion.
+    pub fn swing(&self, omega: f64, numerics: &Numerics) -> Result<Table, dynlab_core::SolveError> {
+        let w2 = self.g * self.first_moment() / self.i_o();
+        // One period, 4 K(sin(φ_max/2)) / √(gS/I_O); it grows without bound as φ_max → π
+        // (the swing creeps up to the top), so the time shown stops at three small-angle
+        // periods.
+        let small = std::f64::consts::TAU / w2.sqrt();
+        let period = (4.0 * elliptic_k((self.phi_max / 2.0).sin()) / w2.sqrt()).min(3.0 * small);
+        let pendulum = FnSystem::new(2, move |_t, y: &[f64], dy: &mut [f64]| {
+            dy[0] = y[1];
+            dy[1] = -w2 * y[0].sin();
+        });
+        let sol = solve(
+            &pendulum,
+            (0.0, period),
+            [0.0, omega],
+            &numerics.options(),
+            &[],
+        )?;
+        let mut table = Table::with_columns(&[
+            ("t", "s"),
+            ("phi", "rad"),
+            ("phidot", "rad/s"),
+            ("x_G", "m"),
+            ("y_G", "m"),
+        ]);
+        let d = self.d_g();
+        for_each_point(&sol, numerics.samples, |t, y| {
+            table.push(&[t, y[0], y[1], d * y[0].sin(), -d * y[0].cos()]);
+        })?;
+        Ok(table)
+    }
+
     /// 1 − cos φ_max, written 2 sin²(φ/2) to keep its digits at small angles.
     fn one_minus_cos(&self) -> f64 {
         2.0 * (self.phi_max / 2.0).sin().powi(2)
@@ -334,8 +375,9 @@ impl Activity for BallisticPendulum {
         Ok(())
     }
 
-    fn run(&self, p: &Params, _numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
         self.check(p)?;
+        numerics.check()?;
         let model = Model::new(p);
         let rigid = model.rigid();
         let particle = model.particle();
@@ -372,6 +414,97 @@ impl Activity for BallisticPendulum {
             ],
             stats: None,
             table,
+            motion: Some(model.swing(rigid.omega_after, numerics)?),
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn reference_series(&self, plot_id: &str, p: &Params, outcome: &Outcome) -> Vec<Series> {
+        if plot_id != "phi_t" {
+            return Vec::new();
+        }
+        let t = outcome
+            .motion()
+            .column("t")
+            .map_or(vec![], |c| c.values.clone());
+        let span = vec![
+            t.first().copied().unwrap_or(0.0),
+            t.last().copied().unwrap_or(0.0),
+        ];
+        let phi_max = p.num("phi_max");
+        vec![Series {
+            label: "measured φ_max".into(),
+            x: span,
+            y: vec![phi_max, phi_max],
+            style: Style::Dashed,
+        }]
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let model = Model::new(p);
+        let phi = row.get("phi");
+        // A point at depth d below O along the swinging pendulum.
+        let at = |d: f64| [d * phi.sin(), -d * phi.cos()];
+        vec![
+            Shape::Wall {
+                a: [-0.15 * model.l_rod, 0.0],
+                b: [0.15 * model.l_rod, 0.0],
+            },
+            Shape::Pivot {
+                c: [0.0, 0.0],
+                size: 0.02 * model.l_rod,
+            },
+            Shape::Rod {
+                a: [0.0, 0.0],
+                b: at(model.l_rod),
+                width: 0.012,
+            },
+            Shape::Block {
+                c: at(model.d_g()),
+                w: model.block_l,
+                h: model.block_h,
+                angle: phi,
+                tone: 3,
+            },
+            Shape::Mass {
+                c: at(model.r_b),
+                r: 0.01,
+                tone: 1,
+                label: "bullet".into(),
+            },
+        ]
+    }
+
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[TrailSpec {
+            label: "block centre",
+            x: "x_G",
+            y: "y_G",
+            tone: 3,
+        }]
+    }
 }
+
+const PLOTS: &[PlotSpec] = &[
+    PlotSpec {
+        id: "phi_t",
+        title: "Swing angle after the impact (rigid model)",
+        source: Source::Motion,
+        series: &[("t", "phi")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "phidot_t",
+        title: "Angular velocity after the impact (rigid model)",
+        source: Source::Motion,
+        series: &[("t", "phidot")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+];

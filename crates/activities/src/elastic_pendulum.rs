@@ -21,10 +21,12 @@
 //! goes slack (R falls through L0: the rod force vanishes while R decreases).
 
 use crate::activity::{
-    Activity, ActivityError, Numerics, Outcome, PolarSense, ResultSpec, maximum, polar_table,
+    Activity, ActivityError, Column, Numerics, Outcome, PolarSense, ResultSpec, maximum,
+    polar_table,
 };
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec, circle};
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
 
 /// The activity.
@@ -174,6 +176,12 @@ impl Model {
     pub fn speed2(y: &[f64]) -> f64 {
         y[2] * y[2] + (y[0] * y[3]).powi(2)
     }
+
+    /// Total energy: ½ m v² + ½ k (R − L0)² + m g y, with y = −R sin θ (datum at O).
+    pub fn energy(&self, y: &[f64]) -> f64 {
+        0.5 * self.m * Self::speed2(y) + 0.5 * self.k * (y[0] - self.l0).powi(2)
+            - self.m * self.g * y[0] * y[1].sin()
+    }
 }
 
 impl System for Model {
@@ -258,7 +266,18 @@ impl Activity for ElasticPendulum {
         let (t_max_r, max_r) = maximum(&sol, 1, |_t, y| y[0]);
         let slack = sol.events_of(2).next();
 
-        let table = polar_table(&sol, PolarSense::BelowX);
+        let mut table = polar_table(&sol, PolarSense::BelowX, numerics.samples)?;
+        let energy = Column {
+            name: "E",
+            unit: "J",
+            values: (0..table.rows())
+                .map(|i| {
+                    let c = |name| table.column(name).map_or(f64::NAN, |c| c.values[i]);
+                    model.energy(&[c("R"), c("theta"), c("Rdot"), c("thetadot")])
+                })
+                .collect(),
+        };
+        table.columns.push(energy);
         Ok(Outcome {
             results: vec![
                 ("max_speed", max_speed2.sqrt().into()),
@@ -270,6 +289,134 @@ impl Activity for ElasticPendulum {
             ],
             stats: Some(sol.stats),
             table,
+            motion: None,
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn reference_series(&self, plot_id: &str, p: &Params, outcome: &Outcome) -> Vec<Series> {
+        let l0 = p.num("L0");
+        match plot_id {
+            // The slack boundary: inside the circle R = L0 the rod is compressed.
+            "trajectory" => {
+                let points = circle([0.0, 0.0], l0, 180);
+                vec![Series {
+                    label: "R = L0".into(),
+                    x: points.iter().map(|q| q[0]).collect(),
+                    y: points.iter().map(|q| q[1]).collect(),
+                    style: Style::Dashed,
+                }]
+            }
+            "R_theta" => {
+                let th = &outcome
+                    .table
+                    .column("theta")
+                    .map_or(vec![], |c| c.values.clone());
+                let (lo, hi) = th
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                        (a.min(v), b.max(v))
+                    });
+                vec![Series {
+                    label: "R = L0".into(),
+                    x: vec![lo, hi],
+                    y: vec![l0, l0],
+                    style: Style::Dashed,
+                }]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let mass = [row.get("x"), row.get("y")];
+        let l0 = p.num("L0");
+        vec![
+            Shape::Pivot {
+                c: [0.0, 0.0],
+                size: 0.04 * l0,
+            },
+            Shape::Spring {
+                a: [0.0, 0.0],
+                b: mass,
+                coils: 12,
+                radius: 0.06 * l0,
+            },
+            Shape::Mass {
+                c: mass,
+                r: 0.08 * l0,
+                tone: 0,
+                label: "m".into(),
+            },
+        ]
+    }
+
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[TrailSpec {
+            label: "mass",
+            x: "x",
+            y: "y",
+            tone: 0,
+        }]
+    }
 }
+
+const PLOTS: &[PlotSpec] = &[
+    PlotSpec {
+        id: "R_theta",
+        title: "Rod length against angle",
+        source: Source::Table,
+        series: &[("theta", "R")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "thetadot_theta",
+        title: "Angular velocity against angle",
+        source: Source::Table,
+        series: &[("theta", "thetadot")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "trajectory",
+        title: "Path of the mass",
+        source: Source::Table,
+        series: &[("x", "y")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: true,
+    },
+    PlotSpec {
+        id: "R_t",
+        title: "Rod length against time",
+        source: Source::Table,
+        series: &[("t", "R")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "theta_t",
+        title: "Angle against time",
+        source: Source::Table,
+        series: &[("t", "theta")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "energy",
+        title: "Total energy against time (constant: the system is conservative)",
+        source: Source::Table,
+        series: &[("t", "E")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+];

@@ -18,6 +18,7 @@ pub mod activity;
 pub mod param;
 pub mod report;
 pub mod units;
+pub mod view;
 
 pub mod ballistic_pendulum;
 pub mod elastic_pendulum;

@@ -45,9 +45,12 @@
 //! `sigma_T` nor `sigma_L` is given; when only one is given, the other counts as 0 (a
 //! quantity measured exactly).
 
-use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
+use crate::activity::{
+    Activity, ActivityError, Numerics, Outcome, ResultSpec, Table, for_each_point,
+};
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec};
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
 use std::f64::consts::PI;
 
@@ -275,9 +278,9 @@ impl Activity for PendulumG {
             ("x", "m"),
             ("y", "m"),
         ]);
-        for (t, y) in sol.steps() {
+        for_each_point(&sol, numerics.samples, |t, y| {
             table.push(&[t, y[0], y[1], l * y[0].sin(), -l * y[0].cos()]);
-        }
+        })?;
         Ok(Outcome {
             results: vec![
                 ("period_small", period_small.into()),
@@ -290,6 +293,87 @@ impl Activity for PendulumG {
             ],
             stats: Some(sol.stats),
             table,
+            motion: None,
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn reference_series(&self, plot_id: &str, p: &Params, outcome: &Outcome) -> Vec<Series> {
+        if plot_id != "theta_t" {
+            return Vec::new();
+        }
+        // The small-angle solution θ0 cos(√(g/L) t), which the exact motion lags behind.
+        let (l, theta0, g) = (p.num("L"), p.num("theta0"), p.num("g"));
+        let t = outcome
+            .table
+            .column("t")
+            .map_or(vec![], |c| c.values.clone());
+        let omega = (g / l).sqrt();
+        let y = t.iter().map(|&t| theta0 * (omega * t).cos()).collect();
+        vec![Series {
+            label: "small-angle θ0 cos(√(g/L) t)".into(),
+            x: t,
+            y,
+            style: Style::Dashed,
+        }]
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let l = p.num("L");
+        let bob = [row.get("x"), row.get("y")];
+        vec![
+            Shape::Wall {
+                a: [-0.2 * l, 0.0],
+                b: [0.2 * l, 0.0],
+            },
+            Shape::Pivot {
+                c: [0.0, 0.0],
+                size: 0.02 * l,
+            },
+            Shape::Rod {
+                a: [0.0, 0.0],
+                b: bob,
+                width: 0.005 * l,
+            },
+            Shape::Mass {
+                c: bob,
+                r: 0.04 * l,
+                tone: 0,
+                label: String::new(),
+            },
+        ]
+    }
+
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[TrailSpec {
+            label: "bob",
+            x: "x",
+            y: "y",
+            tone: 0,
+        }]
+    }
 }
+
+const PLOTS: &[PlotSpec] = &[
+    PlotSpec {
+        id: "theta_t",
+        title: "Swing angle against time, with the small-angle solution",
+        source: Source::Table,
+        series: &[("t", "theta")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "phase",
+        title: "Phase portrait",
+        source: Source::Table,
+        series: &[("theta", "thetadot")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+];

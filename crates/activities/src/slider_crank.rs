@@ -99,6 +99,7 @@
 use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params, fmt_num};
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Shape, Source, TrailSpec};
 use std::f64::consts::PI;
 
 /// The activity.
@@ -901,8 +902,9 @@ impl Activity for SliderCrank {
         Ok(())
     }
 
-    fn run(&self, p: &Params, _numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
         self.check(p)?;
+        numerics.check()?;
         let model = Model::new(p);
         let w0 = model.omega0;
 
@@ -919,8 +921,9 @@ impl Activity for SliderCrank {
         // Time series over [0, t_end].
         let t_end = p.num("t_end");
         let revs = t_end * w0 / TWO_PI;
-        let rows =
-            ((revs * ROWS_PER_REV).ceil() + 1.0).clamp(MIN_ROWS as f64, MAX_ROWS as f64) as usize;
+        let rows = numerics.samples.unwrap_or(
+            ((revs * ROWS_PER_REV).ceil() + 1.0).clamp(MIN_ROWS as f64, MAX_ROWS as f64) as usize,
+        );
         let mut table = Table::with_columns(&[
             ("t", "s"),
             ("theta", "rad"),
@@ -940,6 +943,8 @@ impl Activity for SliderCrank {
             ("N", "N"),
             ("torque", "N·m"),
             ("P", "N"),
+            ("x_B", "m"),
+            ("y_B", "m"),
         ]);
         for i in 0..rows {
             let t = t_end * i as f64 / (rows - 1) as f64;
@@ -965,6 +970,8 @@ impl Activity for SliderCrank {
                 f.n,
                 f.torque,
                 f.p,
+                k.b[0],
+                k.b[1],
             ]);
         }
 
@@ -985,6 +992,122 @@ impl Activity for SliderCrank {
             ],
             stats: None,
             table,
+            motion: None,
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let (r, l, d) = (p.num("r"), p.num("l"), p.num("d"));
+        let theta = row.get("theta");
+        let b = [r * theta.cos(), r * theta.sin()];
+        let c = [row.get("x_C"), 0.0];
+        let mass_centre = [b[0] + d / l * (c[0] - b[0]), b[1] + d / l * (c[1] - b[1])];
+        // The piston and its cylinder, sized from the crank.
+        let (piston_w, piston_h) = (0.8 * r, 0.7 * r);
+        let bore = 0.5 * piston_h + 0.02 * r;
+        let (x0, x1) = (l - r - 0.6 * piston_w, l + r + 0.8 * piston_w);
+        vec![
+            Shape::Wall {
+                a: [x0, bore],
+                b: [x1, bore],
+            },
+            Shape::Wall {
+                a: [x0, -bore],
+                b: [x1, -bore],
+            },
+            Shape::Block {
+                c,
+                w: piston_w,
+                h: piston_h,
+                angle: 0.0,
+                tone: 3,
+            },
+            Shape::Rod {
+                a: [0.0, 0.0],
+                b,
+                width: 0.25 * r,
+            },
+            Shape::Rod {
+                a: b,
+                b: c,
+                width: 0.18 * r,
+            },
+            Shape::Mass {
+                c: mass_centre,
+                r: 0.08 * r,
+                tone: 1,
+                label: "D".into(),
+            },
+            Shape::Pivot {
+                c: [0.0, 0.0],
+                size: 0.15 * r,
+            },
+        ]
+    }
+
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[TrailSpec {
+            label: "crank pin B",
+            x: "x_B",
+            y: "y_B",
+            tone: 0,
+        }]
+    }
+
+    /// At 3000 rpm the crank turns 50 times a second: shown 20 times slower.
+    fn playback_speed(&self) -> f64 {
+        0.05
+    }
 }
+
+const PLOTS: &[PlotSpec] = &[
+    PlotSpec {
+        id: "accelerations",
+        title: "Acceleration of the piston C and of the rod's mass centre D",
+        source: Source::Table,
+        series: &[("t", "a_C"), ("t", "aD")],
+        x_name: "",
+        y_name: "acceleration",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "rod_alpha",
+        title: "Angular acceleration of the connecting rod",
+        source: Source::Table,
+        series: &[("t", "rod_alpha")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "pin_forces",
+        title: "Pin forces at B and C",
+        source: Source::Table,
+        series: &[("t", "F_B"), ("t", "F_C")],
+        x_name: "",
+        y_name: "force",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "pin_force_angles",
+        title: "Directions of the pin forces, from the rod's direction B→C",
+        source: Source::Table,
+        series: &[("t", "angle_B"), ("t", "angle_C")],
+        x_name: "",
+        y_name: "angle",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "torque",
+        title: "Output torque on the crankshaft",
+        source: Source::Table,
+        series: &[("t", "torque")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+];

@@ -46,9 +46,12 @@
 //! Refused: a mass starting on or below the ground (y1, y2 must be > 0), and the two
 //! masses starting at the same point (the rod's direction would be undefined).
 
-use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
+use crate::activity::{
+    Activity, ActivityError, Numerics, Outcome, ResultSpec, Table, for_each_point,
+};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Shape, Source, TrailSpec};
 use dynlab_core::{Direction, Event, SecondOrder, Status, System, solve};
 
 /// The activity.
@@ -448,7 +451,7 @@ impl Activity for SpringThrow {
             ("E", "J"),
             ("H", "kg·m²/s"),
         ]);
-        for (t, y) in sol.steps() {
+        for_each_point(&sol, numerics.samples, |t, y| {
             let (cx, cy) = model.com(y);
             let (ke, pe) = (model.kinetic(y), model.potential(y));
             let mut row = [0.0; 15];
@@ -456,7 +459,7 @@ impl Activity for SpringThrow {
             row[1..9].copy_from_slice(y);
             row[9..].copy_from_slice(&[cx, cy, ke, pe, ke + pe, model.angular_momentum(y)]);
             table.push(&row);
-        }
+        })?;
 
         Ok(Outcome {
             results: vec![
@@ -472,6 +475,97 @@ impl Activity for SpringThrow {
             ],
             stats: Some(sol.stats),
             table,
+            motion: None,
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let r1 = [row.get("x1"), row.get("y1")];
+        let r2 = [row.get("x2"), row.get("y2")];
+        let l0 = p.num("L0");
+        // Drawn radii grow with the cube root of the mass, as for balls of one material.
+        let radius = |m: f64| 0.25 * l0 * m.cbrt().clamp(0.3, 3.0);
+        vec![
+            Shape::Ground {
+                y: 0.0,
+                x0: r1[0].min(r2[0]) - 2.0 * l0,
+                x1: r1[0].max(r2[0]) + 2.0 * l0,
+            },
+            Shape::Spring {
+                a: r1,
+                b: r2,
+                coils: 8,
+                radius: 0.12 * l0,
+            },
+            Shape::Mass {
+                c: r1,
+                r: radius(p.num("m1")),
+                tone: 0,
+                label: "m1".into(),
+            },
+            Shape::Mass {
+                c: r2,
+                r: radius(p.num("m2")),
+                tone: 1,
+                label: "m2".into(),
+            },
+        ]
+    }
+
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[
+            TrailSpec {
+                label: "mass 1",
+                x: "x1",
+                y: "y1",
+                tone: 0,
+            },
+            TrailSpec {
+                label: "mass 2",
+                x: "x2",
+                y: "y2",
+                tone: 1,
+            },
+            TrailSpec {
+                label: "centre of mass",
+                x: "com_x",
+                y: "com_y",
+                tone: 2,
+            },
+        ]
+    }
 }
+
+const PLOTS: &[PlotSpec] = &[
+    PlotSpec {
+        id: "trajectories",
+        title: "Paths of both masses and of the centre of mass",
+        source: Source::Table,
+        series: &[("x1", "y1"), ("x2", "y2"), ("com_x", "com_y")],
+        x_name: "x",
+        y_name: "y",
+        equal_aspect: true,
+    },
+    PlotSpec {
+        id: "energy",
+        title: "Kinetic, potential and total energy",
+        source: Source::Table,
+        series: &[("t", "KE"), ("t", "PE"), ("t", "E")],
+        x_name: "",
+        y_name: "energy",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "angular_momentum",
+        title: "Angular momentum about the origin",
+        source: Source::Table,
+        series: &[("t", "H")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+];

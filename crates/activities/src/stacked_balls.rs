@@ -37,6 +37,7 @@
 use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Shape, Source};
 
 /// The activity.
 pub struct StackedBalls;
@@ -186,6 +187,43 @@ impl Model {
         }
     }
 
+    /// Time of the fall from h to the floor, √(2h/g).
+    pub fn fall_time(&self) -> f64 {
+        (2.0 * self.h / self.g).sqrt()
+    }
+
+    /// The drop and the rebound in time: every ball falls from h with the stack, leaves
+    /// the floor at t = √(2h/g) with its velocity after the impact sequence, and flies
+    /// freely until it is back on the floor, where it stays (the model's balls are points:
+    /// they pass through each other in flight). Until the top ball lands again.
+    pub fn motion(&self, balls: &[Ball], numerics: &Numerics) -> Table {
+        let (g, t_fall) = (self.g, self.fall_time());
+        let flight = |v: f64| if v > 0.0 { 2.0 * v / g } else { 0.0 };
+        let longest = balls.iter().map(|b| flight(b.v_final)).fold(0.0, f64::max);
+        let mut headers = vec![("t", "s")];
+        headers.extend(
+            BALL_HEIGHT
+                .iter()
+                .take(balls.len())
+                .map(|&name| (name, "m")),
+        );
+        let mut table = Table::with_columns(&headers);
+        let mut row = vec![0.0; balls.len() + 1];
+        for t in numerics.grid(0.0, t_fall + longest.max(t_fall), 301) {
+            row[0] = t;
+            for (i, b) in balls.iter().enumerate() {
+                row[i + 1] = if t <= t_fall {
+                    self.h - 0.5 * g * t * t
+                } else {
+                    let tau = t - t_fall;
+                    (b.v_final * tau - 0.5 * g * tau * tau).max(0.0)
+                };
+            }
+            table.push(&row);
+        }
+        table
+    }
+
     /// The impact speed after the drop, V = √(2gh).
     pub fn drop_speed(&self) -> f64 {
         (2.0 * self.g * self.h).sqrt()
@@ -281,8 +319,9 @@ impl Activity for StackedBalls {
         Ok(())
     }
 
-    fn run(&self, p: &Params, _numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
         self.check(p)?;
+        numerics.check()?;
         let model = Model::new(p);
         let balls = model.impacts();
         let g = model.g;
@@ -323,6 +362,86 @@ impl Activity for StackedBalls {
             ],
             stats: None,
             table,
+            motion: Some(model.motion(&balls, numerics)),
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let model = Model::new(p);
+        let radii: Vec<f64> = model.m.iter().map(|&m| drawn_radius(m)).collect();
+        let widest = radii.iter().copied().fold(0.0, f64::max);
+        let mut shapes = vec![Shape::Ground {
+            y: 0.0,
+            x0: -4.0 * widest,
+            x1: 4.0 * widest,
+        }];
+        // Each ball is drawn on top of those below it (the model's balls are points, all
+        // at the height in the motion table): its centre is its height plus the diameters
+        // below it, until it is back on the floor.
+        let mut below = 0.0;
+        for (i, &r) in radii.iter().enumerate() {
+            let y = row.get(BALL_HEIGHT[i]);
+            let c = if y > 0.0 || row.get("t") <= model.fall_time() {
+                y + below + r
+            } else {
+                r
+            };
+            shapes.push(Shape::Mass {
+                c: [0.0, c],
+                r,
+                tone: i,
+                label: format!("{}", i + 1),
+            });
+            below += 2.0 * r;
+        }
+        shapes
+    }
 }
+
+/// A ball's drawn radius: that of a basketball (0.12 m for 0.6 kg) scaled by the cube root
+/// of the mass, as for balls of one density; tennis balls and ping-pong balls come out
+/// about the right size.
+fn drawn_radius(m: f64) -> f64 {
+    (0.12 * (m / 0.6).cbrt()).clamp(0.01, 0.3)
+}
+
+/// Column names of the balls' heights in the motion table, bottom ball first.
+const BALL_HEIGHT: [&str; MAX_BALLS] = [
+    "y1", "y2", "y3", "y4", "y5", "y6", "y7", "y8", "y9", "y10", "y11", "y12", "y13", "y14", "y15",
+    "y16", "y17", "y18", "y19", "y20",
+];
+
+const PLOTS: &[PlotSpec] = &[PlotSpec {
+    id: "heights",
+    title: "Height of each ball (1 = bottom) through the drop and the rebound",
+    source: Source::Motion,
+    series: &[
+        ("t", "y1"),
+        ("t", "y2"),
+        ("t", "y3"),
+        ("t", "y4"),
+        ("t", "y5"),
+        ("t", "y6"),
+        ("t", "y7"),
+        ("t", "y8"),
+        ("t", "y9"),
+        ("t", "y10"),
+        ("t", "y11"),
+        ("t", "y12"),
+        ("t", "y13"),
+        ("t", "y14"),
+        ("t", "y15"),
+        ("t", "y16"),
+        ("t", "y17"),
+        ("t", "y18"),
+        ("t", "y19"),
+        ("t", "y20"),
+    ],
+    x_name: "",
+    y_name: "height",
+    equal_aspect: false,
+}];

@@ -23,6 +23,7 @@ use crate::activity::{
 };
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
 use crate::units::Dimension::*;
+use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec, circle};
 use dynlab_core::events::brent;
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
 
@@ -276,7 +277,7 @@ impl Activity for WhirlingMass {
             None
         };
 
-        let table = polar_table(&sol, PolarSense::CounterClockwise);
+        let table = polar_table(&sol, PolarSense::CounterClockwise, numerics.samples)?;
         Ok(Outcome {
             results: vec![
                 ("steady_R", steady_r.into()),
@@ -287,6 +288,108 @@ impl Activity for WhirlingMass {
             ],
             stats: Some(sol.stats),
             table,
+            motion: None,
         })
     }
+
+    fn plots(&self) -> &'static [PlotSpec] {
+        PLOTS
+    }
+
+    fn reference_series(&self, plot_id: &str, p: &Params, outcome: &Outcome) -> Vec<Series> {
+        let (steady_r, steady_omega) = Model::new(p).steady_state();
+        let t_span = || {
+            let t = outcome.table.column("t").map_or(&[][..], |c| &c.values[..]);
+            vec![
+                t.first().copied().unwrap_or(0.0),
+                t.last().copied().unwrap_or(0.0),
+            ]
+        };
+        let level = |label: &str, v: f64| Series {
+            label: label.into(),
+            x: t_span(),
+            y: vec![v, v],
+            style: Style::Dashed,
+        };
+        match plot_id {
+            "trajectory" => {
+                let points = circle([0.0, 0.0], steady_r, 180);
+                vec![Series {
+                    label: "steady circle".into(),
+                    x: points.iter().map(|q| q[0]).collect(),
+                    y: points.iter().map(|q| q[1]).collect(),
+                    style: Style::Dashed,
+                }]
+            }
+            "R_t" => vec![level("steady R", steady_r)],
+            "thetadot_t" => vec![level("steady θ̇", steady_omega)],
+            _ => Vec::new(),
+        }
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let mass = [row.get("x"), row.get("y")];
+        let (steady_r, _) = Model::new(p).steady_state();
+        let l = p.num("L");
+        vec![
+            Shape::Path {
+                points: circle([0.0, 0.0], steady_r, 180),
+            },
+            Shape::Pivot {
+                c: [0.0, 0.0],
+                size: 0.04 * l,
+            },
+            Shape::Spring {
+                a: [0.0, 0.0],
+                b: mass,
+                coils: 10,
+                radius: 0.05 * l,
+            },
+            Shape::Mass {
+                c: mass,
+                r: 0.07 * l,
+                tone: 0,
+                label: "m".into(),
+            },
+        ]
+    }
+
+    fn trails(&self) -> &'static [TrailSpec] {
+        &[TrailSpec {
+            label: "mass",
+            x: "x",
+            y: "y",
+            tone: 0,
+        }]
+    }
 }
+
+const PLOTS: &[PlotSpec] = &[
+    PlotSpec {
+        id: "trajectory",
+        title: "Path of the mass and the steady circle",
+        source: Source::Table,
+        series: &[("x", "y")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: true,
+    },
+    PlotSpec {
+        id: "R_t",
+        title: "Distance from the centre against time",
+        source: Source::Table,
+        series: &[("t", "R")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+    PlotSpec {
+        id: "thetadot_t",
+        title: "Angular velocity against time",
+        source: Source::Table,
+        series: &[("t", "thetadot")],
+        x_name: "",
+        y_name: "",
+        equal_aspect: false,
+    },
+];

@@ -143,6 +143,7 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
         dt,
         rtol: args.rtol,
         atol: args.atol,
+        samples: None,
     })
 }
 

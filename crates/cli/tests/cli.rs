@@ -105,7 +105,7 @@ fn csv_has_every_state_variable_with_units() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t [s],R [m],theta [rad],Rdot [m/s],thetadot [rad/s],x [m],y [m],speed [m/s]"
+        "t [s],R [m],theta [rad],Rdot [m/s],thetadot [rad/s],x [m],y [m],speed [m/s],E [J]"
     );
     let first: Vec<f64> = lines
         .next()
@@ -113,7 +113,11 @@ fn csv_has_every_state_variable_with_units() {
         .split(',')
         .map(|x| x.parse().unwrap())
         .collect();
-    assert_eq!(first, vec![0.0, 0.75, 0.0, 0.0, 0.0, 0.75, -0.0, 0.0]);
+    // At rest with the rod stretched 0.25 m: E = ½ k (R − L0)² = ½ · 10 · 0.25² J.
+    assert_eq!(
+        first,
+        vec![0.0, 0.75, 0.0, 0.0, 0.0, 0.75, -0.0, 0.0, 0.3125]
+    );
     assert!(text.lines().count() > 100);
     std::fs::remove_dir_all(&dir).ok();
 }
