@@ -153,8 +153,10 @@ pub fn axis_label(name: &str, unit: &str) -> String {
 
 /// The plot a spec describes, read from an outcome's tables.
 ///
-/// Panics if the spec names a column its table does not have: that is a defect of the
-/// activity, caught by the tests that draw every plot of every activity.
+/// A curve whose columns the table lacks is left out: an activity with a variable number
+/// of bodies (the stacked balls) names a curve for the most it can have, and a run with
+/// fewer has fewer columns. Panics if the first curve's columns are missing: that is a
+/// defect of the activity, caught by the tests that draw every plot of every activity.
 pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
     let table = match spec.source {
         Source::Table => &outcome.table,
@@ -184,6 +186,7 @@ pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
         series: spec
             .series
             .iter()
+            .filter(|&&(x, y)| table.column(x).is_some() && table.column(y).is_some())
             .map(|&(x, y)| Series {
                 label: display_name(y).to_string(),
                 x: column(x).values.clone(),

@@ -1,0 +1,463 @@
+// The activity page: a form built from the API's parameter table, runs on every change
+// (debounced, stale requests aborted), results, charts, the animation, overlays,
+// downloads, and a URL that reproduces the run.
+'use strict';
+
+(function () {
+  const id = decodeURIComponent(location.pathname.split('/').filter(Boolean).pop() || '');
+  const NUMERIC_FIELDS = ['method', 'dt', 'rtol', 'atol', 'samples'];
+  const $ = (sel) => document.querySelector(sel);
+  const state = {
+    detail: null,
+    last: null, // the last successful answer
+    lastBody: null,
+    ghosts: [], // overlaid runs: {name, plots, results}
+    controller: null,
+    timer: null,
+    runs: 0,
+    charts: [],
+    player: null,
+    unknownQuery: {}, // query keys that are not parameters: sent so the server names them
+  };
+
+  function setState(s, message) {
+    document.body.dataset.state = s;
+    const st = $('#status');
+    st.textContent = message || '';
+    st.className = 'status ' + s;
+  }
+
+  // ---- the form ------------------------------------------------------------------
+
+  function initialText(p) {
+    if (p.kind === 'choice') return p.default_si;
+    if (p.default_si === null) return '';
+    if (Array.isArray(p.default_si)) return p.default_si.map(String).join(', ');
+    return String(p.default_si);
+  }
+
+  /** A slider's span for a quantity: its bounds where finite, else around the default. */
+  function sliderRange(p) {
+    const d = p.default_si;
+    let lo = d > 0 ? d * 0.1 : d < 0 ? d * 3 : -1;
+    let hi = d > 0 ? d * 3 : d < 0 ? d * 0.1 : 1;
+    if (p.min && p.max) {
+      lo = p.min.value;
+      hi = p.max.value;
+    } else if (p.min) {
+      lo = Math.max(lo, p.min.value);
+      if (lo >= hi) hi = lo + Math.max(Math.abs(d), 1);
+    } else if (p.max) {
+      hi = Math.min(hi, p.max.value);
+      if (lo >= hi) lo = hi - Math.max(Math.abs(d), 1);
+    }
+    const step = (hi - lo) / 200;
+    if (p.min && !p.min.inclusive) lo += step;
+    if (p.max && !p.max.inclusive) hi -= step;
+    return { lo, hi, step };
+  }
+
+  function fieldError(name, message) {
+    const err = document.getElementById('err-' + name);
+    const input = document.getElementById('in-' + name);
+    if (err) err.textContent = message || '';
+    if (input) {
+      if (message) input.setAttribute('aria-invalid', 'true');
+      else input.removeAttribute('aria-invalid');
+    }
+    return Boolean(err);
+  }
+
+  function clearErrors() {
+    document.querySelectorAll('.field-error').forEach((e) => (e.textContent = ''));
+    document.querySelectorAll('[aria-invalid]').forEach((e) => e.removeAttribute('aria-invalid'));
+    $('#run-error').textContent = '';
+    $('#run-error').hidden = true;
+  }
+
+  function buildForm(detail, query) {
+    const box = $('#params');
+    for (const p of detail.params) {
+      const inputId = 'in-' + p.name;
+      const unit = p.unit ? dyn.el('span', { class: 'unit', text: p.unit }) : null;
+      let input;
+      if (p.kind === 'choice') {
+        input = dyn.el('select', { id: inputId, name: p.name, 'data-initial': p.default_si, 'aria-describedby': 'hint-' + p.name + ' err-' + p.name });
+        for (const c of p.choices) input.append(dyn.el('option', { value: c, text: c }));
+        input.value = p.default_si;
+      } else {
+        input = dyn.el('input', {
+          id: inputId, name: p.name, type: 'text', inputmode: p.kind === 'choice' ? null : 'text',
+          autocomplete: 'off', spellcheck: 'false', placeholder: p.default_si === null ? p.default : null,
+          'aria-describedby': 'hint-' + p.name + ' err-' + p.name,
+        });
+        input.value = initialText(p);
+        input.dataset.initial = initialText(p);
+      }
+      if (query.has(p.name)) input.value = query.get(p.name);
+      const label = dyn.el('label', { for: inputId }, dyn.el('span', { class: 'sym', text: p.symbol }), ' ', dyn.el('span', { class: 'pname', text: p.name === p.symbol ? '' : `(${p.name})` }));
+      const row = dyn.el('div', { class: 'field', 'data-param': p.name },
+        label,
+        dyn.el('div', { class: 'input-line' }, input, unit),
+        dyn.el('p', { class: 'hint', id: 'hint-' + p.name, text: `${p.meaning}; ${p.range === 'any' ? 'any value' : p.range}; default ${p.default}` }),
+        dyn.el('p', { class: 'field-error', id: 'err-' + p.name, role: 'alert' }));
+      if (p.kind === 'quantity' && typeof p.default_si === 'number' && Number.isFinite(p.default_si)) {
+        const r = sliderRange(p);
+        const slider = dyn.el('input', {
+          type: 'range', id: 'sl-' + p.name, min: r.lo, max: r.hi, step: r.step, value: p.default_si,
+          'aria-label': `${p.symbol} slider (${p.unit || 'no unit'})`, class: 'slider',
+        });
+        const n = Number(input.value);
+        if (Number.isFinite(n)) slider.value = n;
+        slider.addEventListener('input', () => {
+          input.value = String(Number(Number(slider.value).toPrecision(4)));
+          schedule(150);
+        });
+        row.insertBefore(slider, row.querySelector('.hint'));
+      }
+      input.addEventListener(p.kind === 'choice' ? 'change' : 'input', () => schedule(p.kind === 'choice' ? 0 : 500));
+      if (p.kind !== 'choice') input.addEventListener('change', () => schedule(0));
+      input.addEventListener('keydown', (e) => { if (e.key === 'Enter') { e.preventDefault(); schedule(0); } });
+      box.append(row);
+    }
+    for (const [k, v] of query) {
+      if (!detail.params.some((p) => p.name === k) && !NUMERIC_FIELDS.includes(k)) state.unknownQuery[k] = v;
+    }
+
+    // Numerics.
+    const method = $('#in-method');
+    for (const m of detail.methods) {
+      method.append(dyn.el('option', { value: m.name, text: `${m.name}${m.adaptive ? ' (adaptive)' : ' (fixed step)'}` }));
+    }
+    const n = detail.numerics;
+    method.value = query.get('method') || n.method;
+    method.dataset.initial = n.method;
+    const fields = { dt: String(n.dt), rtol: String(n.rtol), atol: String(n.atol), samples: String(n.samples) };
+    for (const [k, v] of Object.entries(fields)) {
+      const el = $('#in-' + k);
+      el.dataset.initial = v;
+      el.value = query.get(k) || v;
+      el.addEventListener('input', () => schedule(500));
+      el.addEventListener('change', () => schedule(0));
+    }
+    $('#in-samples').max = n.max_samples;
+    method.addEventListener('change', () => { showNumerics(); schedule(0); });
+    showNumerics();
+  }
+
+  function isAdaptive() {
+    const m = state.detail.methods.find((x) => x.name === $('#in-method').value);
+    return !m || m.adaptive;
+  }
+
+  function showNumerics() {
+    const adaptive = isAdaptive();
+    $('#f-dt').hidden = adaptive;
+    $('#f-rtol').hidden = !adaptive;
+    $('#f-atol').hidden = !adaptive;
+  }
+
+  /** The request body and the URL query of the form: only what differs from defaults. */
+  function request() {
+    const params = { ...state.unknownQuery };
+    const query = new URLSearchParams();
+    for (const [k, v] of Object.entries(state.unknownQuery)) query.set(k, v);
+    for (const p of state.detail.params) {
+      const el = document.getElementById('in-' + p.name);
+      const text = el.value.trim();
+      if (text === (el.dataset.initial || '').trim()) continue;
+      if (text === '' && p.default_si === null) continue;
+      params[p.name] = text;
+      query.set(p.name, text);
+    }
+    const body = { params };
+    const method = $('#in-method').value;
+    if (method !== $('#in-method').dataset.initial) {
+      body.method = method;
+      query.set('method', method);
+    }
+    const fields = isAdaptive() ? ['rtol', 'atol', 'samples'] : ['dt', 'samples'];
+    for (const k of fields) {
+      const el = $('#in-' + k);
+      const text = el.value.trim();
+      if (text === el.dataset.initial) continue;
+      // dt may carry a unit ("2 ms"); the others are plain numbers.
+      const num = Number(text);
+      body[k] = k === 'dt' && !Number.isFinite(num) ? text : text === '' ? null : Number.isFinite(num) ? num : text;
+      query.set(k, text);
+    }
+    return { body, query };
+  }
+
+  // ---- running --------------------------------------------------------------------
+
+  function schedule(ms) {
+    clearTimeout(state.timer);
+    state.timer = setTimeout(run, ms);
+  }
+
+  async function run() {
+    const { body, query } = request();
+    const qs = query.toString();
+    history.replaceState(null, '', location.pathname + (qs ? '?' + qs : ''));
+    if (state.controller) state.controller.abort();
+    const controller = new AbortController();
+    state.controller = controller;
+    setState('loading', 'Running…');
+    try {
+      const answer = await dyn.fetchJson(`/api/activities/${encodeURIComponent(id)}/run`, {
+        method: 'POST',
+        headers: { 'Content-Type': 'application/json' },
+        body: JSON.stringify(body),
+        signal: controller.signal,
+      });
+      if (controller !== state.controller) return;
+      clearErrors();
+      state.last = answer;
+      state.lastBody = body;
+      render(answer);
+      state.runs += 1;
+      document.body.dataset.runs = String(state.runs);
+      const s = answer.stats;
+      setState('ready', s ? `${answer.method.name}: ${s.n_accepted} steps, ${s.n_rhs} RHS evaluations` : 'closed-form model: nothing to integrate');
+    } catch (e) {
+      if (e.name === 'AbortError') return;
+      if (controller !== state.controller) return;
+      clearErrors();
+      const placed = e.field && fieldError(e.field, e.message);
+      if (!placed) {
+        $('#run-error').textContent = e.field ? `${e.field}: ${e.message}` : e.message;
+        $('#run-error').hidden = false;
+      }
+      document.body.classList.add('stale');
+      setState('error', 'Not run: ' + (e.field ? `${e.field} — ` : '') + e.message);
+    }
+  }
+
+  // ---- showing a run -------------------------------------------------------------------
+
+  function render(answer) {
+    document.body.classList.remove('stale');
+    renderResults(answer);
+    renderCharts(answer);
+    state.player.load(answer.scene);
+    // Sliders follow the values the server read (units converted).
+    for (const p of state.detail.params) {
+      const sl = document.getElementById('sl-' + p.name);
+      const v = answer.params[p.name];
+      if (sl && typeof v === 'number') sl.value = v;
+    }
+  }
+
+  function renderResults(answer) {
+    const table = $('#results');
+    table.textContent = '';
+    const head = dyn.el('tr', {}, dyn.el('th', { scope: 'col', text: 'result' }), dyn.el('th', { scope: 'col', class: 'num', text: 'this run' }));
+    state.ghosts.forEach((g) => head.append(dyn.el('th', { scope: 'col', class: 'num ghost', text: g.name })));
+    head.append(dyn.el('th', { scope: 'col', text: 'unit' }), dyn.el('th', { scope: 'col', text: 'meaning' }));
+    table.append(dyn.el('thead', {}, head));
+    const tbody = dyn.el('tbody');
+    for (const r of state.detail.results) {
+      const v = answer.results[r.key];
+      const row = dyn.el('tr', { 'data-key': r.key },
+        dyn.el('th', { scope: 'row' }, dyn.el('code', { text: r.key })),
+        dyn.el('td', { class: 'num value', text: dyn.human(v) }));
+      state.ghosts.forEach((g) => row.append(dyn.el('td', { class: 'num ghost', text: dyn.human(g.results[r.key]) })));
+      row.append(dyn.el('td', { class: 'unit', text: v === null ? '' : r.unit }), dyn.el('td', { class: 'meaning', text: r.meaning }));
+      tbody.append(row);
+    }
+    table.append(tbody);
+  }
+
+  function renderCharts(answer) {
+    const box = $('#charts');
+    state.charts.forEach((c) => c.u && c.u.destroy());
+    state.charts = [];
+    box.textContent = '';
+    for (const plot of answer.plots) {
+      const chartBox = dyn.el('div', { class: 'chart' });
+      const readout = dyn.el('p', { class: 'readout', 'aria-live': 'off', text: '\u00a0' });
+      const pngButton = dyn.el('button', { type: 'button', class: 'small', text: 'PNG', 'aria-label': `Download “${plot.title}” as PNG` });
+      const card = dyn.el('figure', { class: 'card plot', 'data-plot': plot.id },
+        dyn.el('figcaption', {}, dyn.el('span', { text: plot.title }), pngButton),
+        chartBox, readout);
+      box.append(card);
+      const entry = { plot, u: dyn.charts.draw(chartBox, plot, state.ghosts, readout), box: chartBox, readout };
+      pngButton.addEventListener('click', async () => {
+        const blob = await dyn.charts.png(entry.u, plot.title);
+        if (blob) dyn.download(blob, `${id}-${plot.id}.png`);
+      });
+      state.charts.push(entry);
+    }
+  }
+
+  // Charts follow the width of the page.
+  let resizeTimer = null;
+  window.addEventListener('resize', () => {
+    clearTimeout(resizeTimer);
+    resizeTimer = setTimeout(() => { if (state.last) renderCharts(state.last); }, 200);
+  });
+
+  // ---- the animation --------------------------------------------------------------------
+
+  function player() {
+    const canvas = $('#scene');
+    const play = $('#play');
+    const scrub = $('#scrub');
+    const speed = $('#speed');
+    const speedOut = $('#speed-out');
+    const trail = $('#trail');
+    let scene = null;
+    let frame = 0;
+    let playing = true;
+    let simT = 0;
+    let lastWall = null;
+
+    function fitCanvas() {
+      if (!scene) return;
+      const [x0, x1, y0, y1] = scene.bounds;
+      const w = canvas.clientWidth || 600;
+      const aspect = (y1 - y0) / Math.max(x1 - x0, 1e-9);
+      canvas.style.height = Math.round(Math.min(460, Math.max(220, w * aspect))) + 'px';
+    }
+    function show() {
+      dyn.scene.render(canvas, scene, frame, { trail: trail.checked });
+      scrub.value = frame;
+      scrub.setAttribute('aria-valuetext', scene ? `t = ${scene.frames[frame].t.toFixed(3)} s` : '');
+    }
+    function frameAt(t) {
+      const f = scene.frames;
+      let lo = 0;
+      let hi = f.length - 1;
+      while (lo < hi) {
+        const mid = (lo + hi + 1) >> 1;
+        if (f[mid].t <= t) lo = mid; else hi = mid - 1;
+      }
+      return lo;
+    }
+    function tick(now) {
+      if (playing && scene && scene.frames.length > 1) {
+        if (lastWall !== null) {
+          const f = scene.frames;
+          simT += ((now - lastWall) / 1000) * scene.speed * Number(speed.value);
+          if (simT > f[f.length - 1].t) simT = f[0].t; // loop
+          frame = frameAt(simT);
+          show();
+        }
+        lastWall = now;
+      } else {
+        lastWall = null;
+      }
+      requestAnimationFrame(tick);
+    }
+    function setPlaying(p) {
+      playing = p;
+      play.textContent = p ? 'Pause' : 'Play';
+      play.setAttribute('aria-pressed', String(p));
+    }
+    play.addEventListener('click', () => setPlaying(!playing));
+    scrub.addEventListener('input', () => {
+      setPlaying(false);
+      frame = Number(scrub.value);
+      simT = scene ? scene.frames[frame].t : 0;
+      show();
+    });
+    speed.addEventListener('input', () => { speedOut.textContent = `${Number(speed.value)}×`; });
+    trail.addEventListener('change', show);
+    window.addEventListener('resize', () => { fitCanvas(); show(); });
+    if (window.matchMedia && window.matchMedia('(prefers-reduced-motion: reduce)').matches) setPlaying(false);
+    else setPlaying(true);
+    requestAnimationFrame(tick);
+    return {
+      load(s) {
+        const keepT = simT;
+        scene = s;
+        scrub.max = Math.max(0, s.frames.length - 1);
+        const f = s.frames;
+        simT = f.length && keepT <= f[f.length - 1].t ? keepT : (f[0] ? f[0].t : 0);
+        frame = f.length ? frameAt(simT) : 0;
+        $('#speed-note').textContent = s.speed !== 1 ? `(1× here is ${s.speed}× real time)` : '';
+        fitCanvas();
+        show();
+      },
+    };
+  }
+
+  // ---- overlays and downloads --------------------------------------------------------------
+
+  function describe(body) {
+    const parts = Object.entries(body.params).map(([k, v]) => `${k}=${v}`);
+    for (const k of NUMERIC_FIELDS) if (body[k] !== undefined) parts.push(`${k}=${body[k]}`);
+    return parts.length ? parts.join(', ') : 'defaults';
+  }
+
+  function wireButtons() {
+    $('#overlay').addEventListener('click', () => {
+      if (!state.last) return;
+      if (state.ghosts.length >= 4) state.ghosts.shift();
+      state.ghosts.push({ name: `run ${state.ghostCount = (state.ghostCount || 0) + 1}: ${describe(state.lastBody)}`, plots: state.last.plots, results: state.last.results });
+      $('#clear-overlay').disabled = false;
+      render(state.last);
+    });
+    $('#clear-overlay').addEventListener('click', () => {
+      state.ghosts = [];
+      $('#clear-overlay').disabled = true;
+      if (state.last) render(state.last);
+    });
+    $('#reset').addEventListener('click', () => {
+      for (const el of document.querySelectorAll('#params input[type=text], #params select, #numerics input, #numerics select')) {
+        if (el.dataset.initial !== undefined) el.value = el.dataset.initial;
+      }
+      state.unknownQuery = {};
+      showNumerics();
+      schedule(0);
+    });
+    $('#dl-json').addEventListener('click', () => {
+      if (!state.last) return;
+      dyn.download(new Blob([JSON.stringify(state.last, null, 1)], { type: 'application/json' }), `${id}.json`);
+    });
+    const fileDownload = async (kind, type) => {
+      try {
+        const r = await fetch(`/api/activities/${encodeURIComponent(id)}/${kind}`, {
+          method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(state.lastBody || {}),
+        });
+        if (!r.ok) throw new Error((await r.json()).error);
+        dyn.download(new Blob([await r.arrayBuffer()], { type }), `${id}.${kind}`);
+      } catch (e) {
+        $('#run-error').textContent = `${kind.toUpperCase()} download failed: ${e.message}`;
+        $('#run-error').hidden = false;
+      }
+    };
+    $('#dl-csv').addEventListener('click', () => fileDownload('csv', 'text/csv'));
+    const xlsx = $('#dl-xlsx');
+    // The spreadsheet export appears when the server offers it (the render crate's hook).
+    xlsx.hidden = !state.detail.downloads.includes('xlsx');
+    xlsx.addEventListener('click', () => fileDownload('xlsx', 'application/vnd.openxmlformats-officedocument.spreadsheetml.sheet'));
+  }
+
+  // ---- start -----------------------------------------------------------------------------
+
+  async function start() {
+    setState('loading', 'Loading…');
+    let detail;
+    try {
+      detail = await dyn.fetchJson(`/api/activities/${encodeURIComponent(id)}`);
+    } catch (e) {
+      setState('error', e.message);
+      $('#title').textContent = 'Activity not found';
+      return;
+    }
+    state.detail = detail;
+    document.title = `${detail.title} — dynlab`;
+    $('#title').textContent = detail.title;
+    $('#crumb-title').textContent = detail.title;
+    $('#summary').textContent = detail.summary;
+    $('#statement').textContent = detail.statement;
+    buildForm(detail, new URLSearchParams(location.search));
+    state.player = player();
+    wireButtons();
+    await run();
+  }
+
+  start();
+})();

@@ -1,0 +1,388 @@
+//! The JSON API: the activities, their tables, and runs.
+//!
+//! A run request is read by hand from a `serde_json::Value` rather than derived, so every
+//! refusal can name its field the way the command line does (`k: must be > 0 N/m, got
+//! -1 N/m`), and unknown fields are refused instead of silently ignored: a typo in a
+//! shared link must not quietly give the default answer.
+
+use crate::error::ApiError;
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::Path;
+use axum::extract::rejection::BytesRejection;
+use axum::http::{StatusCode, Uri, header};
+use axum::response::{IntoResponse, Response};
+use dynlab_activities::param::{Bound, Default as ParamDefault, Kind, closest};
+use dynlab_activities::units::{Dimension, parse_quantity};
+use dynlab_activities::{Activity, Numerics, Params, all, find, report, view};
+use dynlab_core::Method;
+use serde_json::{Map, Value, json};
+
+/// Frames of the animation (and points of every time series) when the request does not
+/// say: smooth at 30 frames per second for the activities' default durations.
+pub const DEFAULT_SAMPLES: usize = 400;
+
+/// The most samples a request may ask for: 5000 frames of a scene is a response of a few
+/// megabytes, about the most a classroom's phones should download per run.
+pub const MAX_SAMPLES: usize = 5000;
+
+/// The fixed step used when a fixed-step method is chosen without `dt` (as the CLI does).
+const DEFAULT_DT: f64 = 1e-3;
+
+/// Whether this build writes XLSX (`POST /api/activities/{id}/xlsx`); the page shows the
+/// button only when it does.
+const XLSX: bool = false;
+
+/// The fields a run request may carry.
+const FIELDS: [&str; 6] = ["params", "method", "dt", "rtol", "atol", "samples"];
+
+fn activity(id: &str) -> Result<&'static dyn Activity, ApiError> {
+    find(id).ok_or_else(|| {
+        let ids: Vec<&str> = all().iter().map(|a| a.id()).collect();
+        let hint = closest(id, &ids)
+            .map(|c| format!(" Did you mean '{c}'?"))
+            .unwrap_or_default();
+        ApiError::not_found(format!(
+            "unknown activity '{id}'.{hint} The activities are: {}",
+            ids.join(", ")
+        ))
+    })
+}
+
+/// `GET /api/activities`.
+pub async fn list() -> Json<Value> {
+    Json(Value::Array(
+        all()
+            .iter()
+            .map(|a| json!({"id": a.id(), "title": a.title(), "summary": a.summary()}))
+            .collect(),
+    ))
+}
+
+fn bound(b: Bound) -> Value {
+    match b {
+        Bound::None => Value::Null,
+        Bound::Inclusive(v) => json!({"value": v, "inclusive": true}),
+        Bound::Exclusive(v) => json!({"value": v, "inclusive": false}),
+    }
+}
+
+/// `GET /api/activities/{id}`: everything the page needs to build its form.
+pub async fn detail(Path(id): Path<String>) -> Result<Json<Value>, ApiError> {
+    let a = activity(&id)?;
+    let params: Vec<Value> = a
+        .params()
+        .iter()
+        .map(|p| {
+            let (kind, dimension, choices) = match p.kind {
+                Kind::Quantity(d) => ("quantity", d.describe(), Value::Null),
+                Kind::Integer => ("integer", "a whole number", Value::Null),
+                Kind::List(d) => ("list", d.describe(), Value::Null),
+                Kind::Choice(words) => ("choice", "a word", json!(words)),
+            };
+            let default_si = match p.default {
+                ParamDefault::Number(v) => json!(v),
+                ParamDefault::List(vs) => json!(vs),
+                ParamDefault::Choice(w) => json!(w),
+                ParamDefault::Unset | ParamDefault::Derived(_) => Value::Null,
+            };
+            json!({
+                "name": p.name,
+                "symbol": p.symbol,
+                "unit": p.unit(),
+                "kind": kind,
+                "dimension": dimension,
+                "choices": choices,
+                "default": p.default_text(),
+                "default_si": default_si,
+                "range": p.range_text(),
+                "min": bound(p.min),
+                "max": bound(p.max),
+                "meaning": p.meaning,
+            })
+        })
+        .collect();
+    let results: Vec<Value> = a
+        .results()
+        .iter()
+        .map(|r| json!({"key": r.key, "unit": r.unit, "meaning": r.meaning}))
+        .collect();
+    let plots: Vec<Value> = a
+        .plots()
+        .iter()
+        .map(|p| json!({"id": p.id, "title": p.title}))
+        .collect();
+    let methods: Vec<Value> = Method::ALL
+        .iter()
+        .map(|m| json!({"name": m.name(), "adaptive": m.is_adaptive()}))
+        .collect();
+    let d = Numerics::default();
+    let mut downloads = vec!["csv", "json", "png"];
+    if XLSX {
+        downloads.push("xlsx");
+    }
+    Ok(Json(json!({
+        "id": a.id(),
+        "title": a.title(),
+        "summary": a.summary(),
+        "statement": a.statement(),
+        "params": params,
+        "results": results,
+        "plots": plots,
+        "methods": methods,
+        "numerics": {
+            "method": d.method.name(),
+            "dt": DEFAULT_DT,
+            "rtol": d.rtol,
+            "atol": d.atol,
+            "samples": DEFAULT_SAMPLES,
+            "max_samples": MAX_SAMPLES,
+        },
+        "downloads": downloads,
+    })))
+}
+
+/// A run request, read and checked: the parameters (defaults filled in, units converted to
+/// SI, ranges and the activity's own cross-checks passed) and the numerics.
+#[derive(Debug, Clone)]
+pub struct RunRequest {
+    /// The parameters, in SI units.
+    pub params: Params,
+    /// Method, step, tolerances and the number of samples.
+    pub numerics: Numerics,
+}
+
+fn positive(field: &str, v: &Value) -> Result<f64, ApiError> {
+    match v.as_f64() {
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(ApiError::invalid(
+            field,
+            format!("must be a positive number, got {v}"),
+        )),
+    }
+}
+
+impl RunRequest {
+    /// Reads a request body (`{}` or empty for every default) for `activity`.
+    pub fn parse(activity: &dyn Activity, body: &[u8]) -> Result<Self, ApiError> {
+        let value: Value = if body.iter().all(u8::is_ascii_whitespace) {
+            json!({})
+        } else {
+            serde_json::from_slice(body)
+                .map_err(|e| ApiError::bad_request(format!("the body is not JSON: {e}"), None))?
+        };
+        let Value::Object(fields) = value else {
+            return Err(ApiError::bad_request(
+                "the body must be a JSON object such as {\"params\": {\"k\": 12}}",
+                None,
+            ));
+        };
+        if let Some(unknown) = fields.keys().find(|k| !FIELDS.contains(&k.as_str())) {
+            let hint = closest(unknown, &FIELDS)
+                .map(|c| format!("did you mean '{c}'? "))
+                .unwrap_or_default();
+            return Err(ApiError::bad_request(
+                format!("unknown field; {hint}the fields are {}", FIELDS.join(", ")),
+                Some(unknown),
+            ));
+        }
+
+        let mut params = activity.defaults();
+        match fields.get("params") {
+            None | Some(Value::Null) => {}
+            Some(Value::Object(map)) => set_params(&mut params, map)?,
+            Some(other) => {
+                return Err(ApiError::bad_request(
+                    format!("must be an object of NAME: value, got {other}"),
+                    Some("params"),
+                ));
+            }
+        }
+        activity.check(&params)?;
+
+        let method: Method = match fields.get("method") {
+            None | Some(Value::Null) => Numerics::default().method,
+            Some(Value::String(s)) => s.parse().map_err(|e| ApiError::invalid("method", e))?,
+            Some(other) => {
+                return Err(ApiError::invalid(
+                    "method",
+                    format!("must be a method name such as \"rk4\", got {other}"),
+                ));
+            }
+        };
+        let dt = match fields.get("dt") {
+            None | Some(Value::Null) => (!method.is_adaptive()).then_some(DEFAULT_DT),
+            Some(Value::String(s)) => {
+                let dt = parse_quantity(s, Dimension::Time)
+                    .map_err(|e| ApiError::invalid("dt", e.to_string()))?;
+                Some(positive("dt", &json!(dt))?)
+            }
+            Some(v) => Some(positive("dt", v)?),
+        };
+        let tol = |name: &str| match fields.get(name) {
+            None | Some(Value::Null) => Ok(Numerics::default().rtol),
+            Some(v) => positive(name, v),
+        };
+        let (rtol, atol) = (tol("rtol")?, tol("atol")?);
+        let samples = match fields.get("samples") {
+            None | Some(Value::Null) => DEFAULT_SAMPLES,
+            Some(v) => match v.as_u64() {
+                Some(n) if (2..=MAX_SAMPLES as u64).contains(&n) => n as usize,
+                _ => {
+                    return Err(ApiError::invalid(
+                        "samples",
+                        format!("must be a whole number from 2 to {MAX_SAMPLES}, got {v}"),
+                    ));
+                }
+            },
+        };
+        let numerics = Numerics {
+            method,
+            dt,
+            rtol,
+            atol,
+            samples: Some(samples),
+        };
+        numerics.check()?;
+        Ok(Self { params, numerics })
+    }
+}
+
+/// Numbers are SI; strings are read as a user types them (`"12 N/m"`, `"3000 rpm"`);
+/// arrays are lists (`[0.6, "60 g"]`).
+fn set_params(params: &mut Params, map: &Map<String, Value>) -> Result<(), ApiError> {
+    for (name, v) in map {
+        match v {
+            Value::Number(n) => {
+                let x = n.as_f64().ok_or_else(|| {
+                    ApiError::invalid(name, format!("{n} is not a representable number"))
+                })?;
+                params.set_number(name, x)?;
+            }
+            Value::String(s) => params.set_text(name, s)?,
+            Value::Array(items) => {
+                let text = items
+                    .iter()
+                    .map(|item| match item {
+                        // `{}` prints the shortest text that reads back to the same f64.
+                        Value::Number(n) => n.as_f64().map(|x| format!("{x}")),
+                        Value::String(s) => Some(s.clone()),
+                        _ => None,
+                    })
+                    .collect::<Option<Vec<String>>>()
+                    .ok_or_else(|| {
+                        ApiError::invalid(name, "list items must be numbers or strings")
+                    })?;
+                params.set_text(name, &text.join(","))?;
+            }
+            other => {
+                return Err(ApiError::invalid(
+                    name,
+                    format!("must be a number (SI) or a string with units, got {other}"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
+    body.map_err(|r| ApiError {
+        status: r.status(),
+        message: if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            format!(
+                "the body is larger than the limit of {} bytes",
+                crate::BODY_LIMIT
+            )
+        } else {
+            r.body_text()
+        },
+        field: None,
+    })
+}
+
+/// Runs the solve off the async threads: a run is milliseconds of pure computation, and a
+/// class of clients must not stall each other's I/O.
+async fn compute<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
+) -> Result<T, ApiError> {
+    tokio::task::spawn_blocking(f).await.map_err(|e| ApiError {
+        status: StatusCode::INTERNAL_SERVER_ERROR,
+        message: format!("the run failed inside dynlab (a defect, please report it): {e}"),
+        field: None,
+    })?
+}
+
+/// The answer to a run: `report::json` plus the plots and the scene.
+pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiError> {
+    let outcome = activity.run(&req.params, &req.numerics)?;
+    let mut out = report::json(activity, &req.params, &req.numerics, &outcome);
+    let plots = view::plots(activity, &req.params, &outcome);
+    let scene = view::animate(activity, &req.params, &outcome);
+    if let Value::Object(map) = &mut out {
+        // serde_json writes non-finite floats as null, as report::json does.
+        map.insert("samples".into(), json!(req.numerics.samples));
+        map.insert("plots".into(), serde_json::to_value(plots).unwrap_or_default());
+        map.insert("scene".into(), serde_json::to_value(scene).unwrap_or_default());
+    }
+    Ok(out)
+}
+
+/// `POST /api/activities/{id}/run`.
+pub async fn run(
+    Path(id): Path<String>,
+    raw: Result<Bytes, BytesRejection>,
+) -> Result<Json<Value>, ApiError> {
+    let a = activity(&id)?;
+    let req = RunRequest::parse(a, &body(raw)?)?;
+    Ok(Json(compute(move || run_json(a, &req)).await?))
+}
+
+/// `POST /api/activities/{id}/csv`: the run's table as `dynlab run --csv` writes it.
+pub async fn csv(
+    Path(id): Path<String>,
+    raw: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    let a = activity(&id)?;
+    let req = RunRequest::parse(a, &body(raw)?)?;
+    let bytes = compute(move || {
+        let outcome = a.run(&req.params, &req.numerics)?;
+        let mut out = Vec::new();
+        report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: format!("cannot write CSV: {e}"),
+            field: None,
+        })?;
+        Ok(out)
+    })
+    .await?;
+    let disposition = format!("attachment; filename=\"{id}.csv\"");
+    Ok((
+        [
+            (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+            (header::CONTENT_DISPOSITION, disposition),
+        ],
+        bytes,
+    )
+        .into_response())
+}
+
+/// `POST /api/activities/{id}/xlsx`: the hook for the spreadsheet export. The render crate
+/// (`dynlab_render::xlsx`) fills it in; until then it says so.
+pub async fn xlsx(Path(id): Path<String>) -> Result<Response, ApiError> {
+    activity(&id)?;
+    Err(ApiError {
+        status: StatusCode::NOT_IMPLEMENTED,
+        message: "XLSX export is not in this build".into(),
+        field: None,
+    })
+}
+
+/// Anything else: JSON under `/api/`, the not-found page elsewhere.
+pub async fn fallback(uri: Uri) -> Response {
+    if uri.path().starts_with("/api/") {
+        ApiError::not_found(format!("no API route {}", uri.path())).into_response()
+    } else {
+        crate::assets::not_found_page()
+    }
+}

@@ -1,0 +1,78 @@
+//! The embedded front end: pages, scripts, styles and the vendored chart library.
+//!
+//! `rust-embed` puts every file of `crates/web/assets/` into the binary (in every
+//! profile, thanks to `debug-embed`), so the server needs nothing on disk at run time.
+
+use crate::error::ApiError;
+use axum::extract::Path;
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use dynlab_activities::find;
+use rust_embed::Embed;
+
+#[derive(Embed)]
+#[folder = "assets/"]
+struct Assets;
+
+/// The content type of an asset, from its extension (the few kinds we ship).
+fn content_type(path: &str) -> &'static str {
+    match path.rsplit_once('.').map(|(_, ext)| ext) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("css") => "text/css; charset=utf-8",
+        Some("js") => "text/javascript; charset=utf-8",
+        Some("svg") => "image/svg+xml",
+        Some("png") => "image/png",
+        Some("ico") => "image/x-icon",
+        Some("json") => "application/json",
+        _ => "text/plain; charset=utf-8",
+    }
+}
+
+fn file(path: &str, status: StatusCode) -> Response {
+    match Assets::get(path) {
+        Some(f) => {
+            // Vendored files carry their version in the path and never change; our own
+            // files change with every build, so the browser revalidates them.
+            let cache = if path.starts_with("vendor/") {
+                "public, max-age=31536000, immutable"
+            } else {
+                "no-cache"
+            };
+            (
+                status,
+                [
+                    (header::CONTENT_TYPE, content_type(path)),
+                    (header::CACHE_CONTROL, cache),
+                ],
+                f.data.into_owned(),
+            )
+                .into_response()
+        }
+        None => ApiError::not_found(format!("no asset '{path}'")).into_response(),
+    }
+}
+
+/// `GET /`: the index of the activities.
+pub async fn index_page() -> Response {
+    file("index.html", StatusCode::OK)
+}
+
+/// `GET /activities/{id}`: the activity page (it reads its id from the URL and fetches
+/// the rest from the API); an unknown id gets the not-found page with a 404.
+pub async fn activity_page(Path(id): Path<String>) -> Response {
+    if find(&id).is_some() {
+        file("activity.html", StatusCode::OK)
+    } else {
+        file("404.html", StatusCode::NOT_FOUND)
+    }
+}
+
+/// `GET /assets/{path}`.
+pub async fn asset(Path(path): Path<String>) -> Response {
+    file(&path, StatusCode::OK)
+}
+
+/// The not-found page, with a 404.
+pub fn not_found_page() -> Response {
+    file("404.html", StatusCode::NOT_FOUND)
+}

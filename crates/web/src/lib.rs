@@ -1,0 +1,129 @@
+//! # dynlab-web: the interactive classroom
+//!
+//! `dynlab serve` runs this crate: a JSON API over the activities (the same contract as
+//! `dynlab run --json`) and the pages that drive it. The pages are static HTML, CSS and
+//! JavaScript embedded in the binary (no CDN, no build step), so one binary serves a class
+//! offline; the charting library (uPlot) is vendored at a pinned version with its licence.
+//!
+//! Routes:
+//! - `GET /` — the index of the activities; `GET /activities/{id}` — one activity's page;
+//!   `GET /assets/...` — the embedded scripts, styles and vendored libraries.
+//! - `GET /api/activities` — id, title, summary of each.
+//! - `GET /api/activities/{id}` — the statement, parameter table, results and plots.
+//! - `POST /api/activities/{id}/run` — `{"params": {NAME: number | "unit string"},
+//!   "method", "dt", "rtol", "atol", "samples"}`, all optional; answers the object of
+//!   `dynlab run --json` plus `"plots"` (every plot's series) and `"scene"` (the frames of
+//!   the animation). `POST /api/activities/{id}/csv` answers the run's table as CSV.
+//!
+//! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
+//!
+//! ```
+//! # tokio::runtime::Runtime::new().unwrap().block_on(async {
+//! use tower::ServiceExt;
+//! let response = dynlab_web::app()
+//!     .oneshot(axum::http::Request::get("/api/activities").body(axum::body::Body::empty()).unwrap())
+//!     .await
+//!     .unwrap();
+//! assert_eq!(response.status(), 200);
+//! # });
+//! ```
+
+mod api;
+mod assets;
+mod error;
+
+pub use api::{DEFAULT_SAMPLES, MAX_SAMPLES, RunRequest};
+pub use error::ApiError;
+
+use axum::Router;
+use axum::extract::DefaultBodyLimit;
+use axum::http::{HeaderValue, header};
+use axum::response::Response;
+use axum::routing::{get, post};
+use std::net::SocketAddr;
+use tower_http::compression::CompressionLayer;
+
+/// The largest request body accepted (bytes). A run request is a few hundred bytes; the
+/// limit keeps a careless or hostile client from making the server buffer megabytes.
+pub const BODY_LIMIT: usize = 64 * 1024;
+
+/// Scripts only from our own files (no inline script, no eval), everything else from us
+/// too; `style-src` allows the inline styles the chart library sets on its elements, and
+/// images may be `data:`/`blob:` URLs (plot PNG downloads).
+const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
+     img-src 'self' data: blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; \
+     form-action 'self'; frame-ancestors 'none'";
+
+/// The whole service: pages, assets and API. Tests drive it without a socket through
+/// `tower::ServiceExt::oneshot`.
+pub fn app() -> Router {
+    Router::new()
+        .route("/", get(assets::index_page))
+        .route("/activities/{id}", get(assets::activity_page))
+        .route("/assets/{*path}", get(assets::asset))
+        .route("/api/activities", get(api::list))
+        .route("/api/activities/{id}", get(api::detail))
+        .route("/api/activities/{id}/run", post(api::run))
+        .route("/api/activities/{id}/csv", post(api::csv))
+        .route("/api/activities/{id}/xlsx", post(api::xlsx))
+        .fallback(api::fallback)
+        .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .layer(axum::middleware::map_response(security_headers))
+        .layer(CompressionLayer::new())
+}
+
+async fn security_headers(mut response: Response) -> Response {
+    let h = response.headers_mut();
+    h.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(CSP),
+    );
+    h.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    h.insert(
+        header::REFERRER_POLICY,
+        HeaderValue::from_static("no-referrer"),
+    );
+    response
+}
+
+/// Serves [`app`] on `addr` until Ctrl-C or SIGTERM, then finishes the requests in flight.
+pub async fn serve(addr: SocketAddr) -> std::io::Result<()> {
+    let listener = tokio::net::TcpListener::bind(addr).await?;
+    serve_on(listener).await
+}
+
+/// Serves [`app`] on a bound listener (tests bind `127.0.0.1:0` and read the port back)
+/// until Ctrl-C or SIGTERM.
+pub async fn serve_on(listener: tokio::net::TcpListener) -> std::io::Result<()> {
+    axum::serve(listener, app())
+        .with_graceful_shutdown(shutdown_signal())
+        .await
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        // If the handler cannot be installed, never resolve: the server keeps running
+        // and can still be stopped by SIGTERM or by killing it.
+        if tokio::signal::ctrl_c().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+    }
+}

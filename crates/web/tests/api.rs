@@ -1,0 +1,469 @@
+//! The API through the router, without a socket: every answer is compared with what the
+//! library computes by its own path (`report::json`, `view::plots`, `view::animate`,
+//! `report::write_csv`), and every refusal is checked for its status and field.
+
+use axum::body::Body;
+use axum::http::{HeaderMap, Request, StatusCode, header};
+use dynlab_activities::{Numerics, all, find, report, view};
+use dynlab_core::Method;
+use dynlab_web::{DEFAULT_SAMPLES, MAX_SAMPLES, app};
+use http_body_util::BodyExt;
+use serde_json::{Value, json};
+use tower::ServiceExt;
+
+struct Answer {
+    status: StatusCode,
+    headers: HeaderMap,
+    bytes: Vec<u8>,
+}
+
+impl Answer {
+    fn json(&self) -> Value {
+        serde_json::from_slice(&self.bytes).unwrap_or_else(|e| {
+            panic!(
+                "not JSON ({e}): {}",
+                String::from_utf8_lossy(&self.bytes[..self.bytes.len().min(300)])
+            )
+        })
+    }
+
+    /// A refusal: the status, and the `{"error", "field"}` body's field.
+    fn refusal(&self) -> (StatusCode, Value, String) {
+        let v = self.json();
+        let error = v["error"].as_str().expect("error is a string").to_string();
+        assert!(!error.is_empty());
+        assert_eq!(v.as_object().map(|o| o.len()), Some(2), "{v}");
+        (self.status, v["field"].clone(), error)
+    }
+}
+
+async fn call(method: &str, uri: &str, body: impl Into<Body>) -> Answer {
+    let request = Request::builder()
+        .method(method)
+        .uri(uri)
+        .header(header::CONTENT_TYPE, "application/json")
+        .body(body.into())
+        .expect("request");
+    let response = app().oneshot(request).await.expect("infallible service");
+    let status = response.status();
+    let headers = response.headers().clone();
+    let bytes = response
+        .into_body()
+        .collect()
+        .await
+        .expect("body")
+        .to_bytes()
+        .to_vec();
+    Answer {
+        status,
+        headers,
+        bytes,
+    }
+}
+
+async fn get(uri: &str) -> Answer {
+    call("GET", uri, Body::empty()).await
+}
+
+async fn post(uri: &str, body: Value) -> Answer {
+    call("POST", uri, body.to_string()).await
+}
+
+/// The response without the keys the web adds, i.e. what `report::json` should equal.
+fn report_part(mut v: Value) -> Value {
+    let o = v.as_object_mut().expect("object");
+    for k in ["plots", "scene", "samples"] {
+        assert!(o.remove(k).is_some(), "response lacks {k}");
+    }
+    v
+}
+
+fn numerics(samples: usize) -> Numerics {
+    Numerics {
+        samples: Some(samples),
+        ..Numerics::default()
+    }
+}
+
+#[tokio::test]
+async fn list_names_the_seven_activities_in_order() {
+    let a = get("/api/activities").await;
+    assert_eq!(a.status, StatusCode::OK);
+    let v = a.json();
+    let items = v.as_array().expect("array");
+    assert_eq!(items.len(), 7);
+    for (item, act) in items.iter().zip(all()) {
+        assert_eq!(item["id"], act.id());
+        assert_eq!(item["title"], act.title());
+        assert_eq!(item["summary"], act.summary());
+    }
+}
+
+#[tokio::test]
+async fn detail_carries_the_parameter_table_results_and_plots() {
+    for act in all() {
+        let a = get(&format!("/api/activities/{}", act.id())).await;
+        assert_eq!(a.status, StatusCode::OK, "{}", act.id());
+        let v = a.json();
+        assert_eq!(v["statement"], act.statement());
+        let params = v["params"].as_array().expect("params");
+        assert_eq!(params.len(), act.params().len());
+        for (p, spec) in params.iter().zip(act.params()) {
+            assert_eq!(p["name"], spec.name);
+            assert_eq!(p["symbol"], spec.symbol);
+            assert_eq!(p["unit"], spec.unit());
+            assert_eq!(p["default"], spec.default_text());
+            assert_eq!(p["range"], spec.range_text());
+            assert_eq!(p["meaning"], spec.meaning);
+            assert!(
+                ["quantity", "integer", "list", "choice"].contains(&p["kind"].as_str().unwrap())
+            );
+        }
+        let results = v["results"].as_array().expect("results");
+        let keys: Vec<&str> = results.iter().map(|r| r["key"].as_str().unwrap()).collect();
+        let want: Vec<&str> = act.results().iter().map(|r| r.key).collect();
+        assert_eq!(keys, want);
+        for (r, spec) in results.iter().zip(act.results()) {
+            assert_eq!(r["unit"], spec.unit);
+        }
+        let plots: Vec<(&str, &str)> = v["plots"]
+            .as_array()
+            .expect("plots")
+            .iter()
+            .map(|p| (p["id"].as_str().unwrap(), p["title"].as_str().unwrap()))
+            .collect();
+        let want: Vec<(&str, &str)> = act.plots().iter().map(|p| (p.id, p.title)).collect();
+        assert_eq!(plots, want);
+        assert_eq!(v["numerics"]["samples"], DEFAULT_SAMPLES);
+    }
+}
+
+#[tokio::test]
+async fn default_runs_equal_report_json_and_the_clis_numbers() {
+    for act in all() {
+        let a = post(&format!("/api/activities/{}/run", act.id()), json!({})).await;
+        assert_eq!(a.status, StatusCode::OK, "{}", act.id());
+        let v = a.json();
+        assert_eq!(v["samples"], DEFAULT_SAMPLES);
+        let p = act.defaults();
+        let n = numerics(DEFAULT_SAMPLES);
+        let outcome = act.run(&p, &n).expect("default run");
+        assert_eq!(
+            report_part(v.clone()),
+            report::json(*act, &p, &n, &outcome),
+            "{}",
+            act.id()
+        );
+        // The CLI runs without samples; sampling the time series must not change a result.
+        let cli = act.run(&p, &Numerics::default()).expect("cli run");
+        let cli_json = report::json(*act, &p, &Numerics::default(), &cli);
+        assert_eq!(v["results"], cli_json["results"], "{}", act.id());
+
+        // Plots and scene: as many as the library draws, with the same data.
+        let plots = view::plots(*act, &p, &outcome);
+        assert_eq!(v["plots"].as_array().unwrap().len(), act.plots().len());
+        assert_eq!(v["plots"], serde_json::to_value(&plots).unwrap());
+        let scene = view::animate(*act, &p, &outcome);
+        assert_eq!(
+            v["scene"]["frames"].as_array().unwrap().len(),
+            scene.frames.len()
+        );
+        assert!(!scene.frames.is_empty(), "{}", act.id());
+        assert_eq!(v["scene"], serde_json::to_value(&scene).unwrap());
+    }
+}
+
+#[tokio::test]
+async fn samples_set_the_frames_of_the_animation() {
+    let v = post(
+        "/api/activities/elastic-pendulum/run",
+        json!({"samples": 50}),
+    )
+    .await
+    .json();
+    assert_eq!(v["scene"]["frames"].as_array().unwrap().len(), 50);
+    assert_eq!(v["plots"][0]["series"][0]["x"].as_array().unwrap().len(), 50);
+    let t = v["scene"]["frames"][49]["t"].as_f64().unwrap();
+    let t1 = v["scene"]["frames"][1]["t"].as_f64().unwrap();
+    assert!((t / t1 - 49.0).abs() < 1e-9, "equally spaced frames");
+}
+
+#[tokio::test]
+async fn units_as_strings_equal_si_numbers() {
+    let uri = "/api/activities/elastic-pendulum/run";
+    // (k = 12 N/m with m = 0.3 kg would keep k/m and so the answers.)
+    let text = post(uri, json!({"params": {"k": "12 N/m", "m": "200 g"}}))
+        .await
+        .json();
+    let si = post(uri, json!({"params": {"k": 12, "m": 0.2}})).await.json();
+    assert_eq!(text["params"]["k"], 12.0);
+    assert_eq!(text["params"]["m"], 0.2);
+    assert_eq!(text["results"], si["results"]);
+    // And both equal the library's run with the CLI's --set.
+    let act = find("elastic-pendulum").unwrap();
+    let p = dynlab_activities::params_from_text(act, ["k=12", "m=0.2"]).unwrap();
+    let n = numerics(DEFAULT_SAMPLES);
+    let outcome = act.run(&p, &n).unwrap();
+    assert_eq!(report_part(si), report::json(act, &p, &n, &outcome));
+    assert_ne!(
+        text["results"],
+        post(uri, json!({})).await.json()["results"],
+        "changing k and m changes the answers"
+    );
+}
+
+#[tokio::test]
+async fn fixed_step_numerics_reach_the_solver() {
+    let act = find("elastic-pendulum").unwrap();
+    let v = post(
+        "/api/activities/elastic-pendulum/run",
+        json!({"method": "rk4", "dt": "2 ms", "samples": 100}),
+    )
+    .await
+    .json();
+    assert_eq!(v["method"], json!({"name": "rk4", "dt": 0.002}));
+    let n = Numerics {
+        method: Method::Rk4,
+        dt: Some(0.002),
+        samples: Some(100),
+        ..Numerics::default()
+    };
+    let p = act.defaults();
+    let outcome = act.run(&p, &n).unwrap();
+    assert_eq!(report_part(v), report::json(act, &p, &n, &outcome));
+    // A fixed-step method without dt takes the CLI's 1 ms.
+    let v = post(
+        "/api/activities/elastic-pendulum/run",
+        json!({"method": "euler"}),
+    )
+    .await
+    .json();
+    assert_eq!(v["method"], json!({"name": "euler", "dt": 0.001}));
+    let v = post(
+        "/api/activities/elastic-pendulum/run",
+        json!({"method": "dopri5", "rtol": 1e-6, "atol": 1e-9}),
+    )
+    .await
+    .json();
+    assert_eq!(
+        v["method"],
+        json!({"name": "dopri5", "rtol": 1e-6, "atol": 1e-9})
+    );
+}
+
+#[tokio::test]
+async fn lists_accept_arrays_and_text() {
+    let uri = "/api/activities/stacked-balls/run";
+    let a = post(uri, json!({"params": {"n": 2, "m": [0.6, "60 g"], "e": "0.8,0.85"}})).await;
+    assert_eq!(a.status, StatusCode::OK, "{}", String::from_utf8_lossy(&a.bytes));
+    let v = a.json();
+    assert_eq!(v["params"]["m"], json!([0.6, 0.06]));
+    assert_eq!(v["params"]["e"], json!([0.8, 0.85]));
+}
+
+#[tokio::test]
+async fn refusals_are_json_with_status_and_field() {
+    let uri = "/api/activities/elastic-pendulum/run";
+    let cases: Vec<(&str, StatusCode, Value, &str)> = vec![
+        ("{\"params\": ", StatusCode::BAD_REQUEST, Value::Null, "not JSON"),
+        ("[1, 2]", StatusCode::BAD_REQUEST, Value::Null, "JSON object"),
+        ("\"k=12\"", StatusCode::BAD_REQUEST, Value::Null, "JSON object"),
+        (
+            r#"{"metod": "rk4"}"#,
+            StatusCode::BAD_REQUEST,
+            json!("metod"),
+            "did you mean 'method'",
+        ),
+        (
+            r#"{"params": [12]}"#,
+            StatusCode::BAD_REQUEST,
+            json!("params"),
+            "object",
+        ),
+        (
+            r#"{"params": {"kk": 12}}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("kk"),
+            "unknown parameter",
+        ),
+        (
+            r#"{"params": {"k": "12 kg"}}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("k"),
+            "",
+        ),
+        (
+            r#"{"params": {"k": -1}}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("k"),
+            "must be",
+        ),
+        (
+            r#"{"params": {"k": true}}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("k"),
+            "number",
+        ),
+        (
+            r#"{"params": {"k": "twelve"}}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("k"),
+            "",
+        ),
+        (
+            r#"{"samples": 5001}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("samples"),
+            "5000",
+        ),
+        (
+            r#"{"samples": 1}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("samples"),
+            "",
+        ),
+        (
+            r#"{"samples": 2.5}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("samples"),
+            "",
+        ),
+        (
+            r#"{"method": "rk5"}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("method"),
+            "rk4",
+        ),
+        (
+            r#"{"dt": -0.001}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("dt"),
+            "positive",
+        ),
+        (
+            r#"{"dt": "1 kg"}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("dt"),
+            "",
+        ),
+        (
+            r#"{"rtol": 0}"#,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("rtol"),
+            "positive",
+        ),
+    ];
+    assert_eq!(MAX_SAMPLES, 5000);
+    for (body, status, field, words) in cases {
+        let (s, f, e) = call("POST", uri, body.to_string()).await.refusal();
+        assert_eq!((s, &f), (status, &field), "{body}: {e}");
+        assert!(e.contains(words), "{body}: '{e}' lacks '{words}'");
+    }
+    // The wrong dimension is explained as such.
+    let (_, _, e) = post(uri, json!({"params": {"k": "12 kg"}})).await.refusal();
+    assert!(e.to_lowercase().contains("stiffness") || e.contains("N/m"), "{e}");
+}
+
+#[tokio::test]
+async fn cross_checks_of_the_activity_are_applied() {
+    // stacked-balls: two masses for three balls is refused by Activity::check, not by a
+    // single parameter's range.
+    let (s, f, e) = post(
+        "/api/activities/stacked-balls/run",
+        json!({"params": {"n": 3, "m": [0.6, 0.06]}}),
+    )
+    .await
+    .refusal();
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{e}");
+    assert!(f.is_string(), "{e}");
+    let act = find("stacked-balls").unwrap();
+    let p = dynlab_activities::params_from_text(act, ["n=3", "m=0.6,0.06"]);
+    assert_eq!(p.err().map(|e| e.field), f.as_str().map(str::to_string));
+}
+
+#[tokio::test]
+async fn unknown_activities_and_routes_are_404_json() {
+    let (s, f, e) = post("/api/activities/elastic-pendulm/run", json!({}))
+        .await
+        .refusal();
+    assert_eq!((s, f), (StatusCode::NOT_FOUND, Value::Null));
+    assert!(e.to_lowercase().contains("did you mean 'elastic-pendulum'"), "{e}");
+    let (s, _, _) = get("/api/activities/nope").await.refusal();
+    assert_eq!(s, StatusCode::NOT_FOUND);
+    let (s, _, _) = get("/api/nothing-here").await.refusal();
+    assert_eq!(s, StatusCode::NOT_FOUND);
+    let a = get("/activities/nope").await;
+    assert_eq!(a.status, StatusCode::NOT_FOUND);
+    assert!(String::from_utf8_lossy(&a.bytes).contains("<html"));
+}
+
+#[tokio::test]
+async fn large_bodies_are_refused_with_413_json() {
+    let big = format!(r#"{{"params": {{"k": "{}"}}}}"#, "1".repeat(70 * 1024));
+    let (s, f, e) = call("POST", "/api/activities/elastic-pendulum/run", big)
+        .await
+        .refusal();
+    assert_eq!((s, f), (StatusCode::PAYLOAD_TOO_LARGE, Value::Null), "{e}");
+}
+
+#[tokio::test]
+async fn csv_download_is_the_library_csv() {
+    let a = post(
+        "/api/activities/whirling-mass/csv",
+        json!({"samples": 20}),
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::OK);
+    assert!(a.headers[header::CONTENT_TYPE].to_str().unwrap().starts_with("text/csv"));
+    let act = find("whirling-mass").unwrap();
+    let p = act.defaults();
+    let outcome = act.run(&p, &numerics(20)).unwrap();
+    let mut want = Vec::new();
+    report::write_csv(&outcome.table, &mut want).unwrap();
+    assert_eq!(a.bytes, want);
+    assert_eq!(String::from_utf8_lossy(&a.bytes).lines().count(), 21);
+    let a = post("/api/activities/whirling-mass/xlsx", json!({})).await;
+    assert_eq!(a.status, StatusCode::NOT_IMPLEMENTED);
+}
+
+#[tokio::test]
+async fn pages_assets_and_security_headers() {
+    for uri in ["/", "/activities/slider-crank"] {
+        let a = get(uri).await;
+        assert_eq!(a.status, StatusCode::OK, "{uri}");
+        assert!(a.headers[header::CONTENT_TYPE].to_str().unwrap().starts_with("text/html"));
+        let csp = a.headers[header::CONTENT_SECURITY_POLICY].to_str().unwrap();
+        let script = csp
+            .split(';')
+            .find(|d| d.trim().starts_with("script-src"))
+            .expect("script-src");
+        assert!(!script.contains("unsafe"), "{csp}");
+        assert_eq!(a.headers[header::X_CONTENT_TYPE_OPTIONS], "nosniff");
+        let html = String::from_utf8(a.bytes).unwrap();
+        assert!(!html.contains("<script>"), "no inline script in {uri}");
+        // Every script and stylesheet the page names is served, with its type.
+        for attr in ["src=\"", "href=\""] {
+            for piece in html.split(attr).skip(1) {
+                let path = piece.split('"').next().unwrap();
+                if !path.starts_with("/assets/") {
+                    continue;
+                }
+                let asset = get(path).await;
+                assert_eq!(asset.status, StatusCode::OK, "{path}");
+                let ty = asset.headers[header::CONTENT_TYPE].to_str().unwrap();
+                let want = if path.ends_with(".js") {
+                    "text/javascript"
+                } else if path.ends_with(".css") {
+                    "text/css"
+                } else {
+                    ""
+                };
+                assert!(ty.starts_with(want), "{path}: {ty}");
+            }
+        }
+    }
+    let api = get("/api/activities").await;
+    assert_eq!(api.headers[header::X_CONTENT_TYPE_OPTIONS], "nosniff");
+    let lic = get("/assets/vendor/uplot-1.6.32/LICENSE").await;
+    assert!(String::from_utf8_lossy(&lic.bytes).contains("MIT"));
+}
