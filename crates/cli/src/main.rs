@@ -32,6 +32,12 @@ enum Command {
     },
     /// Run an activity and print its results.
     Run(RunArgs),
+    /// Serve the web app: every activity in the browser (loopback only unless told).
+    Serve {
+        /// Address to listen on; `0.0.0.0:8080` opens it to the network (a class).
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        addr: std::net::SocketAddr,
+    },
 }
 
 #[derive(clap::Args)]
@@ -203,6 +209,22 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn serve(addr: std::net::SocketAddr) -> Result<(), Failure> {
+    let runtime = tokio::runtime::Runtime::new()
+        .map_err(|e| Failure::Run(format!("cannot start the server: {e}")))?;
+    runtime.block_on(async {
+        // Bind first, so the URL printed is one that answers (and shows the port of :0).
+        let listener = tokio::net::TcpListener::bind(addr)
+            .await
+            .map_err(|e| Failure::Run(format!("cannot listen on {addr}: {e}")))?;
+        let local = listener.local_addr().unwrap_or(addr);
+        println!("dynlab serving on http://{local}/ (Ctrl-C stops it)");
+        dynlab_web::serve_on(listener)
+            .await
+            .map_err(|e| Failure::Run(format!("serving on {local} failed: {e}")))
+    })
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -212,6 +234,7 @@ fn main() -> ExitCode {
         }
         Command::Show { activity: id } => activity(id).map(show),
         Command::Run(args) => run(args),
+        Command::Serve { addr } => serve(*addr),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -51,9 +51,16 @@
       hi = Math.min(hi, p.max.value);
       if (lo >= hi) lo = hi - Math.max(Math.abs(d), 1);
     }
-    const step = (hi - lo) / 200;
-    if (p.min && !p.min.inclusive) lo += step;
-    if (p.max && !p.max.inclusive) hi -= step;
+    // A round step (1, 2 or 5 × 10^n) and ends on multiples of it, so the values a
+    // slider gives are the short numbers a student would type (and the URL carries).
+    const raw = (hi - lo) / 200;
+    const e = Math.pow(10, Math.floor(Math.log10(raw)));
+    const step = [1, 2, 5, 10].map((f) => f * e).find((s) => s >= raw);
+    const tidy = (v) => Number(v.toPrecision(12));
+    lo = tidy(Math.ceil(lo / step) * step);
+    hi = tidy(Math.floor(hi / step) * step);
+    if (p.min && !p.min.inclusive && lo <= p.min.value) lo = tidy(lo + step);
+    if (p.max && !p.max.inclusive && hi >= p.max.value) hi = tidy(hi - step);
     return { lo, hi, step };
   }
 
@@ -292,10 +299,16 @@
   }
 
   // Charts follow the width of the page.
+  // Only a change of width redraws them (a taller window does not).
   let resizeTimer = null;
+  let chartWidth = window.innerWidth;
   window.addEventListener('resize', () => {
     clearTimeout(resizeTimer);
-    resizeTimer = setTimeout(() => { if (state.last) renderCharts(state.last); }, 200);
+    resizeTimer = setTimeout(() => {
+      if (window.innerWidth === chartWidth) return;
+      chartWidth = window.innerWidth;
+      if (state.last) renderCharts(state.last);
+    }, 200);
   });
 
   // ---- the animation --------------------------------------------------------------------

@@ -36,6 +36,21 @@ dyn.charts = (function () {
     return { x: [cx - span * pw / 2, cx + span * pw / 2], y: [cy - span * ph / 2, cy + span * ph / 2] };
   }
 
+  /**
+   * A y range that survives a curve constant to rounding (a conserved energy): uPlot's
+   * own range finds no ticks in a span of 1e-15 J, so widen it to ±0.1 % of the value.
+   */
+  function flatSafe(u, min, max) {
+    if (min === null || max === null || !Number.isFinite(min) || !Number.isFinite(max)) return [0, 1];
+    const mag = Math.max(Math.abs(min), Math.abs(max));
+    if (max - min <= 1e-9 * mag || max === min) {
+      const c = (min + max) / 2;
+      const h = mag > 0 ? 1e-3 * mag : 1;
+      return [c - h, c + h];
+    }
+    return uPlot.rangeNum(min, max, 0.1, true);
+  }
+
   /** The series to draw: the run's, then each ghost's, faded. */
   function collect(plot, ghosts) {
     const out = [];
@@ -92,6 +107,8 @@ dyn.charts = (function () {
     if (ranges) {
       xs.range = () => ranges.x;
       ys.range = () => ranges.y;
+    } else if (!plot.y_log) {
+      ys.range = flatSafe;
     }
     const opts = {
       mode,

@@ -8,6 +8,10 @@ window.__errors = [];
 window.addEventListener('error', (e) => {
   window.__errors.push(String(e.message || e));
 });
+// A Content-Security-Policy refusal is an error of ours too (an inline script, a CDN).
+document.addEventListener('securitypolicyviolation', (e) => {
+  window.__errors.push(`CSP refused ${e.violatedDirective}: ${e.blockedURI}`);
+});
 window.addEventListener('unhandledrejection', (e) => {
   window.__errors.push('unhandled rejection: ' + String(e.reason));
 });

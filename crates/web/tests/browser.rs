@@ -1,0 +1,418 @@
+//! The pages in a real browser: headless Chromium driven over WebDriver (thirtyfour), the
+//! server in-process on a free port. Every number the page shows is compared with the
+//! library's own run (`report::human` of `Activity::run`), the canvas is read back pixel
+//! by pixel, and a screenshot of every page lands in `target/screenshots/`.
+//!
+//! Needs Debian's `chromium` and `chromium-driver` (`.ci/run` installs them); without
+//! them this test fails and says so, rather than passing without having looked.
+
+use dynlab_activities::{Activity, Numerics, all, find, params_from_text, report};
+use dynlab_core::Method;
+use serde_json::{Value, json};
+use std::net::TcpListener as StdListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use thirtyfour::prelude::*;
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+
+/// Kills chromedriver (which ends its browser) and removes the profile, however the
+/// test ends.
+struct Driver {
+    child: Child,
+    profile: PathBuf,
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.profile);
+    }
+}
+
+fn free_port() -> u16 {
+    StdListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+fn screenshots() -> PathBuf {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/screenshots");
+    std::fs::create_dir_all(&dir).expect("screenshot dir");
+    dir
+}
+
+async fn start_driver() -> (Driver, WebDriver) {
+    for (path, package) in [(CHROMIUM, "chromium"), (CHROMEDRIVER, "chromium-driver")] {
+        assert!(
+            Path::new(path).exists(),
+            "{path} is missing: install Debian's {package} (apt-get install -y chromium \
+             chromium-driver; .ci/run does it). The browser tests cannot run without it."
+        );
+    }
+    let port = free_port();
+    let child = Command::new(CHROMEDRIVER)
+        .arg(format!("--port={port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn chromedriver");
+    let profile = std::env::temp_dir().join(format!(
+        "dynlab-chromium-{}-{}",
+        std::process::id(),
+        port
+    ));
+    let guard = Driver { child, profile };
+    // Wait for chromedriver to listen.
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "chromedriver did not listen"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let mut caps = DesiredCapabilities::chrome();
+    caps.set_binary(CHROMIUM).expect("binary");
+    for arg in [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-dev-shm-usage",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        "--window-size=1280,800",
+        "--force-device-scale-factor=1",
+        &format!("--user-data-dir={}", guard.profile.display()),
+    ] {
+        caps.add_arg(arg).expect("arg");
+    }
+    let driver = WebDriver::new(format!("http://127.0.0.1:{port}"), caps)
+        .await
+        .expect("a Chromium session");
+    (guard, driver)
+}
+
+async fn js(driver: &WebDriver, script: &str, args: Vec<Value>) -> Value {
+    driver
+        .execute(script, args)
+        .await
+        .unwrap_or_else(|e| panic!("script failed: {e}\n{script}"))
+        .json()
+        .clone()
+}
+
+/// Waits until the JS expression is true.
+async fn wait_for(driver: &WebDriver, expr: &str, what: &str) {
+    let t0 = Instant::now();
+    loop {
+        if js(driver, &format!("return Boolean({expr});"), vec![]).await == json!(true) {
+            return;
+        }
+        if t0.elapsed() > Duration::from_secs(15) {
+            let state = js(
+                driver,
+                "return [document.body.dataset.state, document.getElementById('status') && document.getElementById('status').textContent, window.__errors];",
+                vec![],
+            )
+            .await;
+            panic!("timed out waiting for {what} ({expr}); page state {state}");
+        }
+        tokio::time::sleep(Duration::from_millis(40)).await;
+    }
+}
+
+async fn runs(driver: &WebDriver) -> u64 {
+    js(driver, "return Number(document.body.dataset.runs || 0);", vec![])
+        .await
+        .as_u64()
+        .unwrap_or(0)
+}
+
+/// Waits for a run newer than `before` to be shown.
+async fn wait_run(driver: &WebDriver, before: u64) {
+    wait_for(
+        driver,
+        &format!("Number(document.body.dataset.runs) > {before} && document.body.dataset.state === 'ready'"),
+        "a new run",
+    )
+    .await;
+}
+
+async fn no_errors(driver: &WebDriver, page: &str) {
+    let errors = js(driver, "return window.__errors || ['no error hook'];", vec![]).await;
+    assert_eq!(errors, json!([]), "console errors on {page}");
+}
+
+/// The results table as the page shows it: key → text.
+async fn shown_results(driver: &WebDriver) -> Vec<(String, String)> {
+    let v = js(
+        driver,
+        "return [...document.querySelectorAll('#results tr[data-key]')].map(r => [r.dataset.key, r.querySelector('td.value').textContent]);",
+        vec![],
+    )
+    .await;
+    serde_json::from_value(v).expect("rows")
+}
+
+/// The results the library computes for these parameters, formatted as the CLI prints.
+fn expected(act: &dyn Activity, set: &[&str], numerics: &Numerics) -> Vec<(String, String)> {
+    let p = params_from_text(act, set.iter().copied()).expect("params");
+    let outcome = act.run(&p, numerics).expect("run");
+    act.results()
+        .iter()
+        .map(|r| {
+            let v = outcome.get(r.key).expect("every result");
+            (r.key.to_string(), report::human(v))
+        })
+        .collect()
+}
+
+fn sampled(method: Method, dt: Option<f64>) -> Numerics {
+    Numerics {
+        method,
+        dt,
+        samples: Some(dynlab_web::DEFAULT_SAMPLES),
+        ..Numerics::default()
+    }
+}
+
+/// Fraction of the canvas's pixels that are not near-white.
+async fn inked(driver: &WebDriver, selector: &str) -> f64 {
+    js(
+        driver,
+        "const c = document.querySelector(arguments[0]);
+         const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+         let n = 0;
+         for (let i = 0; i < d.length; i += 4) if (d[i] < 200 || d[i + 1] < 200 || d[i + 2] < 200) n++;
+         return n / (c.width * c.height);",
+        vec![json!(selector)],
+    )
+    .await
+    .as_f64()
+    .expect("fraction")
+}
+
+async fn full_screenshot(driver: &WebDriver, name: &str) {
+    let h = js(driver, "return document.documentElement.scrollHeight;", vec![])
+        .await
+        .as_u64()
+        .unwrap_or(800)
+        .clamp(800, 4000);
+    driver.set_window_rect(0, 0, 1280, h as u32).await.expect("resize");
+    tokio::time::sleep(Duration::from_millis(150)).await;
+    driver
+        .screenshot(&screenshots().join(format!("{name}.png")))
+        .await
+        .expect("screenshot");
+    driver.set_window_rect(0, 0, 1280, 800).await.expect("resize");
+}
+
+async fn set_field(driver: &WebDriver, id: &str, text: &str) {
+    // Set and announce the change the way typing and leaving the field does.
+    js(
+        driver,
+        "const e = document.getElementById(arguments[0]); e.value = arguments[1];
+         e.dispatchEvent(new Event('input', {bubbles: true}));
+         e.dispatchEvent(new Event('change', {bubbles: true}));",
+        vec![json!(id), json!(text)],
+    )
+    .await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pages_in_headless_chromium() {
+    let t0 = Instant::now();
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
+    let base = format!("http://{}", listener.local_addr().expect("addr"));
+    tokio::spawn(dynlab_web::serve_on(listener));
+    let (_guard, driver) = start_driver().await;
+
+    // The index: seven cards, each with a drawn diagram.
+    driver.goto(format!("{base}/")).await.expect("index");
+    wait_for(&driver, "document.body.dataset.state === 'ready'", "the index").await;
+    let cards = driver
+        .find_all(By::Css(".activity-card"))
+        .await
+        .expect("cards");
+    assert_eq!(cards.len(), 7);
+    let ids = js(
+        &driver,
+        "return [...document.querySelectorAll('.activity-card')].map(c => c.dataset.id);",
+        vec![],
+    )
+    .await;
+    let want: Vec<&str> = all().iter().map(|a| a.id()).collect();
+    assert_eq!(ids, json!(want));
+    for id in &want {
+        let f = inked(&driver, &format!(".activity-card[data-id='{id}'] canvas")).await;
+        assert!(f > 0.002, "{id}'s diagram is blank ({f})");
+    }
+    no_errors(&driver, "/").await;
+    full_screenshot(&driver, "index").await;
+
+    // Every activity: the default run's numbers, every chart, the animation.
+    for act in all() {
+        let id = act.id();
+        driver
+            .goto(format!("{base}/activities/{id}"))
+            .await
+            .expect("page");
+        wait_run(&driver, 0).await;
+        // First the picture, so a failure below can be looked at.
+        full_screenshot(&driver, id).await;
+        assert_eq!(
+            shown_results(&driver).await,
+            expected(*act, &[], &sampled(Method::Dop853, None)),
+            "{id}: the page's numbers"
+        );
+        let charts = driver.find_all(By::Css("#charts .uplot")).await.expect("charts");
+        assert_eq!(charts.len(), act.plots().len(), "{id}: one chart per plot");
+        let f = inked(&driver, "#scene").await;
+        // A few hundred pixels at least: small balls on a tall scene ink little.
+        assert!(f > 5e-4 && f < 0.9, "{id}: the animation canvas draws ({f})");
+        // Every chart's canvas has ink too (axes and curves).
+        let chart_ink = js(
+            &driver,
+            "return [...document.querySelectorAll('#charts .uplot canvas')].map(c => {
+               const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+               let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
+               return n; });",
+            vec![],
+        )
+        .await;
+        for n in chart_ink.as_array().expect("array") {
+            assert!(n.as_u64().unwrap_or(0) > 500, "{id}: a blank chart {chart_ink}");
+        }
+        // Every control has a label a screen reader can read.
+        let unlabelled = js(
+            &driver,
+            "return [...document.querySelectorAll('input, select, button')].filter(e => !e.hidden && e.offsetParent !== null)
+               .filter(e => !(e.labels && e.labels.length) && !e.getAttribute('aria-label') && !e.textContent.trim())
+               .map(e => e.id || e.outerHTML.slice(0, 60));",
+            vec![],
+        )
+        .await;
+        assert_eq!(unlabelled, json!([]), "{id}: unlabelled controls");
+        no_errors(&driver, id).await;
+    }
+
+    // Changing a parameter changes the results, to the library's numbers, and the URL.
+    let pendulum = find("elastic-pendulum").expect("activity");
+    driver
+        .goto(format!("{base}/activities/elastic-pendulum"))
+        .await
+        .expect("page");
+    wait_run(&driver, 0).await;
+    let before = shown_results(&driver).await;
+    let n = runs(&driver).await;
+    set_field(&driver, "in-k", "12").await;
+    wait_run(&driver, n).await;
+    let after = shown_results(&driver).await;
+    assert_ne!(before, after);
+    assert_eq!(after, expected(pendulum, &["k=12"], &sampled(Method::Dop853, None)));
+    let url = driver.current_url().await.expect("url");
+    assert_eq!(url.query(), Some("k=12"));
+
+    // A bad value: the server's message next to the field, the field marked invalid.
+    set_field(&driver, "in-k", "12 kg").await;
+    wait_for(&driver, "document.body.dataset.state === 'error'", "the refusal").await;
+    let err = driver.find(By::Id("err-k")).await.expect("err-k");
+    let message = err.text().await.expect("text");
+    assert!(message.contains("k") || !message.is_empty(), "{message}");
+    assert!(!message.is_empty(), "an error next to k");
+    let invalid = driver.find(By::Id("in-k")).await.expect("in-k");
+    assert_eq!(invalid.attr("aria-invalid").await.expect("attr").as_deref(), Some("true"));
+    no_errors(&driver, "a refused value").await;
+    driver
+        .screenshot(&screenshots().join("error.png"))
+        .await
+        .expect("screenshot");
+
+    // A slider re-runs; the overlay keeps the previous run as a ghost column and series.
+    set_field(&driver, "in-k", "10").await;
+    let n = runs(&driver).await;
+    wait_run(&driver, n.saturating_sub(1)).await;
+    let n = runs(&driver).await;
+    driver.find(By::Id("overlay")).await.expect("overlay").click().await.expect("click");
+    wait_run(&driver, n.saturating_sub(1)).await;
+    let n = runs(&driver).await;
+    js(
+        &driver,
+        "const s = document.getElementById('sl-m'); s.value = 0.5; s.dispatchEvent(new Event('input', {bubbles: true}));",
+        vec![],
+    )
+    .await;
+    wait_run(&driver, n).await;
+    let ghosts = js(&driver, "return document.querySelectorAll('#results thead th.ghost').length;", vec![]).await;
+    assert_eq!(ghosts, json!(1));
+    // The slider writes its value into the field (the text the request and URL carry).
+    let m = js(&driver, "return document.getElementById('in-m').value;", vec![]).await;
+    let m = m.as_str().expect("text").to_string();
+    let mv: f64 = m.parse().expect("a number");
+    assert!((mv - 0.5).abs() < 0.01, "slider gave m = {m}");
+    assert_eq!(
+        shown_results(&driver).await,
+        expected(pendulum, &[&format!("m={m}")], &sampled(Method::Dop853, None))
+    );
+    let url = driver.current_url().await.expect("url");
+    assert_eq!(url.query(), Some(format!("m={m}").as_str()));
+    let series = js(&driver, "return document.querySelectorAll('#charts .plot[data-plot=R_t] .u-legend .u-series').length;", vec![]).await;
+    assert!(series.as_u64().unwrap_or(0) >= 3, "R_t: the run's curve and the ghost's ({series})");
+    no_errors(&driver, "overlay").await;
+    full_screenshot(&driver, "overlay").await;
+
+    // A shared link with units and numerics reproduces its run exactly.
+    driver
+        .goto(format!(
+            "{base}/activities/elastic-pendulum?k=12.5&m=300%20g&theta0=5%20deg&method=rk4&dt=2e-3"
+        ))
+        .await
+        .expect("page");
+    wait_run(&driver, 0).await;
+    assert_eq!(
+        shown_results(&driver).await,
+        expected(
+            pendulum,
+            &["k=12.5", "m=300 g", "theta0=5 deg"],
+            &sampled(Method::Rk4, Some(2e-3))
+        ),
+        "the link's run"
+    );
+    let method = driver.find(By::Id("in-method")).await.expect("method");
+    assert_eq!(method.value().await.expect("value").as_deref(), Some("rk4"));
+    let url = driver.current_url().await.expect("url");
+    assert_eq!(
+        url.query(),
+        Some("m=300+g&k=12.5&theta0=5+deg&method=rk4&dt=2e-3"),
+        "the URL keeps the link's settings (in the table's order)"
+    );
+    no_errors(&driver, "a shared link").await;
+
+    // The same link on a phone: one column, nothing wider than the screen.
+    driver.set_window_rect(0, 0, 390, 844).await.expect("phone");
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let overflow = js(
+        &driver,
+        "return document.documentElement.scrollWidth - window.innerWidth;",
+        vec![],
+    )
+    .await;
+    assert!(overflow.as_i64().unwrap_or(1) <= 0, "wider than a phone by {overflow} px");
+    driver
+        .screenshot(&screenshots().join("phone.png"))
+        .await
+        .expect("screenshot");
+    no_errors(&driver, "phone").await;
+
+    driver.quit().await.expect("quit");
+    assert!(t0.elapsed() < Duration::from_secs(120), "took {:?}", t0.elapsed());
+}
