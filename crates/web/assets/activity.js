@@ -29,11 +29,15 @@
 
   // ---- the form ------------------------------------------------------------------
 
+  // A default as the field shows it: 7 significant digits (314.1593, not
+  // 314.1592653589793). An untouched field is never sent, so the run uses the exact
+  // default whatever the field shows.
+  const seven = (v) => String(Number(v.toPrecision(7)));
   function initialText(p) {
     if (p.kind === 'choice') return p.default_si;
     if (p.default_si === null) return '';
-    if (Array.isArray(p.default_si)) return p.default_si.map(String).join(', ');
-    return String(p.default_si);
+    if (Array.isArray(p.default_si)) return p.default_si.map(seven).join(', ');
+    return seven(p.default_si);
   }
 
   /** A slider's span for a quantity: its bounds where finite, else around the default. */
@@ -211,22 +215,30 @@
     const controller = new AbortController();
     state.controller = controller;
     setState('loading', 'Running…');
+    const t0 = performance.now();
     try {
       const answer = await dyn.fetchJson(`/api/activities/${encodeURIComponent(id)}/run`, {
         method: 'POST',
         headers: { 'Content-Type': 'application/json' },
         body: JSON.stringify(body),
         signal: controller.signal,
-      });
+      }, (r) => { state.serverTiming = r.headers.get('server-timing'); });
       if (controller !== state.controller) return;
+      const t1 = performance.now();
       clearErrors();
       state.last = answer;
       state.lastBody = body;
       render(answer);
+      const t2 = performance.now();
+      const server = /dur=([0-9.]+)/.exec(state.serverTiming || '');
+      // Measured for the speed goal (slider to redrawn plots under 100 ms, debounce aside).
+      window.__timing = { server_ms: server ? Number(server[1]) : null, fetch_ms: t1 - t0, render_ms: t2 - t1, total_ms: t2 - t0 };
       state.runs += 1;
       document.body.dataset.runs = String(state.runs);
       const s = answer.stats;
-      setState('ready', s ? `${answer.method.name}: ${s.n_accepted} steps, ${s.n_rhs} RHS evaluations` : 'closed-form model: nothing to integrate');
+      const how = s ? `${answer.method.name}: ${s.n_accepted} steps, ${s.n_rhs} RHS evaluations` : 'closed-form model: nothing to integrate';
+      const ms = `server ${server ? Number(server[1]).toFixed(1) : '?'} ms, shown in ${(t2 - t0).toFixed(0)} ms`;
+      setState('ready', `${how} · ${ms}`);
     } catch (e) {
       if (e.name === 'AbortError') return;
       if (controller !== state.controller) return;

@@ -72,8 +72,9 @@ dyn.el = function el(tag, attrs, ...children) {
 };
 
 /** Reads a JSON answer; a refusal becomes an Error carrying the server's field. */
-dyn.fetchJson = async function fetchJson(url, options) {
+dyn.fetchJson = async function fetchJson(url, options, onResponse) {
   const r = await fetch(url, options);
+  if (onResponse) onResponse(r);
   let body;
   try {
     body = await r.json();

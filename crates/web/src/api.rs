@@ -328,14 +328,22 @@ pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiE
     Ok(out)
 }
 
-/// `POST /api/activities/{id}/run`.
+/// `POST /api/activities/{id}/run`. The `Server-Timing` header says how long the run and
+/// its plots and scene took (the page shows it; so do the browser's developer tools).
 pub async fn run(
     Path(id): Path<String>,
     raw: Result<Bytes, BytesRejection>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &body(raw)?)?;
-    Ok(Json(compute(move || run_json(a, &req)).await?))
+    let (value, seconds) = compute(move || {
+        let t0 = std::time::Instant::now();
+        let v = run_json(a, &req)?;
+        Ok((v, t0.elapsed().as_secs_f64()))
+    })
+    .await?;
+    let timing = format!("run;dur={:.3};desc=\"solve, plots and scene\"", seconds * 1e3);
+    Ok(([("server-timing", timing)], Json(value)).into_response())
 }
 
 /// `POST /api/activities/{id}/csv`: the run's table as `dynlab run --csv` writes it.

@@ -467,3 +467,15 @@ async fn pages_assets_and_security_headers() {
     let lic = get("/assets/vendor/uplot-1.6.32/LICENSE").await;
     assert!(String::from_utf8_lossy(&lic.bytes).contains("MIT"));
 }
+
+#[tokio::test]
+async fn runs_say_how_long_they_took() {
+    let a = post("/api/activities/pendulum-g/run", json!({})).await;
+    let timing = a.headers["server-timing"].to_str().unwrap();
+    let ms: f64 = timing
+        .split(';')
+        .find_map(|p| p.strip_prefix("dur="))
+        .and_then(|d| d.parse().ok())
+        .unwrap_or_else(|| panic!("no duration in {timing}"));
+    assert!(ms > 0.0 && ms < 60_000.0, "{timing}");
+}

@@ -352,6 +352,9 @@ async fn pages_in_headless_chromium() {
     )
     .await;
     wait_run(&driver, n).await;
+    let timing = js(&driver, "return window.__timing;", vec![]).await;
+    println!("slider change to redrawn page (after the debounce): {timing}");
+    assert!(timing["total_ms"].as_f64().is_some_and(|t| t > 0.0), "{timing}");
     let ghosts = js(&driver, "return document.querySelectorAll('#results thead th.ghost').length;", vec![]).await;
     assert_eq!(ghosts, json!(1));
     // The slider writes its value into the field (the text the request and URL carry).
