@@ -186,7 +186,8 @@ dyn.scene = (function () {
         ctx.globalAlpha = 1;
       }
     }
-    for (const s of frame.shapes) {
+    // The shapes every frame shares come first (sent once, as "fixed"), then the frame's.
+    for (const s of [...(scene.fixed || []), ...frame.shapes]) {
       const f = draw[s.kind];
       if (f) f(ctx, v, s);
     }

@@ -323,9 +323,33 @@ pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiE
         // serde_json writes non-finite floats as null, as report::json does.
         map.insert("samples".into(), json!(req.numerics.samples));
         map.insert("plots".into(), serde_json::to_value(plots).unwrap_or_default());
-        map.insert("scene".into(), serde_json::to_value(scene).unwrap_or_default());
+        map.insert("scene".into(), scene_json(&scene));
     }
     Ok(out)
+}
+
+/// The scene as sent: `view::Scene` with the shapes that open every frame identically
+/// (the ground, the pivot, a reference orbit) sent once as `"fixed"` and left out of each
+/// frame. They are drawn first, as they were, so the picture is the same; the answer is
+/// up to 15 times smaller (the whirling mass's 181-point orbit in each of 400 frames was
+/// 3 MB).
+pub fn scene_json(scene: &view::Scene) -> Value {
+    let first = scene.frames.first().map_or(&[][..], |f| &f.shapes[..]);
+    let fixed = (0..first.len())
+        .take_while(|&k| scene.frames.iter().all(|f| f.shapes.get(k) == Some(&first[k])))
+        .count();
+    let frames: Vec<Value> = scene
+        .frames
+        .iter()
+        .map(|f| json!({"t": f.t, "shapes": &f.shapes[fixed..]}))
+        .collect();
+    json!({
+        "bounds": scene.bounds,
+        "fixed": &first[..fixed],
+        "frames": frames,
+        "trails": scene.trails,
+        "speed": scene.speed,
+    })
 }
 
 /// `POST /api/activities/{id}/run`. The `Server-Timing` header says how long the run and

@@ -13,7 +13,7 @@
 //! - `POST /api/activities/{id}/run` — `{"params": {NAME: number | "unit string"},
 //!   "method", "dt", "rtol", "atol", "samples"}`, all optional; answers the object of
 //!   `dynlab run --json` plus `"plots"` (every plot's series) and `"scene"` (the frames of
-//!   the animation). `POST /api/activities/{id}/csv` answers the run's table as CSV.
+//!   the animation, shapes common to every frame sent once: [`scene_json`]). `POST /api/activities/{id}/csv` answers the run's table as CSV.
 //!
 //! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
 //!
@@ -32,7 +32,7 @@ mod api;
 mod assets;
 mod error;
 
-pub use api::{DEFAULT_SAMPLES, MAX_SAMPLES, RunRequest};
+pub use api::{DEFAULT_SAMPLES, MAX_SAMPLES, RunRequest, scene_json};
 pub use error::ApiError;
 
 use axum::Router;

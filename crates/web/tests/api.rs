@@ -169,7 +169,17 @@ async fn default_runs_equal_report_json_and_the_clis_numbers() {
             scene.frames.len()
         );
         assert!(!scene.frames.is_empty(), "{}", act.id());
-        assert_eq!(v["scene"], serde_json::to_value(&scene).unwrap());
+        // The fixed shapes followed by each frame's own are the library's frame.
+        let fixed = v["scene"]["fixed"].as_array().expect("fixed").clone();
+        for (sent, want) in v["scene"]["frames"].as_array().unwrap().iter().zip(&scene.frames) {
+            let mut shapes = fixed.clone();
+            shapes.extend(sent["shapes"].as_array().expect("shapes").iter().cloned());
+            assert_eq!(Value::Array(shapes), serde_json::to_value(&want.shapes).unwrap(), "{}", act.id());
+            assert_eq!(sent["t"], json!(want.t));
+        }
+        assert_eq!(v["scene"]["bounds"], json!(scene.bounds));
+        assert_eq!(v["scene"]["trails"], serde_json::to_value(&scene.trails).unwrap());
+        assert_eq!(v["scene"]["speed"], json!(scene.speed));
     }
 }
 
