@@ -344,3 +344,33 @@ proptest! {
         }
     }
 }
+
+/// The heights plot names a curve for each of up to 20 balls; a run with n balls draws n
+/// of them (it used to panic on the first ball the run did not have).
+#[test]
+fn heights_plot_has_one_curve_per_ball() {
+    let act = dynlab_activities::find("stacked-balls").unwrap();
+    for (n, m, e) in [
+        ("2", "0.6,0.06", "0.8,0.85"),
+        ("3", "0.6,0.06,0.02", "0.8,0.85,0.9"),
+    ] {
+        let p = dynlab_activities::params_from_text(
+            act,
+            [
+                format!("n={n}").as_str(),
+                format!("m={m}").as_str(),
+                format!("e={e}").as_str(),
+            ],
+        )
+        .unwrap();
+        let outcome = act
+            .run(&p, &dynlab_activities::Numerics::default())
+            .unwrap();
+        let plots = dynlab_activities::view::plots(act, &p, &outcome);
+        let labels: Vec<&str> = plots[0].series.iter().map(|s| s.label.as_str()).collect();
+        let want: Vec<String> = (1..=n.parse::<usize>().unwrap())
+            .map(|i| format!("y{i}"))
+            .collect();
+        assert_eq!(labels, want);
+    }
+}

@@ -58,7 +58,13 @@ dyn.charts = (function () {
     ghosts.forEach((g, gi) => {
       const gp = g.plots.find((p) => p.id === plot.id);
       if (!gp) return;
-      gp.series.forEach((s, i) => out.push({ ...s, label: `${s.label} (${g.name})`, color: dyn.tone(i), ghost: true, gi }));
+      gp.series.forEach((s, i) => {
+        // A reference curve the overlaid run shares with this one (R = L0) is drawn once.
+        const same = plot.series.find((c) => c.label === s.label && c.style === s.style &&
+          c.x.length === s.x.length && c.x.every((v, k) => v === s.x[k] && c.y[k] === s.y[k]));
+        if (s.style === 'dashed' && same) return;
+        out.push({ ...s, label: `${s.label} (${g.name})`, color: dyn.tone(i), ghost: true, gi });
+      });
     });
     return out;
   }

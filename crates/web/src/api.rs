@@ -322,7 +322,10 @@ pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiE
     if let Value::Object(map) = &mut out {
         // serde_json writes non-finite floats as null, as report::json does.
         map.insert("samples".into(), json!(req.numerics.samples));
-        map.insert("plots".into(), serde_json::to_value(plots).unwrap_or_default());
+        map.insert(
+            "plots".into(),
+            serde_json::to_value(plots).unwrap_or_default(),
+        );
         map.insert("scene".into(), scene_json(&scene));
     }
     Ok(out)
@@ -336,7 +339,12 @@ pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiE
 pub fn scene_json(scene: &view::Scene) -> Value {
     let first = scene.frames.first().map_or(&[][..], |f| &f.shapes[..]);
     let fixed = (0..first.len())
-        .take_while(|&k| scene.frames.iter().all(|f| f.shapes.get(k) == Some(&first[k])))
+        .take_while(|&k| {
+            scene
+                .frames
+                .iter()
+                .all(|f| f.shapes.get(k) == Some(&first[k]))
+        })
         .count();
     let frames: Vec<Value> = scene
         .frames
@@ -366,7 +374,10 @@ pub async fn run(
         Ok((v, t0.elapsed().as_secs_f64()))
     })
     .await?;
-    let timing = format!("run;dur={:.3};desc=\"solve, plots and scene\"", seconds * 1e3);
+    let timing = format!(
+        "run;dur={:.3};desc=\"solve, plots and scene\"",
+        seconds * 1e3
+    );
     Ok(([("server-timing", timing)], Json(value)).into_response())
 }
 

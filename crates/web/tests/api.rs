@@ -171,14 +171,27 @@ async fn default_runs_equal_report_json_and_the_clis_numbers() {
         assert!(!scene.frames.is_empty(), "{}", act.id());
         // The fixed shapes followed by each frame's own are the library's frame.
         let fixed = v["scene"]["fixed"].as_array().expect("fixed").clone();
-        for (sent, want) in v["scene"]["frames"].as_array().unwrap().iter().zip(&scene.frames) {
+        for (sent, want) in v["scene"]["frames"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(&scene.frames)
+        {
             let mut shapes = fixed.clone();
             shapes.extend(sent["shapes"].as_array().expect("shapes").iter().cloned());
-            assert_eq!(Value::Array(shapes), serde_json::to_value(&want.shapes).unwrap(), "{}", act.id());
+            assert_eq!(
+                Value::Array(shapes),
+                serde_json::to_value(&want.shapes).unwrap(),
+                "{}",
+                act.id()
+            );
             assert_eq!(sent["t"], json!(want.t));
         }
         assert_eq!(v["scene"]["bounds"], json!(scene.bounds));
-        assert_eq!(v["scene"]["trails"], serde_json::to_value(&scene.trails).unwrap());
+        assert_eq!(
+            v["scene"]["trails"],
+            serde_json::to_value(&scene.trails).unwrap()
+        );
         assert_eq!(v["scene"]["speed"], json!(scene.speed));
     }
 }
@@ -192,7 +205,10 @@ async fn samples_set_the_frames_of_the_animation() {
     .await
     .json();
     assert_eq!(v["scene"]["frames"].as_array().unwrap().len(), 50);
-    assert_eq!(v["plots"][0]["series"][0]["x"].as_array().unwrap().len(), 50);
+    assert_eq!(
+        v["plots"][0]["series"][0]["x"].as_array().unwrap().len(),
+        50
+    );
     let t = v["scene"]["frames"][49]["t"].as_f64().unwrap();
     let t1 = v["scene"]["frames"][1]["t"].as_f64().unwrap();
     assert!((t / t1 - 49.0).abs() < 1e-9, "equally spaced frames");
@@ -205,7 +221,9 @@ async fn units_as_strings_equal_si_numbers() {
     let text = post(uri, json!({"params": {"k": "12 N/m", "m": "200 g"}}))
         .await
         .json();
-    let si = post(uri, json!({"params": {"k": 12, "m": 0.2}})).await.json();
+    let si = post(uri, json!({"params": {"k": 12, "m": 0.2}}))
+        .await
+        .json();
     assert_eq!(text["params"]["k"], 12.0);
     assert_eq!(text["params"]["m"], 0.2);
     assert_eq!(text["results"], si["results"]);
@@ -264,8 +282,17 @@ async fn fixed_step_numerics_reach_the_solver() {
 #[tokio::test]
 async fn lists_accept_arrays_and_text() {
     let uri = "/api/activities/stacked-balls/run";
-    let a = post(uri, json!({"params": {"n": 2, "m": [0.6, "60 g"], "e": "0.8,0.85"}})).await;
-    assert_eq!(a.status, StatusCode::OK, "{}", String::from_utf8_lossy(&a.bytes));
+    let a = post(
+        uri,
+        json!({"params": {"n": 2, "m": [0.6, "60 g"], "e": "0.8,0.85"}}),
+    )
+    .await;
+    assert_eq!(
+        a.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&a.bytes)
+    );
     let v = a.json();
     assert_eq!(v["params"]["m"], json!([0.6, 0.06]));
     assert_eq!(v["params"]["e"], json!([0.8, 0.85]));
@@ -275,9 +302,24 @@ async fn lists_accept_arrays_and_text() {
 async fn refusals_are_json_with_status_and_field() {
     let uri = "/api/activities/elastic-pendulum/run";
     let cases: Vec<(&str, StatusCode, Value, &str)> = vec![
-        ("{\"params\": ", StatusCode::BAD_REQUEST, Value::Null, "not JSON"),
-        ("[1, 2]", StatusCode::BAD_REQUEST, Value::Null, "JSON object"),
-        ("\"k=12\"", StatusCode::BAD_REQUEST, Value::Null, "JSON object"),
+        (
+            "{\"params\": ",
+            StatusCode::BAD_REQUEST,
+            Value::Null,
+            "not JSON",
+        ),
+        (
+            "[1, 2]",
+            StatusCode::BAD_REQUEST,
+            Value::Null,
+            "JSON object",
+        ),
+        (
+            "\"k=12\"",
+            StatusCode::BAD_REQUEST,
+            Value::Null,
+            "JSON object",
+        ),
         (
             r#"{"metod": "rk4"}"#,
             StatusCode::BAD_REQUEST,
@@ -371,7 +413,10 @@ async fn refusals_are_json_with_status_and_field() {
     }
     // The wrong dimension is explained as such.
     let (_, _, e) = post(uri, json!({"params": {"k": "12 kg"}})).await.refusal();
-    assert!(e.to_lowercase().contains("stiffness") || e.contains("N/m"), "{e}");
+    assert!(
+        e.to_lowercase().contains("stiffness") || e.contains("N/m"),
+        "{e}"
+    );
 }
 
 #[tokio::test]
@@ -397,7 +442,10 @@ async fn unknown_activities_and_routes_are_404_json() {
         .await
         .refusal();
     assert_eq!((s, f), (StatusCode::NOT_FOUND, Value::Null));
-    assert!(e.to_lowercase().contains("did you mean 'elastic-pendulum'"), "{e}");
+    assert!(
+        e.to_lowercase().contains("did you mean 'elastic-pendulum'"),
+        "{e}"
+    );
     let (s, _, _) = get("/api/activities/nope").await.refusal();
     assert_eq!(s, StatusCode::NOT_FOUND);
     let (s, _, _) = get("/api/nothing-here").await.refusal();
@@ -418,13 +466,14 @@ async fn large_bodies_are_refused_with_413_json() {
 
 #[tokio::test]
 async fn csv_download_is_the_library_csv() {
-    let a = post(
-        "/api/activities/whirling-mass/csv",
-        json!({"samples": 20}),
-    )
-    .await;
+    let a = post("/api/activities/whirling-mass/csv", json!({"samples": 20})).await;
     assert_eq!(a.status, StatusCode::OK);
-    assert!(a.headers[header::CONTENT_TYPE].to_str().unwrap().starts_with("text/csv"));
+    assert!(
+        a.headers[header::CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .starts_with("text/csv")
+    );
     let act = find("whirling-mass").unwrap();
     let p = act.defaults();
     let outcome = act.run(&p, &numerics(20)).unwrap();
@@ -441,7 +490,12 @@ async fn pages_assets_and_security_headers() {
     for uri in ["/", "/activities/slider-crank"] {
         let a = get(uri).await;
         assert_eq!(a.status, StatusCode::OK, "{uri}");
-        assert!(a.headers[header::CONTENT_TYPE].to_str().unwrap().starts_with("text/html"));
+        assert!(
+            a.headers[header::CONTENT_TYPE]
+                .to_str()
+                .unwrap()
+                .starts_with("text/html")
+        );
         let csp = a.headers[header::CONTENT_SECURITY_POLICY].to_str().unwrap();
         let script = csp
             .split(';')

@@ -61,11 +61,8 @@ async fn start_driver() -> (Driver, WebDriver) {
         .stderr(Stdio::null())
         .spawn()
         .expect("spawn chromedriver");
-    let profile = std::env::temp_dir().join(format!(
-        "dynlab-chromium-{}-{}",
-        std::process::id(),
-        port
-    ));
+    let profile =
+        std::env::temp_dir().join(format!("dynlab-chromium-{}-{}", std::process::id(), port));
     let guard = Driver { child, profile };
     // Wait for chromedriver to listen.
     let t0 = Instant::now();
@@ -129,10 +126,14 @@ async fn wait_for(driver: &WebDriver, expr: &str, what: &str) {
 }
 
 async fn runs(driver: &WebDriver) -> u64 {
-    js(driver, "return Number(document.body.dataset.runs || 0);", vec![])
-        .await
-        .as_u64()
-        .unwrap_or(0)
+    js(
+        driver,
+        "return Number(document.body.dataset.runs || 0);",
+        vec![],
+    )
+    .await
+    .as_u64()
+    .unwrap_or(0)
 }
 
 /// Waits for a run newer than `before` to be shown.
@@ -146,7 +147,12 @@ async fn wait_run(driver: &WebDriver, before: u64) {
 }
 
 async fn no_errors(driver: &WebDriver, page: &str) {
-    let errors = js(driver, "return window.__errors || ['no error hook'];", vec![]).await;
+    let errors = js(
+        driver,
+        "return window.__errors || ['no error hook'];",
+        vec![],
+    )
+    .await;
     assert_eq!(errors, json!([]), "console errors on {page}");
 }
 
@@ -200,18 +206,28 @@ async fn inked(driver: &WebDriver, selector: &str) -> f64 {
 }
 
 async fn full_screenshot(driver: &WebDriver, name: &str) {
-    let h = js(driver, "return document.documentElement.scrollHeight;", vec![])
+    let h = js(
+        driver,
+        "return document.documentElement.scrollHeight;",
+        vec![],
+    )
+    .await
+    .as_u64()
+    .unwrap_or(800)
+    .clamp(800, 4000);
+    driver
+        .set_window_rect(0, 0, 1280, h as u32)
         .await
-        .as_u64()
-        .unwrap_or(800)
-        .clamp(800, 4000);
-    driver.set_window_rect(0, 0, 1280, h as u32).await.expect("resize");
+        .expect("resize");
     tokio::time::sleep(Duration::from_millis(150)).await;
     driver
         .screenshot(&screenshots().join(format!("{name}.png")))
         .await
         .expect("screenshot");
-    driver.set_window_rect(0, 0, 1280, 800).await.expect("resize");
+    driver
+        .set_window_rect(0, 0, 1280, 800)
+        .await
+        .expect("resize");
 }
 
 async fn set_field(driver: &WebDriver, id: &str, text: &str) {
@@ -238,7 +254,12 @@ async fn pages_in_headless_chromium() {
 
     // The index: seven cards, each with a drawn diagram.
     driver.goto(format!("{base}/")).await.expect("index");
-    wait_for(&driver, "document.body.dataset.state === 'ready'", "the index").await;
+    wait_for(
+        &driver,
+        "document.body.dataset.state === 'ready'",
+        "the index",
+    )
+    .await;
     let cards = driver
         .find_all(By::Css(".activity-card"))
         .await
@@ -274,11 +295,17 @@ async fn pages_in_headless_chromium() {
             expected(*act, &[], &sampled(Method::Dop853, None)),
             "{id}: the page's numbers"
         );
-        let charts = driver.find_all(By::Css("#charts .uplot")).await.expect("charts");
+        let charts = driver
+            .find_all(By::Css("#charts .uplot"))
+            .await
+            .expect("charts");
         assert_eq!(charts.len(), act.plots().len(), "{id}: one chart per plot");
         let f = inked(&driver, "#scene").await;
         // A few hundred pixels at least: small balls on a tall scene ink little.
-        assert!(f > 5e-4 && f < 0.9, "{id}: the animation canvas draws ({f})");
+        assert!(
+            f > 5e-4 && f < 0.9,
+            "{id}: the animation canvas draws ({f})"
+        );
         // Every chart's canvas has ink too (axes and curves).
         let chart_ink = js(
             &driver,
@@ -290,7 +317,10 @@ async fn pages_in_headless_chromium() {
         )
         .await;
         for n in chart_ink.as_array().expect("array") {
-            assert!(n.as_u64().unwrap_or(0) > 500, "{id}: a blank chart {chart_ink}");
+            assert!(
+                n.as_u64().unwrap_or(0) > 500,
+                "{id}: a blank chart {chart_ink}"
+            );
         }
         // Every control has a label a screen reader can read.
         let unlabelled = js(
@@ -318,19 +348,30 @@ async fn pages_in_headless_chromium() {
     wait_run(&driver, n).await;
     let after = shown_results(&driver).await;
     assert_ne!(before, after);
-    assert_eq!(after, expected(pendulum, &["k=12"], &sampled(Method::Dop853, None)));
+    assert_eq!(
+        after,
+        expected(pendulum, &["k=12"], &sampled(Method::Dop853, None))
+    );
     let url = driver.current_url().await.expect("url");
     assert_eq!(url.query(), Some("k=12"));
 
     // A bad value: the server's message next to the field, the field marked invalid.
     set_field(&driver, "in-k", "12 kg").await;
-    wait_for(&driver, "document.body.dataset.state === 'error'", "the refusal").await;
+    wait_for(
+        &driver,
+        "document.body.dataset.state === 'error'",
+        "the refusal",
+    )
+    .await;
     let err = driver.find(By::Id("err-k")).await.expect("err-k");
     let message = err.text().await.expect("text");
     assert!(message.contains("k") || !message.is_empty(), "{message}");
     assert!(!message.is_empty(), "an error next to k");
     let invalid = driver.find(By::Id("in-k")).await.expect("in-k");
-    assert_eq!(invalid.attr("aria-invalid").await.expect("attr").as_deref(), Some("true"));
+    assert_eq!(
+        invalid.attr("aria-invalid").await.expect("attr").as_deref(),
+        Some("true")
+    );
     no_errors(&driver, "a refused value").await;
     driver
         .screenshot(&screenshots().join("error.png"))
@@ -342,7 +383,13 @@ async fn pages_in_headless_chromium() {
     let n = runs(&driver).await;
     wait_run(&driver, n.saturating_sub(1)).await;
     let n = runs(&driver).await;
-    driver.find(By::Id("overlay")).await.expect("overlay").click().await.expect("click");
+    driver
+        .find(By::Id("overlay"))
+        .await
+        .expect("overlay")
+        .click()
+        .await
+        .expect("click");
     wait_run(&driver, n.saturating_sub(1)).await;
     let n = runs(&driver).await;
     js(
@@ -354,22 +401,42 @@ async fn pages_in_headless_chromium() {
     wait_run(&driver, n).await;
     let timing = js(&driver, "return window.__timing;", vec![]).await;
     println!("slider change to redrawn page (after the debounce): {timing}");
-    assert!(timing["total_ms"].as_f64().is_some_and(|t| t > 0.0), "{timing}");
-    let ghosts = js(&driver, "return document.querySelectorAll('#results thead th.ghost').length;", vec![]).await;
+    assert!(
+        timing["total_ms"].as_f64().is_some_and(|t| t > 0.0),
+        "{timing}"
+    );
+    let ghosts = js(
+        &driver,
+        "return document.querySelectorAll('#results thead th.ghost').length;",
+        vec![],
+    )
+    .await;
     assert_eq!(ghosts, json!(1));
     // The slider writes its value into the field (the text the request and URL carry).
-    let m = js(&driver, "return document.getElementById('in-m').value;", vec![]).await;
+    let m = js(
+        &driver,
+        "return document.getElementById('in-m').value;",
+        vec![],
+    )
+    .await;
     let m = m.as_str().expect("text").to_string();
     let mv: f64 = m.parse().expect("a number");
     assert!((mv - 0.5).abs() < 0.01, "slider gave m = {m}");
     assert_eq!(
         shown_results(&driver).await,
-        expected(pendulum, &[&format!("m={m}")], &sampled(Method::Dop853, None))
+        expected(
+            pendulum,
+            &[&format!("m={m}")],
+            &sampled(Method::Dop853, None)
+        )
     );
     let url = driver.current_url().await.expect("url");
     assert_eq!(url.query(), Some(format!("m={m}").as_str()));
     let series = js(&driver, "return document.querySelectorAll('#charts .plot[data-plot=R_t] .u-legend .u-series').length;", vec![]).await;
-    assert!(series.as_u64().unwrap_or(0) >= 3, "R_t: the run's curve and the ghost's ({series})");
+    assert!(
+        series.as_u64().unwrap_or(0) >= 3,
+        "R_t: the run's curve and the ghost's ({series})"
+    );
     no_errors(&driver, "overlay").await;
     full_screenshot(&driver, "overlay").await;
 
@@ -409,7 +476,10 @@ async fn pages_in_headless_chromium() {
         vec![],
     )
     .await;
-    assert!(overflow.as_i64().unwrap_or(1) <= 0, "wider than a phone by {overflow} px");
+    assert!(
+        overflow.as_i64().unwrap_or(1) <= 0,
+        "wider than a phone by {overflow} px"
+    );
     driver
         .screenshot(&screenshots().join("phone.png"))
         .await
@@ -417,5 +487,9 @@ async fn pages_in_headless_chromium() {
     no_errors(&driver, "phone").await;
 
     driver.quit().await.expect("quit");
-    assert!(t0.elapsed() < Duration::from_secs(120), "took {:?}", t0.elapsed());
+    assert!(
+        t0.elapsed() < Duration::from_secs(120),
+        "took {:?}",
+        t0.elapsed()
+    );
 }
