@@ -47,10 +47,10 @@ use tower_http::compression::CompressionLayer;
 /// limit keeps a careless or hostile client from making the server buffer megabytes.
 pub const BODY_LIMIT: usize = 64 * 1024;
 
-/// Scripts only from our own files (no inline script, no eval), everything else from us
-/// too; `style-src` allows the inline styles the chart library sets on its elements, and
-/// images may be `data:`/`blob:` URLs (plot PNG downloads).
-const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; \
+/// Scripts and styles only from our own files (no inline script, no eval, no inline
+/// style attributes: the chart library sets its styles through the CSSOM, which the policy
+/// allows), everything else from us too; images may be `data:`/`blob:` URLs (plot PNGs).
+const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self'; \
      img-src 'self' data: blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; \
      form-action 'self'; frame-ancestors 'none'";
 
