@@ -192,3 +192,52 @@ fn bad_input_is_refused_naming_the_field() {
         assert!(!stderr(&o).contains("panicked"));
     }
 }
+
+/// `dynlab serve` prints the URL it listens on, and that URL answers the API with the
+/// same numbers as `dynlab run --json`.
+#[test]
+fn serve_answers_on_the_url_it_prints() {
+    use std::io::{BufRead, BufReader, Read, Write};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dynlab"))
+        .args(["serve", "--addr", "127.0.0.1:0"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("serve starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut line)
+        .expect("a line");
+    let addr = line
+        .split("http://")
+        .nth(1)
+        .and_then(|rest| rest.split('/').next())
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    let body = r#"{"params": {"k": "12 N/m"}}"#;
+    let mut stream = std::net::TcpStream::connect(&addr).expect("connects");
+    write!(
+        stream,
+        "POST /api/activities/elastic-pendulum/run HTTP/1.1\r\nHost: {addr}\r\n\
+         Content-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .expect("request");
+    let mut response = String::new();
+    stream.read_to_string(&mut response).expect("response");
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(response.starts_with("HTTP/1.1 200"), "{response:.200}");
+    let json_start = response.find("\r\n\r\n").expect("headers end") + 4;
+    let served: serde_json::Value =
+        serde_json::from_str(&response[json_start..]).expect("JSON body");
+    let cli: serde_json::Value = serde_json::from_str(&stdout(&dynlab(&[
+        "run",
+        "elastic-pendulum",
+        "--set",
+        "k=12",
+        "--json",
+    ])))
+    .expect("CLI JSON");
+    assert_eq!(served["results"], cli["results"]);
+    assert_eq!(served["params"], cli["params"]);
+}

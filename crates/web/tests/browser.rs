@@ -343,8 +343,11 @@ async fn pages_in_headless_chromium() {
         .expect("page");
     wait_run(&driver, 0).await;
     let before = shown_results(&driver).await;
+    // Typed with the keyboard, as a student would: select the field, type, press Enter.
     let n = runs(&driver).await;
-    set_field(&driver, "in-k", "12").await;
+    let k = driver.find(By::Id("in-k")).await.expect("in-k");
+    k.clear().await.expect("clear");
+    k.send_keys("12" + Key::Enter).await.expect("type");
     wait_run(&driver, n).await;
     let after = shown_results(&driver).await;
     assert_ne!(before, after);
