@@ -443,6 +443,80 @@ async fn pages_in_headless_chromium() {
     no_errors(&driver, "overlay").await;
     full_screenshot(&driver, "overlay").await;
 
+    // Downloads: CSV (the server's table), JSON (the answer), a plot's PNG. The page's
+    // download function is replaced by one that records what it was given.
+    js(
+        &driver,
+        "window.__downloads = [];
+         dyn.download = (blob, name) => blob.arrayBuffer().then(b => {
+           const head = Array.from(new Uint8Array(b.slice(0, 8)));
+           window.__downloads.push([name, b.byteLength, blob.type, head]); });",
+        vec![],
+    )
+    .await;
+    for sel in ["#dl-csv", "#dl-json", "figure[data-plot=R_t] button"] {
+        driver
+            .find(By::Css(sel))
+            .await
+            .expect(sel)
+            .click()
+            .await
+            .expect("click");
+    }
+    wait_for(
+        &driver,
+        "window.__downloads.length === 3",
+        "three downloads",
+    )
+    .await;
+    let downloads = js(
+        &driver,
+        "return window.__downloads.sort((a, b) => a[0] < b[0] ? -1 : 1);",
+        vec![],
+    )
+    .await;
+    let d = downloads.as_array().expect("array");
+    assert_eq!(d[0][0], "elastic-pendulum-R_t.png");
+    assert_eq!(
+        d[0][3],
+        json!([137, 80, 78, 71, 13, 10, 26, 10]),
+        "a PNG signature"
+    );
+    assert_eq!(d[1][0], "elastic-pendulum.csv");
+    assert_eq!(d[2][0], "elastic-pendulum.json");
+    for item in d {
+        assert!(item[1].as_u64().unwrap_or(0) > 1000, "{item}");
+    }
+
+    // The player: pause, scrub to the first and the last frame (different pictures).
+    let play = driver.find(By::Id("play")).await.expect("play");
+    if play.attr("aria-pressed").await.expect("attr").as_deref() == Some("true") {
+        play.click().await.expect("pause");
+    }
+    assert_eq!(
+        play.attr("aria-pressed").await.expect("attr").as_deref(),
+        Some("false")
+    );
+    let picture = "const c = document.getElementById('scene'); return c.toDataURL();";
+    js(&driver, "const s = document.getElementById('scrub'); s.value = 0; s.dispatchEvent(new Event('input'));", vec![]).await;
+    let first = js(&driver, picture, vec![]).await;
+    js(&driver, "const s = document.getElementById('scrub'); s.value = s.max; s.dispatchEvent(new Event('input'));", vec![]).await;
+    let last = js(&driver, picture, vec![]).await;
+    assert_ne!(first, last, "scrubbing moves the apparatus");
+    driver
+        .find(By::Id("trail"))
+        .await
+        .expect("trail")
+        .click()
+        .await
+        .expect("toggle");
+    assert_ne!(
+        js(&driver, picture, vec![]).await,
+        last,
+        "the trail toggles"
+    );
+    no_errors(&driver, "downloads and player").await;
+
     // A shared link with units and numerics reproduces its run exactly.
     driver
         .goto(format!(
