@@ -22,6 +22,22 @@ use serde_json::{Map, Value, json};
 /// say: smooth at 30 frames per second for the activities' default durations.
 pub const DEFAULT_SAMPLES: usize = 400;
 
+/// The most samples a default run of a slow-motion activity takes (see [`default_samples`]).
+const SLOW_MOTION_SAMPLES: usize = 1200;
+
+/// The samples of a run whose request does not say: [`DEFAULT_SAMPLES`], or more for an
+/// activity played in slow motion, so playback keeps its frame rate and the plots keep
+/// their detail (the slider-crank turns 50 times in its 1 s, shown at 0.05×: 1200 samples
+/// are 24 per revolution, where 400 would alias its accelerations).
+pub fn default_samples(activity: &dyn Activity) -> usize {
+    let speed = activity.playback_speed();
+    if speed >= 1.0 || speed <= 0.0 {
+        DEFAULT_SAMPLES
+    } else {
+        ((DEFAULT_SAMPLES as f64 / speed).ceil() as usize).min(SLOW_MOTION_SAMPLES)
+    }
+}
+
 /// The most samples a request may ask for: 5000 frames of a scene is a response of a few
 /// megabytes, about the most a classroom's phones should download per run.
 pub const MAX_SAMPLES: usize = 5000;
@@ -135,7 +151,7 @@ pub async fn detail(Path(id): Path<String>) -> Result<Json<Value>, ApiError> {
             "dt": DEFAULT_DT,
             "rtol": d.rtol,
             "atol": d.atol,
-            "samples": DEFAULT_SAMPLES,
+            "samples": default_samples(a),
             "max_samples": MAX_SAMPLES,
         },
         "downloads": downloads,
@@ -225,7 +241,7 @@ impl RunRequest {
         };
         let (rtol, atol) = (tol("rtol")?, tol("atol")?);
         let samples = match fields.get("samples") {
-            None | Some(Value::Null) => DEFAULT_SAMPLES,
+            None | Some(Value::Null) => default_samples(activity),
             Some(v) => match v.as_u64() {
                 Some(n) if (2..=MAX_SAMPLES as u64).contains(&n) => n as usize,
                 _ => {

@@ -32,7 +32,7 @@ mod api;
 mod assets;
 mod error;
 
-pub use api::{DEFAULT_SAMPLES, MAX_SAMPLES, RunRequest, scene_json};
+pub use api::{DEFAULT_SAMPLES, MAX_SAMPLES, RunRequest, default_samples, scene_json};
 pub use error::ApiError;
 
 use axum::Router;

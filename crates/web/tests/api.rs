@@ -6,7 +6,7 @@ use axum::body::Body;
 use axum::http::{HeaderMap, Request, StatusCode, header};
 use dynlab_activities::{Numerics, all, find, report, view};
 use dynlab_core::Method;
-use dynlab_web::{DEFAULT_SAMPLES, MAX_SAMPLES, app};
+use dynlab_web::{DEFAULT_SAMPLES, MAX_SAMPLES, app, default_samples};
 use http_body_util::BodyExt;
 use serde_json::{Value, json};
 use tower::ServiceExt;
@@ -134,7 +134,7 @@ async fn detail_carries_the_parameter_table_results_and_plots() {
             .collect();
         let want: Vec<(&str, &str)> = act.plots().iter().map(|p| (p.id, p.title)).collect();
         assert_eq!(plots, want);
-        assert_eq!(v["numerics"]["samples"], DEFAULT_SAMPLES);
+        assert_eq!(v["numerics"]["samples"], default_samples(*act));
     }
 }
 
@@ -144,9 +144,9 @@ async fn default_runs_equal_report_json_and_the_clis_numbers() {
         let a = post(&format!("/api/activities/{}/run", act.id()), json!({})).await;
         assert_eq!(a.status, StatusCode::OK, "{}", act.id());
         let v = a.json();
-        assert_eq!(v["samples"], DEFAULT_SAMPLES);
+        assert_eq!(v["samples"], default_samples(*act));
         let p = act.defaults();
-        let n = numerics(DEFAULT_SAMPLES);
+        let n = numerics(default_samples(*act));
         let outcome = act.run(&p, &n).expect("default run");
         assert_eq!(
             report_part(v.clone()),
@@ -194,6 +194,19 @@ async fn default_runs_equal_report_json_and_the_clis_numbers() {
         );
         assert_eq!(v["scene"]["speed"], json!(scene.speed));
     }
+}
+
+#[test]
+fn slow_motion_activities_take_more_samples() {
+    for act in all() {
+        let n = default_samples(*act);
+        if act.playback_speed() < 1.0 {
+            assert!(n > DEFAULT_SAMPLES && n <= 1200, "{}: {n}", act.id());
+        } else {
+            assert_eq!(n, DEFAULT_SAMPLES, "{}", act.id());
+        }
+    }
+    assert_eq!(default_samples(find("slider-crank").unwrap()), 1200);
 }
 
 #[tokio::test]

@@ -180,11 +180,11 @@ fn expected(act: &dyn Activity, set: &[&str], numerics: &Numerics) -> Vec<(Strin
         .collect()
 }
 
-fn sampled(method: Method, dt: Option<f64>) -> Numerics {
+fn sampled(act: &dyn Activity, method: Method, dt: Option<f64>) -> Numerics {
     Numerics {
         method,
         dt,
-        samples: Some(dynlab_web::DEFAULT_SAMPLES),
+        samples: Some(dynlab_web::default_samples(act)),
         ..Numerics::default()
     }
 }
@@ -292,7 +292,7 @@ async fn pages_in_headless_chromium() {
         full_screenshot(&driver, id).await;
         assert_eq!(
             shown_results(&driver).await,
-            expected(*act, &[], &sampled(Method::Dop853, None)),
+            expected(*act, &[], &sampled(*act, Method::Dop853, None)),
             "{id}: the page's numbers"
         );
         let charts = driver
@@ -353,7 +353,11 @@ async fn pages_in_headless_chromium() {
     assert_ne!(before, after);
     assert_eq!(
         after,
-        expected(pendulum, &["k=12"], &sampled(Method::Dop853, None))
+        expected(
+            pendulum,
+            &["k=12"],
+            &sampled(pendulum, Method::Dop853, None)
+        )
     );
     let url = driver.current_url().await.expect("url");
     assert_eq!(url.query(), Some("k=12"));
@@ -430,7 +434,7 @@ async fn pages_in_headless_chromium() {
         expected(
             pendulum,
             &[&format!("m={m}")],
-            &sampled(Method::Dop853, None)
+            &sampled(pendulum, Method::Dop853, None)
         )
     );
     let url = driver.current_url().await.expect("url");
@@ -530,7 +534,7 @@ async fn pages_in_headless_chromium() {
         expected(
             pendulum,
             &["k=12.5", "m=300 g", "theta0=5 deg"],
-            &sampled(Method::Rk4, Some(2e-3))
+            &sampled(pendulum, Method::Rk4, Some(2e-3))
         ),
         "the link's run"
     );
