@@ -153,8 +153,8 @@ pub fn axis_label(name: &str, unit: &str) -> String {
 
 /// The plot a spec describes, read from an outcome's tables.
 ///
-/// Panics if the spec names a column its table does not have: that is a defect of the
-/// activity, caught by the tests that draw every plot of every activity.
+/// Panics if the table lacks the first curve's columns: that is a defect of the activity,
+/// caught by the tests that draw every plot of every activity.
 pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
     let table = match spec.source {
         Source::Table => &outcome.table,
@@ -181,14 +181,18 @@ pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
         x_log: false,
         y_log: false,
         heatmap: None,
+        // Curves past the first whose columns this run lacks are left out: an activity may
+        // list more curves than a run has (the stacked balls list 20, a run has n).
         series: spec
             .series
             .iter()
-            .map(|&(x, y)| Series {
-                label: display_name(y).to_string(),
-                x: column(x).values.clone(),
-                y: column(y).values.clone(),
-                style: Style::Line,
+            .filter_map(|&(x, y)| {
+                Some(Series {
+                    label: display_name(y).to_string(),
+                    x: table.column(x)?.values.clone(),
+                    y: table.column(y)?.values.clone(),
+                    style: Style::Line,
+                })
             })
             .collect(),
     }
