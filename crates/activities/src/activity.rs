@@ -212,7 +212,7 @@ impl ActivityError {
 }
 
 /// What a run produces.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Outcome {
     /// One value per [`ResultSpec`], in the same order.
     pub results: Vec<(&'static str, ResultValue)>,
@@ -223,6 +223,9 @@ pub struct Outcome {
     /// The time series of the motion when `table` is not one (the stacked balls' drop and
     /// rebound, the ballistic pendulum's swing); `None` when `table` is the motion.
     pub motion: Option<Table>,
+    /// The integration behind the motion, with its dense output (None for the activities
+    /// that integrate nothing): what method comparisons measure errors on.
+    pub solution: Option<Solution>,
 }
 
 impl Outcome {

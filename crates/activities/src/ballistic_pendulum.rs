@@ -415,6 +415,7 @@ impl Activity for BallisticPendulum {
             stats: None,
             table,
             motion: Some(model.swing(rigid.omega_after, numerics)?),
+            solution: None,
         })
     }
 

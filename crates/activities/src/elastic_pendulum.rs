@@ -290,6 +290,7 @@ impl Activity for ElasticPendulum {
             stats: Some(sol.stats),
             table,
             motion: None,
+            solution: Some(sol),
         })
     }
 

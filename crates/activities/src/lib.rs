@@ -15,6 +15,7 @@
 //! ```
 
 pub mod activity;
+pub mod compare;
 pub mod param;
 pub mod report;
 pub mod units;

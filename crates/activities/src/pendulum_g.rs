@@ -294,6 +294,7 @@ impl Activity for PendulumG {
             stats: Some(sol.stats),
             table,
             motion: None,
+            solution: Some(sol),
         })
     }
 

@@ -993,6 +993,7 @@ impl Activity for SliderCrank {
             stats: None,
             table,
             motion: None,
+            solution: None,
         })
     }
 

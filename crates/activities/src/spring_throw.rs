@@ -476,6 +476,7 @@ impl Activity for SpringThrow {
             stats: Some(sol.stats),
             table,
             motion: None,
+            solution: Some(sol),
         })
     }
 

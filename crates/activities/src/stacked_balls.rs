@@ -363,6 +363,7 @@ impl Activity for StackedBalls {
             stats: None,
             table,
             motion: Some(model.motion(&balls, numerics)),
+            solution: None,
         })
     }
 

@@ -289,6 +289,7 @@ impl Activity for WhirlingMass {
             stats: Some(sol.stats),
             table,
             motion: None,
+            solution: Some(sol),
         })
     }
 
