@@ -11,7 +11,7 @@
 //! ```
 //! use dynlab_activities::{compare, find};
 //! use dynlab_core::Method;
-//! let a = find("elastic-pendulum").unwrap();
+//! let a = find("pendulum-g").unwrap();
 //! let plan = compare::Plan::new(vec![Method::Heun], vec![1e-2, 5e-3]);
 //! let c = compare::compare(a, &a.defaults(), &plan).unwrap();
 //! assert!((c.slopes[0].1.unwrap() - 2.0).abs() < 0.2);
