@@ -18,6 +18,7 @@ pub mod activity;
 pub mod compare;
 pub mod param;
 pub mod report;
+pub mod sweep;
 pub mod units;
 pub mod view;
 
