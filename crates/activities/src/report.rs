@@ -10,6 +10,16 @@ fn number(v: f64) -> Json {
     serde_json::Number::from_f64(v).map_or(Json::Null, Json::Number)
 }
 
+/// A result as JSON: a number, an array, or null when it does not exist (or is not
+/// finite).
+pub fn value_json(v: &ResultValue) -> Json {
+    match v {
+        ResultValue::Number(x) => number(*x),
+        ResultValue::List(xs) => Json::Array(xs.iter().map(|x| number(*x)).collect()),
+        ResultValue::Missing => Json::Null,
+    }
+}
+
 /// The object `dynlab run --json` prints:
 /// `{"activity", "method", "params" (SI), "results", "stats"}`.
 pub fn json(
@@ -31,12 +41,7 @@ pub fn json(
     }
     let mut r = Map::new();
     for (key, v) in &outcome.results {
-        let value = match v {
-            ResultValue::Number(x) => number(*x),
-            ResultValue::List(xs) => Json::Array(xs.iter().map(|x| number(*x)).collect()),
-            ResultValue::Missing => Json::Null,
-        };
-        r.insert(key.to_string(), value);
+        r.insert(key.to_string(), value_json(v));
     }
     let stats = outcome.stats.map_or(Json::Null, |s| {
         json!({

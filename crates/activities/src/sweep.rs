@@ -24,10 +24,11 @@
 use crate::activity::{Activity, ActivityError, Numerics, ResultValue};
 use crate::param::{Kind, ParamError, Params, fmt_num};
 use crate::view::{Heatmap, Plot, Series, Style, axis_label, display_name};
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The most grid points one sweep may have.
 pub const MAX_POINTS: usize = 1_000_000;
@@ -324,6 +325,8 @@ struct Cost<'a> {
     base: &'a Params,
     plan: &'a Plan,
     goal: Goal,
+    /// Runs made so far.
+    runs: &'a AtomicU64,
 }
 
 /// Worse than any result: argmin needs a finite number.
@@ -338,6 +341,7 @@ impl Cost<'_> {
         if !inside {
             return PENALTY;
         }
+        self.runs.fetch_add(1, Ordering::Relaxed);
         match evaluate(
             self.activity,
             self.base,
@@ -388,15 +392,17 @@ pub fn optimize(
     })?;
     let start = grid.point(best);
     let start_value = grid.values[best].unwrap_or(f64::NAN);
+    let runs = AtomicU64::new(0);
     let cost = Cost {
         activity,
         base,
         plan,
         goal,
+        runs: &runs,
     };
     let failed =
         |e: argmin::core::Error| ParamError::new("optimize", format!("the optimiser failed: {e}"));
-    let (point, evaluations): (Vec<f64>, u64) = if plan.axes.len() == 1 {
+    let point: Vec<f64> = if plan.axes.len() == 1 {
         // Brent's method on the bracket of grid points around the best one.
         let v = &plan.axes[0].values;
         let i = best;
@@ -406,8 +412,7 @@ pub fn optimize(
             .configure(|s| s.param(start[0]).max_iters(200))
             .run()
             .map_err(failed)?;
-        let x = res.state.best_param.unwrap_or(start[0]);
-        (vec![x], cost_runs(&res.state.get_func_counts()))
+        vec![res.state.best_param.unwrap_or(start[0])]
     } else {
         // Nelder–Mead from the best point and one grid step along each axis (towards the
         // inside of the box).
@@ -434,13 +439,9 @@ pub fn optimize(
             .configure(|s| s.max_iters(400))
             .run()
             .map_err(failed)?;
-        let x = res
-            .state
-            .best_param
-            .clone()
-            .unwrap_or_else(|| start.clone());
-        (x, cost_runs(&res.state.get_func_counts()))
+        res.state.best_param.unwrap_or_else(|| start.clone())
     };
+    let evaluations = runs.into_inner();
     // The value at the optimum, run once more so it is a real result, not a cost.
     let value = evaluate(
         activity,
@@ -464,11 +465,6 @@ pub fn optimize(
         start_value,
         evaluations,
     })
-}
-
-/// The number of cost evaluations in argmin's counters.
-fn cost_runs(counts: &std::collections::HashMap<String, u64>) -> u64 {
-    counts.get("cost_count").copied().unwrap_or(0)
 }
 
 /// The sweep as a plot: the result against the parameter (one axis), or a heat map over

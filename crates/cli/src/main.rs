@@ -10,6 +10,8 @@ use dynlab_activities::{
 use dynlab_core::Method;
 use std::process::ExitCode;
 
+mod study;
+
 #[derive(Parser)]
 #[command(
     name = "dynlab",
@@ -32,6 +34,11 @@ enum Command {
     },
     /// Run an activity and print its results.
     Run(RunArgs),
+    /// Compare integration methods on an activity: errors against a far tighter reference,
+    /// observed orders, cost.
+    Compare(study::CompareArgs),
+    /// What if: run an activity over a grid of one or two parameters, and find the best.
+    Sweep(study::SweepArgs),
 }
 
 #[derive(clap::Args)]
@@ -113,12 +120,26 @@ fn show(a: &dyn Activity) {
     }
 }
 
+/// A refused parameter is bad input.
+fn input(e: ParamError) -> Failure {
+    Failure::Input(e.to_string())
+}
+
 fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
-    let method: Method = args
-        .method
+    parse_numerics(&args.method, args.dt.as_deref(), args.rtol, args.atol)
+}
+
+/// The numerics the flags `--method --dt --rtol --atol` ask for.
+fn parse_numerics(
+    method: &str,
+    dt: Option<&str>,
+    rtol: f64,
+    atol: f64,
+) -> Result<Numerics, Failure> {
+    let method: Method = method
         .parse()
         .map_err(|e| Failure::Input(format!("--method: {e}")))?;
-    let dt = match &args.dt {
+    let dt = match dt {
         Some(text) => Some(
             parse_quantity(text, Dimension::Time)
                 .map_err(|e| Failure::Input(format!("--dt {e}")))?,
@@ -131,7 +152,7 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
     {
         return Err(Failure::Input(format!("--dt must be positive, got {dt} s")));
     }
-    for (name, v) in [("--rtol", args.rtol), ("--atol", args.atol)] {
+    for (name, v) in [("--rtol", rtol), ("--atol", atol)] {
         if !(v.is_finite() && v > 0.0) {
             return Err(Failure::Input(format!(
                 "{name} must be a positive finite number, got {v}"
@@ -141,8 +162,8 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
     Ok(Numerics {
         method,
         dt,
-        rtol: args.rtol,
-        atol: args.atol,
+        rtol,
+        atol,
         samples: None,
     })
 }
@@ -203,6 +224,15 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Writes a plot as `DIR/<id>.svg` and `.png`.
+fn write_plot(_dir: &std::path::Path, plot: &dynlab_activities::view::Plot) -> Result<(), Failure> {
+    // Wired to dynlab-render when it lands (this session).
+    Err(Failure::Input(format!(
+        "--plot is not available yet ({})",
+        plot.id
+    )))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -212,6 +242,8 @@ fn main() -> ExitCode {
         }
         Command::Show { activity: id } => activity(id).map(show),
         Command::Run(args) => run(args),
+        Command::Compare(args) => study::compare(args),
+        Command::Sweep(args) => study::sweep(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

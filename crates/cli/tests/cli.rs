@@ -192,3 +192,125 @@ fn bad_input_is_refused_naming_the_field() {
         assert!(!stderr(&o).contains("panicked"));
     }
 }
+
+#[test]
+fn compare_prints_the_observed_orders_and_json_has_every_run() {
+    let o = dynlab(&[
+        "compare",
+        "pendulum-g",
+        "--methods",
+        "euler,heun",
+        "--dt",
+        "4e-3,2e-3,1e-3",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 6);
+    for (m, order) in [("euler", 1.0), ("heun", 2.0)] {
+        let slope = v["orders"][m].as_f64().unwrap();
+        assert!((slope - order).abs() < 0.15, "{m}: {slope}");
+    }
+    // The reference's integrated period is the closed-form one (elliptic K).
+    let r = &v["reference"]["results"];
+    assert!(
+        (r["period_numeric"].as_f64().unwrap() - r["period_exact"].as_f64().unwrap()).abs() < 1e-10
+    );
+    let text = dynlab(&[
+        "compare",
+        "pendulum-g",
+        "--methods",
+        "heun",
+        "--dt",
+        "10ms,5ms",
+    ]);
+    let out = String::from_utf8_lossy(&text.stdout);
+    assert!(out.contains("observed order"), "{out}");
+    assert!(out.contains("heun      2.00"), "{out}");
+}
+
+#[test]
+fn sweep_finds_the_optimum_and_writes_the_grid() {
+    let dir = std::env::temp_dir().join(format!("dynlab-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("grid.csv");
+    let o = dynlab(&[
+        "sweep",
+        "elastic-pendulum",
+        "--set",
+        "t_end=2",
+        "--vary",
+        "L0=0.2..1.2:21",
+        "--result",
+        "max_speed",
+        "--minimize",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let best = v["optimum"]["value"].as_f64().unwrap();
+    let grid_min = v["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!(best <= grid_min);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().next().unwrap(), "L0 [m],max_speed [m/s]");
+    assert_eq!(text.lines().count(), 22);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_compare_and_sweep_input_exits_2_naming_the_field() {
+    for (args, says) in [
+        (&["compare", "slider-crank"][..], "integrates no equation"),
+        (
+            &["compare", "pendulum-g", "--methods", "eulr"][..],
+            "--methods",
+        ),
+        (&["compare", "pendulum-g", "--dt", "1 kg"][..], "--dt"),
+        (
+            &[
+                "sweep",
+                "pendulum-g",
+                "--vary",
+                "L=1..2",
+                "--result",
+                "period_exact",
+            ][..],
+            "NAME=FROM..TO:N",
+        ),
+        (
+            &[
+                "sweep",
+                "pendulum-g",
+                "--vary",
+                "L=1..2:3",
+                "--result",
+                "perod",
+            ][..],
+            "result",
+        ),
+        (
+            &[
+                "sweep",
+                "pendulum-g",
+                "--vary",
+                "L=1..2:3",
+                "--result",
+                "period_exact",
+                "--threads",
+                "0",
+            ][..],
+            "--threads",
+        ),
+    ] {
+        let o = dynlab(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    }
+}
