@@ -15,8 +15,10 @@
 //! ```
 
 pub mod activity;
+pub mod compare;
 pub mod param;
 pub mod report;
+pub mod sweep;
 pub mod units;
 pub mod view;
 

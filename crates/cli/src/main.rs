@@ -10,6 +10,8 @@ use dynlab_activities::{
 use dynlab_core::Method;
 use std::process::ExitCode;
 
+mod study;
+
 #[derive(Parser)]
 #[command(
     name = "dynlab",
@@ -38,6 +40,11 @@ enum Command {
         #[arg(long, default_value = "127.0.0.1:8080")]
         addr: std::net::SocketAddr,
     },
+    /// Compare integration methods on an activity: errors against a far tighter reference,
+    /// observed orders, cost.
+    Compare(study::CompareArgs),
+    /// What if: run an activity over a grid of one or two parameters, and find the best.
+    Sweep(study::SweepArgs),
 }
 
 #[derive(clap::Args)]
@@ -119,12 +126,26 @@ fn show(a: &dyn Activity) {
     }
 }
 
+/// A refused parameter is bad input.
+fn input(e: ParamError) -> Failure {
+    Failure::Input(e.to_string())
+}
+
 fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
-    let method: Method = args
-        .method
+    parse_numerics(&args.method, args.dt.as_deref(), args.rtol, args.atol)
+}
+
+/// The numerics the flags `--method --dt --rtol --atol` ask for.
+fn parse_numerics(
+    method: &str,
+    dt: Option<&str>,
+    rtol: f64,
+    atol: f64,
+) -> Result<Numerics, Failure> {
+    let method: Method = method
         .parse()
         .map_err(|e| Failure::Input(format!("--method: {e}")))?;
-    let dt = match &args.dt {
+    let dt = match dt {
         Some(text) => Some(
             parse_quantity(text, Dimension::Time)
                 .map_err(|e| Failure::Input(format!("--dt {e}")))?,
@@ -137,7 +158,7 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
     {
         return Err(Failure::Input(format!("--dt must be positive, got {dt} s")));
     }
-    for (name, v) in [("--rtol", args.rtol), ("--atol", args.atol)] {
+    for (name, v) in [("--rtol", rtol), ("--atol", atol)] {
         if !(v.is_finite() && v > 0.0) {
             return Err(Failure::Input(format!(
                 "{name} must be a positive finite number, got {v}"
@@ -147,8 +168,8 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
     Ok(Numerics {
         method,
         dt,
-        rtol: args.rtol,
-        atol: args.atol,
+        rtol,
+        atol,
         samples: None,
     })
 }
@@ -225,6 +246,15 @@ fn serve(addr: std::net::SocketAddr) -> Result<(), Failure> {
     })
 }
 
+/// Writes a plot as `DIR/<id>.svg` and `.png`.
+fn write_plot(_dir: &std::path::Path, plot: &dynlab_activities::view::Plot) -> Result<(), Failure> {
+    // Wired to dynlab-render when it lands (this session).
+    Err(Failure::Input(format!(
+        "--plot is not available yet ({})",
+        plot.id
+    )))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -235,6 +265,8 @@ fn main() -> ExitCode {
         Command::Show { activity: id } => activity(id).map(show),
         Command::Run(args) => run(args),
         Command::Serve { addr } => serve(*addr),
+        Command::Compare(args) => study::compare(args),
+        Command::Sweep(args) => study::sweep(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
