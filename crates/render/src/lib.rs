@@ -130,7 +130,6 @@ pub(crate) fn rasterise(
 }
 
 /// Escapes text for an SVG (XML) document.
-#[allow(dead_code)]
 pub(crate) fn xml_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for ch in s.chars() {
