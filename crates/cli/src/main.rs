@@ -1,12 +1,12 @@
 //! `dynlab`: the command line of the dynamics lab. A thin layer over the library crates:
 //! parse arguments, call [`dynlab_activities`], print.
 
+mod output;
+
 use clap::{Parser, Subcommand};
 use dynlab_activities::param::closest;
 use dynlab_activities::units::{Dimension, parse_quantity};
-use dynlab_activities::{
-    Activity, Numerics, ParamError, ResultValue, all, find, params_from_text, report,
-};
+use dynlab_activities::{Activity, Numerics, ResultValue, all, find, report};
 use dynlab_core::Method;
 use std::process::ExitCode;
 
@@ -30,7 +30,13 @@ enum Command {
         /// Activity id (see `dynlab list`).
         activity: String,
     },
-    /// Run an activity and print its results.
+    /// Run an activity and print its results; optionally write plots, a workbook, an animation.
+    ///
+    /// Several initial conditions: each `--ic` is one more run (defaults, then every
+    /// `--set`, then that IC), named after its IC ("R0=0.3, thetadot0=5"). Results are
+    /// printed per run, `--json` prints an array of the run objects (each with its "run"
+    /// name), `--csv FILE` writes FILE-1.csv, FILE-2.csv, …, and the plots, the workbook
+    /// (one value column per run) and the animation overlay the runs.
     Run(RunArgs),
 }
 
@@ -56,13 +62,38 @@ struct RunArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
-    /// Write the time series (or the activity's table) to this CSV file.
+    /// Write the time series (or the activity's table) to this CSV file (with several
+    /// --ic: FILE-1.csv, FILE-2.csv, … one per run).
     #[arg(long, value_name = "FILE")]
     csv: Option<std::path::PathBuf>,
+    /// One more run from these initial values, e.g. --ic "R0=0.3,thetadot0=5"
+    /// (repeatable; every plot, the workbook and the animation overlay the runs).
+    #[arg(long = "ic", value_name = "NAME=V,..")]
+    ic: Vec<String>,
+    /// Time series on N equally spaced times (csv, xlsx, plots) instead of the step points.
+    #[arg(long, value_name = "N")]
+    samples: Option<usize>,
+    /// Write every plot as DIR/<plot id>.svg and DIR/<plot id>.png (800×560 px).
+    #[arg(long, value_name = "DIR")]
+    plot: Option<std::path::PathBuf>,
+    /// Write a workbook: results, parameters, time series, a chart of the main plot.
+    #[arg(long, value_name = "FILE.xlsx")]
+    xlsx: Option<std::path::PathBuf>,
+    /// Write the motion as an animated GIF (640×480, at most 600 frames: a long motion
+    /// gets a lower frame rate at the same speed).
+    #[arg(long, value_name = "FILE.gif")]
+    animate: Option<std::path::PathBuf>,
+    /// Playback speed of --animate (simulated seconds per second; default: the
+    /// activity's, e.g. 0.05 for the slider-crank, 1 = real time for the others).
+    #[arg(long, value_name = "X")]
+    speed: Option<f64>,
+    /// Frames per second of --animate, 1 to 50.
+    #[arg(long, value_name = "N", default_value_t = 25.0)]
+    fps: f64,
 }
 
 /// Why the command failed, and the exit code that says so.
-enum Failure {
+pub(crate) enum Failure {
     /// Bad input (exit 2).
     Input(String),
     /// The computation failed (exit 1).
@@ -143,27 +174,83 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
         dt,
         rtol: args.rtol,
         atol: args.atol,
-        samples: None,
+        samples: args.samples,
     })
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
     let a = activity(&args.activity)?;
-    let params = params_from_text(a, args.set.iter().map(String::as_str))
-        .map_err(|e: ParamError| Failure::Input(e.to_string()))?;
     let numerics = numerics(args)?;
-    let outcome = a.run(&params, &numerics).map_err(|e| match e.field() {
-        Some(_) => Failure::Input(e.to_string()),
-        None => Failure::Run(e.to_string()),
-    })?;
+    numerics
+        .check()
+        .map_err(|e| Failure::Input(format!("--{e}")))?;
+    let mut runs = Vec::new();
+    for (name, params) in output::run_params(a, &args.set, &args.ic)? {
+        let outcome = a.run(&params, &numerics).map_err(|e| {
+            let m = if name.is_empty() {
+                e.to_string()
+            } else {
+                format!("--ic \"{name}\": {e}")
+            };
+            match e.field() {
+                Some(_) => Failure::Input(m),
+                None => Failure::Run(m),
+            }
+        })?;
+        runs.push(output::Run {
+            name,
+            params,
+            outcome,
+        });
+    }
+    let mut notes = Vec::new();
     if let Some(path) = &args.csv {
-        let file = std::fs::File::create(path)
-            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
-        report::write_csv(&outcome.table, std::io::BufWriter::new(file))
-            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
+        for (p, r) in output::write_csvs(path, &runs)?.iter().zip(&runs) {
+            notes.push(format!(
+                "wrote {} ({} rows)",
+                p.display(),
+                r.outcome.table.rows()
+            ));
+        }
+    }
+    if let Some(dir) = &args.plot {
+        let n = output::write_plots(dir, a, &runs)?;
+        notes.push(format!(
+            "wrote {n} plots to {} (SVG and PNG)",
+            dir.display()
+        ));
+    }
+    if let Some(path) = &args.xlsx {
+        output::write_xlsx(path, a, &numerics, &runs)?;
+        notes.push(format!("wrote {}", path.display()));
+    }
+    if let Some(path) = &args.animate {
+        let (frames, speed) = output::write_gif(path, a, &numerics, &runs, args.speed, args.fps)?;
+        notes.push(format!(
+            "wrote {} ({frames} frames at ×{speed} real time)",
+            path.display()
+        ));
     }
     if args.json {
-        println!("{}", report::json(a, &params, &numerics, &outcome));
+        if runs.len() == 1 {
+            let r = &runs[0];
+            println!("{}", report::json(a, &r.params, &numerics, &r.outcome));
+        } else {
+            let all: Vec<serde_json::Value> = runs
+                .iter()
+                .map(|r| {
+                    let mut v = report::json(a, &r.params, &numerics, &r.outcome);
+                    if let Some(o) = v.as_object_mut() {
+                        o.insert("run".into(), serde_json::Value::String(r.name.clone()));
+                    }
+                    v
+                })
+                .collect();
+            println!("{}", serde_json::Value::Array(all));
+        }
+        for n in &notes {
+            eprintln!("{n}");
+        }
         return Ok(());
     }
     println!("{} — {}", a.id(), a.title());
@@ -179,6 +266,22 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             numerics.method, numerics.rtol, numerics.atol
         )
     };
+    for (i, r) in runs.iter().enumerate() {
+        if runs.len() > 1 {
+            println!("\nrun {}: {}", i + 1, r.name);
+        }
+        print_results(a, &how, &r.outcome);
+    }
+    if !notes.is_empty() {
+        println!();
+        for n in &notes {
+            println!("{n}");
+        }
+    }
+    Ok(())
+}
+
+fn print_results(a: &dyn Activity, how: &str, outcome: &dynlab_activities::Outcome) {
     match outcome.stats {
         Some(s) => println!(
             "{how}: {} steps, {} RHS evaluations\n",
@@ -197,10 +300,6 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             spec.key, v, unit, spec.meaning
         );
     }
-    if let Some(path) = &args.csv {
-        println!("\nwrote {} ({} rows)", path.display(), outcome.table.rows());
-    }
-    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -1,0 +1,235 @@
+//! What `dynlab run` writes besides its printout: several initial conditions, CSV files,
+//! plots, the workbook and the animation. The drawing itself is in `dynlab-render`; this
+//! file decides names, sizes and which runs go where.
+
+use crate::Failure;
+use dynlab_activities::{Activity, Numerics, Outcome, Params, params_from_text, report, view};
+use dynlab_render::anim::{self, GifOptions};
+use dynlab_render::{RenderError, plot, xlsx};
+use std::path::{Path, PathBuf};
+
+/// Size of the written plots (px).
+const PLOT_SIZE: (u32, u32) = (800, 560);
+
+/// One run of the command: a name (its initial condition, empty for a single plain run),
+/// its parameters and, once run, its outcome.
+pub struct Run {
+    /// `R0=0.3, thetadot0=5`, or empty.
+    pub name: String,
+    /// Defaults, then `--set`, then this run's `--ic`.
+    pub params: Params,
+    /// What it computed.
+    pub outcome: Outcome,
+}
+
+/// Splits one `--ic` text into assignments: at commas, except commas inside a list value
+/// (`m=0.6,0.058`: a piece without `=` belongs to the assignment before it).
+pub fn ic_assignments(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for piece in text.split(',') {
+        let piece = piece.trim();
+        match out.last_mut() {
+            Some(last) if !piece.contains('=') => {
+                last.push(',');
+                last.push_str(piece);
+            }
+            _ if piece.is_empty() => {}
+            _ => out.push(piece.to_string()),
+        }
+    }
+    out
+}
+
+/// The parameters of each run: one plain run, or one per `--ic` (defaults, then every
+/// `--set`, then the IC's assignments), named after its IC.
+pub fn run_params(
+    a: &dyn Activity,
+    set: &[String],
+    ics: &[String],
+) -> Result<Vec<(String, Params)>, Failure> {
+    let base = || set.iter().map(String::as_str);
+    if ics.is_empty() {
+        let p = params_from_text(a, base()).map_err(|e| Failure::Input(e.to_string()))?;
+        return Ok(vec![(String::new(), p)]);
+    }
+    ics.iter()
+        .map(|ic| {
+            let assignments = ic_assignments(ic);
+            if assignments.is_empty() {
+                return Err(Failure::Input(format!(
+                    "--ic \"{ic}\": expected NAME=VALUE[,NAME=VALUE...], e.g. --ic \"R0=0.3,thetadot0=5\""
+                )));
+            }
+            let p = params_from_text(a, base().chain(assignments.iter().map(String::as_str)))
+                .map_err(|e| Failure::Input(format!("--ic \"{ic}\": {e}")))?;
+            Ok((assignments.join(", "), p))
+        })
+        .collect()
+}
+
+fn render_failure(flag: &str, e: RenderError) -> Failure {
+    match e {
+        RenderError::Size { .. } => Failure::Input(format!("{flag}: {e}")),
+        e => Failure::Run(format!("{flag}: {e}")),
+    }
+}
+
+fn write_file(flag: &str, path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    std::fs::write(path, bytes)
+        .map_err(|e| Failure::Run(format!("{flag}: cannot write {}: {e}", path.display())))
+}
+
+/// The CSV file of run `i` of `n`: `FILE` itself for one run, else `FILE-1.csv`, ….
+pub fn csv_path(path: &Path, i: usize, n: usize) -> PathBuf {
+    if n == 1 {
+        return path.to_path_buf();
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    let ext = path
+        .extension()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "csv".into());
+    path.with_file_name(format!("{stem}-{}.{ext}", i + 1))
+}
+
+/// `--csv FILE`: each run's table; the paths written.
+pub fn write_csvs(path: &Path, runs: &[Run]) -> Result<Vec<PathBuf>, Failure> {
+    let mut written = Vec::new();
+    for (i, run) in runs.iter().enumerate() {
+        let p = csv_path(path, i, runs.len());
+        let mut bytes = Vec::new();
+        report::write_csv(&run.outcome.table, &mut bytes)
+            .map_err(|e| Failure::Run(format!("--csv: {e}")))?;
+        write_file("--csv", &p, &bytes)?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+/// The activity's plots, each overlaying every run.
+pub fn overlaid_plots(a: &dyn Activity, runs: &[Run]) -> Vec<view::Plot> {
+    let per_run: Vec<Vec<view::Plot>> = runs
+        .iter()
+        .map(|r| view::plots(a, &r.params, &r.outcome))
+        .collect();
+    let count = per_run.first().map_or(0, Vec::len);
+    (0..count)
+        .filter_map(|k| {
+            let same: Vec<(String, view::Plot)> = runs
+                .iter()
+                .zip(&per_run)
+                .filter_map(|(r, plots)| plots.get(k).map(|p| (r.name.clone(), p.clone())))
+                .collect();
+            view::Plot::overlay(&same)
+        })
+        .collect()
+}
+
+/// `--plot DIR`: every plot as `DIR/<id>.svg` and `DIR/<id>.png`; the number of plots.
+pub fn write_plots(dir: &Path, a: &dyn Activity, runs: &[Run]) -> Result<usize, Failure> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::Run(format!("--plot: cannot create {}: {e}", dir.display())))?;
+    let plots = overlaid_plots(a, runs);
+    for p in &plots {
+        let (w, h) = PLOT_SIZE;
+        let svg = plot::svg(p, w, h).map_err(|e| render_failure("--plot", e))?;
+        write_file("--plot", &dir.join(format!("{}.svg", p.id)), svg.as_bytes())?;
+        let png = plot::png(p, w, h).map_err(|e| render_failure("--plot", e))?;
+        write_file("--plot", &dir.join(format!("{}.png", p.id)), &png)?;
+    }
+    Ok(plots.len())
+}
+
+/// `--xlsx FILE`: the workbook of every run.
+pub fn write_xlsx(
+    path: &Path,
+    a: &dyn Activity,
+    numerics: &Numerics,
+    runs: &[Run],
+) -> Result<(), Failure> {
+    let xruns: Vec<xlsx::Run> = runs
+        .iter()
+        .map(|r| xlsx::Run {
+            name: &r.name,
+            params: &r.params,
+            outcome: &r.outcome,
+        })
+        .collect();
+    let bytes = xlsx::workbook(a, numerics, &xruns).map_err(|e| render_failure("--xlsx", e))?;
+    write_file("--xlsx", path, &bytes)
+}
+
+/// `--animate FILE.gif`: every run overlaid, at `speed` (default: the activity's) and
+/// `fps`. Each run is run again with one sample per GIF frame so the motion is drawn at
+/// equally spaced times; returns the frame count and the speed used.
+pub fn write_gif(
+    path: &Path,
+    a: &dyn Activity,
+    numerics: &Numerics,
+    runs: &[Run],
+    speed: Option<f64>,
+    fps: f64,
+) -> Result<(usize, f64), Failure> {
+    let first: Vec<view::Scene> = runs
+        .iter()
+        .map(|r| view::animate(a, &r.params, &r.outcome))
+        .collect();
+    let speed = speed.unwrap_or_else(|| first.first().map_or(1.0, |s| s.speed));
+    let opts = GifOptions {
+        speed,
+        fps,
+        ..GifOptions::default()
+    };
+    let frames = anim::timeline(&first, &opts)
+        .map_err(|e| render_failure("--animate", e))?
+        .len();
+    let sampled = Numerics {
+        samples: Some(frames.max(2)),
+        ..numerics.clone()
+    };
+    let mut scenes = Vec::with_capacity(runs.len());
+    for r in runs {
+        let outcome = a
+            .run(&r.params, &sampled)
+            .map_err(|e| Failure::Run(format!("--animate: {e}")))?;
+        scenes.push(view::animate(a, &r.params, &outcome));
+    }
+    let names: Vec<String> = if runs.len() > 1 {
+        runs.iter().map(|r| r.name.clone()).collect()
+    } else {
+        Vec::new()
+    };
+    let file = std::fs::File::create(path)
+        .map_err(|e| Failure::Run(format!("--animate: cannot write {}: {e}", path.display())))?;
+    let n = anim::gif_named(&scenes, &names, &opts, std::io::BufWriter::new(file))
+        .map_err(|e| render_failure("--animate", e))?;
+    Ok((n, speed))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ic_text_splits_at_assignments_not_inside_lists() {
+        assert_eq!(
+            ic_assignments("R0=0.3, thetadot0=5"),
+            vec!["R0=0.3", "thetadot0=5"]
+        );
+        assert_eq!(
+            ic_assignments("m=0.6,0.058,h=1"),
+            vec!["m=0.6,0.058", "h=1"]
+        );
+        assert!(ic_assignments(" , ").is_empty());
+    }
+
+    #[test]
+    fn csv_files_are_numbered_for_several_runs() {
+        let p = Path::new("/tmp/out.csv");
+        assert_eq!(csv_path(p, 0, 1), PathBuf::from("/tmp/out.csv"));
+        assert_eq!(csv_path(p, 1, 3), PathBuf::from("/tmp/out-2.csv"));
+    }
+}
