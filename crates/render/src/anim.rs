@@ -98,7 +98,11 @@ pub fn timeline(scenes: &[Scene], opts: &GifOptions) -> Result<Vec<(f64, u16)>, 
     let wanted = (playing * opts.fps).floor() as usize + 1;
     let n = wanted.clamp(1, MAX_FRAMES);
     // Seconds on screen between frames: 1/fps, or longer when the frame count is capped.
-    let gap = if n > 1 { playing / (n - 1) as f64 } else { 0.0 };
+    let gap = if wanted > MAX_FRAMES {
+        playing / (n - 1) as f64
+    } else {
+        1.0 / opts.fps
+    };
     let cs = |k: usize| (100.0 * gap * k as f64).round() as i64;
     Ok((0..n)
         .map(|k| {

@@ -1,0 +1,378 @@
+//! Every activity's default run drawn, and every file read back with an independent
+//! decoder: SVG parsed as XML (roxmltree), PNG decoded (png), GIF decoded (gif), the
+//! workbook opened (calamine) and its cells compared with the outcome's numbers.
+
+use calamine::{Data, Reader, Xlsx};
+use dynlab_activities::view::{self, Heatmap, Plot, Series, Style};
+use dynlab_activities::{Activity, Numerics, Outcome, ResultValue, all};
+use dynlab_render::anim::{self, GifOptions, MAX_FRAMES};
+use dynlab_render::{plot, xlsx};
+use std::io::Cursor;
+
+fn default_run(a: &dyn Activity) -> Outcome {
+    a.run(&a.defaults(), &Numerics::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", a.id()))
+}
+
+/// Every text node of an SVG document, joined.
+fn svg_text(svg: &str) -> String {
+    let doc = roxmltree::Document::parse(svg).expect("the SVG is well-formed XML");
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc.descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Decodes a PNG: (width, height, RGBA or RGB bytes, bytes per pixel).
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>, usize) {
+    let mut reader = png::Decoder::new(Cursor::new(bytes))
+        .read_info()
+        .expect("PNG header");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    buf.truncate(info.buffer_size());
+    let bpp = info.color_type.samples();
+    (info.width, info.height, buf, bpp)
+}
+
+/// Pixels that are neither white nor transparent.
+fn inked(buf: &[u8], bpp: usize) -> usize {
+    buf.chunks_exact(bpp)
+        .filter(|p| p[..3].iter().any(|&c| c < 200))
+        .count()
+}
+
+#[test]
+fn every_plot_is_valid_svg_with_its_labels_and_a_nonblank_png() {
+    for a in all() {
+        let outcome = default_run(*a);
+        let plots = view::plots(*a, &a.defaults(), &outcome);
+        assert!(!plots.is_empty(), "{}", a.id());
+        for p in &plots {
+            let svg = plot::svg(p, 640, 420).unwrap();
+            let text = svg_text(&svg);
+            for label in [&p.x_label, &p.y_label, &p.title] {
+                assert!(
+                    text.contains(label.as_str()),
+                    "{} {}: no '{label}'",
+                    a.id(),
+                    p.id
+                );
+            }
+            if p.series.len() > 1 {
+                for s in &p.series {
+                    assert!(
+                        text.contains(&s.label),
+                        "{} {}: no legend '{}'",
+                        a.id(),
+                        p.id,
+                        s.label
+                    );
+                }
+            }
+            let (w, h, buf, bpp) = decode_png(&plot::png(p, 640, 420).unwrap());
+            assert_eq!((w, h), (640, 420), "{} {}", a.id(), p.id);
+            // Axes, text and curves: well over 1 % of the picture is ink.
+            assert!(
+                inked(&buf, bpp) > 640 * 420 / 100,
+                "{} {} looks blank",
+                a.id(),
+                p.id
+            );
+        }
+    }
+}
+
+fn demo(style: Style, y: Vec<f64>) -> Plot {
+    Plot {
+        id: "demo",
+        title: "demo".into(),
+        x_label: "dt [s]".into(),
+        y_label: "error [m]".into(),
+        equal_aspect: false,
+        x_log: true,
+        y_log: true,
+        series: vec![Series {
+            label: "euler".into(),
+            x: vec![1e-4, 1e-3, 1e-2, 1e-1],
+            y,
+            style,
+        }],
+        heatmap: None,
+    }
+}
+
+#[test]
+fn log_axes_heat_maps_and_missing_values_draw_without_panicking() {
+    // Log–log with a NaN and a non-positive value (both skipped), markers and dashes.
+    for style in [Style::Line, Style::Dashed, Style::Points] {
+        let p = demo(style, vec![1e-8, f64::NAN, -1.0, 1e-2]);
+        let text = svg_text(&plot::svg(&p, 500, 400).unwrap());
+        assert!(text.contains("dt [s]") && text.contains("error [m]"));
+    }
+    // All missing: axes only.
+    let p = demo(Style::Line, vec![f64::NAN; 4]);
+    assert!(plot::png(&p, 300, 200).is_ok());
+    // A heat map with a blank cell and a labelled colour bar.
+    let hm = Plot {
+        x_log: false,
+        y_log: false,
+        series: Vec::new(),
+        heatmap: Some(Heatmap {
+            x: vec![1.0, 2.0, 3.0],
+            y: vec![10.0, 20.0],
+            z: vec![vec![0.0, 1.0, 2.0], vec![3.0, f64::NAN, 5.0]],
+            z_label: "range [m]".into(),
+        }),
+        ..demo(Style::Line, Vec::new())
+    };
+    let svg = plot::svg(&hm, 640, 480).unwrap();
+    assert!(svg_text(&svg).contains("range [m]"));
+    let (_, _, buf, bpp) = decode_png(&plot::png(&hm, 640, 480).unwrap());
+    // viridis' dark end (68, 1, 84) fills the z = 0 cell.
+    assert!(
+        buf.chunks_exact(bpp)
+            .any(|p| p[0] == 68 && p[1] == 1 && p[2] == 84)
+    );
+    assert!(matches!(
+        plot::svg(&hm, 0, 480),
+        Err(dynlab_render::RenderError::Size { field: "width", .. })
+    ));
+}
+
+#[test]
+fn overlaying_two_runs_doubles_the_series() {
+    let a = dynlab_activities::find("whirling-mass").unwrap();
+    let mut p2 = a.defaults();
+    p2.set_text("R0", "0.3").unwrap();
+    let runs = [("a".to_string(), a.defaults()), ("R0=0.3".to_string(), p2)];
+    let outcomes: Vec<Outcome> = runs
+        .iter()
+        .map(|(_, p)| a.run(p, &Numerics::default()).unwrap())
+        .collect();
+    let single = view::plots(a, &runs[0].1, &outcomes[0]);
+    for (k, one) in single.iter().enumerate() {
+        let both: Vec<(String, Plot)> = runs
+            .iter()
+            .zip(&outcomes)
+            .map(|((n, p), o)| (n.clone(), view::plots(a, p, o)[k].clone()))
+            .collect();
+        let merged = Plot::overlay(&both).unwrap();
+        assert_eq!(merged.series.len(), 2 * one.series.len());
+        let text = svg_text(&plot::svg(&merged, 640, 480).unwrap());
+        assert!(text.contains("(R0=0.3)"), "{text}");
+    }
+}
+
+/// Frames a GIF of these scenes must have: fps × duration / speed, plus the first,
+/// capped, computed here from the scenes' times, not by the library.
+fn expected_frames(scenes: &[view::Scene], opts: &GifOptions) -> usize {
+    let t0 = scenes
+        .iter()
+        .map(|s| s.frames[0].t)
+        .fold(f64::INFINITY, f64::min);
+    let t1 = scenes
+        .iter()
+        .map(|s| s.frames.last().unwrap().t)
+        .fold(f64::NEG_INFINITY, f64::max);
+    (((t1 - t0) / opts.speed * opts.fps).floor() as usize + 1).min(MAX_FRAMES)
+}
+
+#[test]
+fn every_animation_decodes_with_its_frame_count_size_and_duration() {
+    for a in all() {
+        let p = a.defaults();
+        let numerics = Numerics {
+            samples: Some(120),
+            ..Numerics::default()
+        };
+        let scene = view::animate(*a, &p, &a.run(&p, &numerics).unwrap());
+        // Small and at 10 frames per second, to keep the test quick.
+        let opts = GifOptions {
+            width: 320,
+            height: 240,
+            fps: 10.0,
+            speed: scene.speed,
+        };
+        let scenes = [scene];
+        let mut bytes = Vec::new();
+        let written = anim::gif(&scenes, &opts, &mut bytes).unwrap();
+        let expected = expected_frames(&scenes, &opts);
+        assert_eq!(written, expected, "{}", a.id());
+
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut dec = options.read_info(Cursor::new(&bytes)).unwrap();
+        assert_eq!((dec.width(), dec.height()), (320, 240), "{}", a.id());
+        let (mut frames, mut centis) = (0usize, 0u64);
+        let mut first_ink = 0;
+        while let Some(f) = dec.read_next_frame().unwrap() {
+            if frames == 0 {
+                first_ink = inked(&f.buffer, 4);
+            }
+            frames += 1;
+            centis += f.delay as u64;
+        }
+        assert_eq!(frames, expected, "{}", a.id());
+        assert!(first_ink > 200, "{}: the first frame is blank", a.id());
+        // It plays at `speed` × real time: the delays (less the 1 s hold at the end) add
+        // up to the motion's duration divided by the speed, to a hundredth of a second.
+        let t = &scenes[0].frames;
+        let playing = (t.last().unwrap().t - t[0].t) / opts.speed;
+        if expected < MAX_FRAMES {
+            let shown = (centis - 100) as f64 / 100.0;
+            let exact = (expected - 1) as f64 / opts.fps;
+            assert!(
+                (shown - exact).abs() <= 0.011,
+                "{}: {shown} s vs {exact} s",
+                a.id()
+            );
+            assert!(playing - shown < 1.0 / opts.fps + 0.011, "{}", a.id());
+        }
+    }
+}
+
+#[test]
+fn runs_of_different_lengths_hold_their_last_frame() {
+    let a = dynlab_activities::find("spring-throw").unwrap();
+    let p = a.defaults();
+    let mut short = a.defaults();
+    short.set_text("t_end", "0.5").unwrap();
+    let numerics = Numerics {
+        samples: Some(50),
+        ..Numerics::default()
+    };
+    let long_scene = view::animate(a, &p, &a.run(&p, &numerics).unwrap());
+    let short_scene = view::animate(a, &short, &a.run(&short, &numerics).unwrap());
+    let opts = GifOptions {
+        width: 200,
+        height: 150,
+        fps: 5.0,
+        speed: 1.0,
+    };
+    let scenes = [short_scene, long_scene];
+    let mut bytes = Vec::new();
+    let n = anim::gif(&scenes, &opts, &mut bytes).unwrap();
+    assert_eq!(n, expected_frames(&scenes, &opts));
+    assert!(n > 3);
+    // The speed text and the time stamp are in the frame.
+    let svg = anim::frame_svg(&scenes, &["short".into(), "long".into()], &opts, 0.25).unwrap();
+    let text = svg_text(&svg);
+    assert!(
+        text.contains("t = 0.25 s") && text.contains("real time") && text.contains("long"),
+        "{text}"
+    );
+    let slow = GifOptions {
+        speed: 0.05,
+        ..opts
+    };
+    assert!(svg_text(&anim::frame_svg(&scenes, &[], &slow, 0.0).unwrap()).contains("×0.05"));
+    for bad in [
+        GifOptions { fps: 0.0, ..opts },
+        GifOptions {
+            speed: -1.0,
+            ..opts
+        },
+    ] {
+        assert!(anim::gif(&scenes, &bad, Vec::new()).is_err());
+    }
+}
+
+fn number(cell: Option<&Data>) -> Option<f64> {
+    match cell {
+        Some(Data::Float(v)) => Some(*v),
+        Some(Data::Int(v)) => Some(*v as f64),
+        _ => None,
+    }
+}
+
+fn text(cell: Option<&Data>) -> String {
+    cell.map(|c| c.to_string()).unwrap_or_default()
+}
+
+#[test]
+fn every_workbook_opens_and_holds_the_outcome_numbers() {
+    for a in all() {
+        let p = a.defaults();
+        let numerics = Numerics {
+            samples: Some(40),
+            ..Numerics::default()
+        };
+        let outcome = a.run(&p, &numerics).unwrap();
+        let run = xlsx::Run {
+            name: "",
+            params: &p,
+            outcome: &outcome,
+        };
+        let bytes = xlsx::workbook(*a, &numerics, &[run]).unwrap();
+        let mut book: Xlsx<_> = calamine::open_workbook_from_rs(Cursor::new(bytes)).unwrap();
+        let names = book.sheet_names();
+        assert_eq!(names[0], "Results");
+        assert_eq!(names[1], "Parameters");
+        assert!(names.contains(&"Table".to_string()));
+        assert_eq!(
+            names.contains(&"Motion".to_string()),
+            outcome.motion.is_some()
+        );
+
+        // Results: each key's row holds its value (lists one element per row).
+        let results = book.worksheet_range("Results").unwrap();
+        let rows: Vec<&[Data]> = results.rows().collect();
+        assert_eq!(text(rows[0].first()), "key");
+        for (key, v) in &outcome.results {
+            let find = |k: &str| {
+                rows.iter()
+                    .find(|r| text(r.first()) == k)
+                    .unwrap_or_else(|| panic!("{} {k}", a.id()))
+            };
+            match v {
+                ResultValue::Number(x) if x.is_finite() => {
+                    assert_eq!(number(find(key).get(1)), Some(*x), "{} {key}", a.id())
+                }
+                ResultValue::List(xs) => {
+                    for (k, x) in xs.iter().enumerate() {
+                        let row = find(&format!("{key}[{}]", k + 1));
+                        assert_eq!(number(row.get(1)), Some(*x), "{} {key}", a.id());
+                    }
+                }
+                _ => assert_eq!(number(find(key).get(1)), None, "{} {key}", a.id()),
+            }
+        }
+        // Parameters: every numeric parameter in SI.
+        let params = book.worksheet_range("Parameters").unwrap();
+        for (spec, v) in p.iter() {
+            if let dynlab_activities::param::Value::Number(x) = v {
+                let row = params
+                    .rows()
+                    .find(|r| text(r.first()) == spec.name)
+                    .unwrap();
+                assert_eq!(number(row.get(2)), Some(*x), "{} {}", a.id(), spec.name);
+                assert_eq!(text(row.get(1)), spec.symbol);
+            }
+        }
+        // The table: headers with units, every cell equal to the outcome's.
+        let table = book.worksheet_range("Table").unwrap();
+        let mut rows = table.rows();
+        let head = rows.next().unwrap();
+        for (c, col) in outcome.table.columns.iter().enumerate() {
+            assert_eq!(text(head.get(c)), view::axis_label(col.name, col.unit));
+        }
+        let mut count = 0;
+        for (r, row) in rows.enumerate() {
+            for (c, col) in outcome.table.columns.iter().enumerate() {
+                let want = col.values[r];
+                assert_eq!(
+                    number(row.get(c)),
+                    want.is_finite().then_some(want),
+                    "{} {} row {r}",
+                    a.id(),
+                    col.name
+                );
+            }
+            count += 1;
+        }
+        assert_eq!(count, outcome.table.rows(), "{}", a.id());
+    }
+}
