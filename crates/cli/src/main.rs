@@ -37,7 +37,7 @@ enum Command {
     /// printed per run, `--json` prints an array of the run objects (each with its "run"
     /// name), `--csv FILE` writes FILE-1.csv, FILE-2.csv, …, and the plots, the workbook
     /// (one value column per run) and the animation overlay the runs.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
 }
 
 #[derive(clap::Args)]
@@ -85,10 +85,15 @@ struct RunArgs {
     animate: Option<std::path::PathBuf>,
     /// Playback speed of --animate (simulated seconds per second; default: the
     /// activity's, e.g. 0.05 for the slider-crank, 1 = real time for the others).
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
     speed: Option<f64>,
     /// Frames per second of --animate, 1 to 50.
-    #[arg(long, value_name = "N", default_value_t = 25.0)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 25.0,
+        allow_hyphen_values = true
+    )]
     fps: f64,
 }
 

@@ -192,3 +192,190 @@ fn bad_input_is_refused_naming_the_field() {
         assert!(!stderr(&o).contains("panicked"));
     }
 }
+
+/// A fresh directory for one test's files.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dynlab-cli-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn svg_text(svg: &str) -> Vec<String> {
+    let doc = roxmltree::Document::parse(svg).expect("SVG is XML");
+    doc.descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect()
+}
+
+#[test]
+fn two_initial_conditions_give_two_runs_overlaid_everywhere() {
+    use dynlab_activities::{Numerics, find, view};
+    let dir = scratch("ic");
+    let (plots, csv) = (dir.join("plots"), dir.join("w.csv"));
+    let o = dynlab(&[
+        "run",
+        "whirling-mass",
+        "--ic",
+        "R0=0.3,thetadot0=5",
+        "--ic",
+        "R0=1.2",
+        "--json",
+        "--plot",
+        plots.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let runs = v.as_array().expect("an array of runs");
+    assert_eq!(runs.len(), 2);
+    assert_eq!(runs[0]["run"], "R0=0.3, thetadot0=5");
+    assert_eq!(runs[1]["params"]["R0"], 1.2);
+    // Each run is the plain run with the IC given by --set.
+    let single = dynlab(&["run", "whirling-mass", "--json", "--set", "R0=1.2"]);
+    let single: serde_json::Value = serde_json::from_str(&stdout(&single)).unwrap();
+    assert_eq!(runs[1]["results"], single["results"]);
+
+    // Every plot has twice the series of a single run's, each named after its run.
+    let a = find("whirling-mass").unwrap();
+    let p = a.defaults();
+    let one = view::plots(a, &p, &a.run(&p, &Numerics::default()).unwrap());
+    for plot in &one {
+        let text =
+            svg_text(&std::fs::read_to_string(plots.join(format!("{}.svg", plot.id))).unwrap());
+        let entries = |name: &str| {
+            text.iter()
+                .filter(|t| t.ends_with(&format!("({name})")))
+                .count()
+        };
+        assert_eq!(
+            entries("R0=0.3, thetadot0=5"),
+            plot.series.len(),
+            "{}",
+            plot.id
+        );
+        assert_eq!(entries("R0=1.2"), plot.series.len(), "{}", plot.id);
+        let png = std::fs::read(plots.join(format!("{}.png", plot.id))).unwrap();
+        let info = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
+        assert_eq!((info.info().width, info.info().height), (800, 560));
+    }
+    // One CSV per run, each with its own first row (R at t = 0).
+    for (k, r0) in [(1, "0.3"), (2, "1.2")] {
+        let text = std::fs::read_to_string(dir.join(format!("w-{k}.csv"))).unwrap();
+        let first = text.lines().nth(1).unwrap();
+        assert_eq!(first.split(',').nth(1), Some(r0), "w-{k}.csv");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn animate_writes_a_gif_at_the_asked_speed_and_rate() {
+    use dynlab_activities::{Numerics, find};
+    let dir = scratch("gif");
+    let path = dir.join("swing.gif");
+    let o = dynlab(&[
+        "run",
+        "pendulum-g",
+        "--animate",
+        path.to_str().unwrap(),
+        "--speed",
+        "2",
+        "--fps",
+        "10",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The motion lasts as long as the library's run: 10 frames per second at ×2.
+    let a = find("pendulum-g").unwrap();
+    let outcome = a.run(&a.defaults(), &Numerics::default()).unwrap();
+    let t = &outcome.motion().column("t").unwrap().values;
+    let expected = ((t[t.len() - 1] - t[0]) / 2.0 * 10.0).floor() as usize + 1;
+    let mut dec = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&path).unwrap())
+        .unwrap();
+    assert_eq!((dec.width(), dec.height()), (640, 480));
+    let mut frames = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, expected);
+    assert!(stdout(&o).contains(&format!("{expected} frames at ×2 real time")));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn xlsx_and_samples_carry_the_printed_numbers() {
+    use calamine::{Data, Reader, Xlsx};
+    let dir = scratch("xlsx");
+    let (book, csv) = (dir.join("p.xlsx"), dir.join("p.csv"));
+    let o = dynlab(&[
+        "run",
+        "elastic-pendulum",
+        "--json",
+        "--samples",
+        "50",
+        "--xlsx",
+        book.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 51);
+    let mut wb: Xlsx<_> = calamine::open_workbook(&book).unwrap();
+    let results = wb.worksheet_range("Results").unwrap();
+    let row = results
+        .rows()
+        .find(|r| r[0] == Data::String("max_speed".into()))
+        .unwrap();
+    assert_eq!(
+        Some(row[1].clone()),
+        v["results"]["max_speed"].as_f64().map(Data::Float)
+    );
+    assert_eq!(row[2], Data::String("m/s".into()));
+    assert_eq!(wb.worksheet_range("Table").unwrap().height(), 51);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_output_flags_are_refused_naming_the_flag() {
+    let dir = scratch("bad");
+    let gif = dir.join("x.gif");
+    let gif = gif.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["run", "whirling-mass", "--ic", "R0=abc"],
+            "--ic \"R0=abc\": R0: expects a length",
+        ),
+        (
+            &["run", "whirling-mass", "--ic", "R9=1"],
+            "--ic \"R9=1\": R9: unknown parameter",
+        ),
+        (
+            &["run", "whirling-mass", "--ic", " "],
+            "--ic \" \": expected NAME=VALUE",
+        ),
+        (
+            &["run", "whirling-mass", "--samples", "1"],
+            "--samples: needs at least 2 points",
+        ),
+        (
+            &["run", "whirling-mass", "--animate", gif, "--fps", "0"],
+            "--animate: fps: must be 1 to 50",
+        ),
+        (
+            &["run", "whirling-mass", "--animate", gif, "--speed", "-1"],
+            "--animate: speed: must be a positive number",
+        ),
+    ];
+    for (args, message) in cases {
+        let o = dynlab(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
