@@ -186,8 +186,10 @@ pub fn write_gif(
     let frames = anim::timeline(&first, &opts)
         .map_err(|e| render_failure("--animate", e))?
         .len();
+    // About four samples per GIF frame: each frame shows the motion within an eighth of a
+    // frame interval of its time stamp, and the trails are smooth curves, not polygons.
     let sampled = Numerics {
-        samples: Some(frames.max(2)),
+        samples: Some(4 * frames.max(2) - 3),
         ..numerics.clone()
     };
     let mut scenes = Vec::with_capacity(runs.len());

@@ -34,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let outcome = a.run(
             &p,
             &Numerics {
-                samples: Some(n.max(2)),
+                samples: Some(4 * n.max(2) - 3),
                 ..Numerics::default()
             },
         )?;

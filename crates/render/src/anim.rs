@@ -514,15 +514,21 @@ impl View {
             Shape::Pivot { c, size } => {
                 let (x, y) = self.px(*c);
                 let r = (size * self.scale).max(4.0);
+                // A support near the top of the picture hangs from above (a pendulum's
+                // ceiling); elsewhere it stands on a base below.
+                let up = if y < 0.3 * self.height as f64 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let base = y + up * 2.2 * r;
                 let _ = write!(
                     s,
-                    r##"<path d="M{x:.1},{y:.1} L{:.1},{:.1} L{:.1},{:.1} Z" fill="#dddddd" stroke="{INK}" stroke-width="1.2"/>"##,
+                    r##"<path d="M{x:.1},{y:.1} L{:.1},{base:.1} L{:.1},{base:.1} Z" fill="#dddddd" stroke="{INK}" stroke-width="1.2"/>"##,
                     x - 1.4 * r,
-                    y + 2.2 * r,
                     x + 1.4 * r,
-                    y + 2.2 * r
                 );
-                hatch(s, (x - 2.0 * r, y + 2.2 * r), (x + 2.0 * r, y + 2.2 * r));
+                hatch_side(s, (x - 2.0 * r, base), (x + 2.0 * r, base), up);
                 let _ = write!(
                     s,
                     r#"<circle cx="{x:.1}" cy="{y:.1}" r="{:.1}" fill="white" stroke="{INK}" stroke-width="1.4"/>"#,
@@ -536,11 +542,23 @@ impl View {
 /// Short diagonal strokes under a horizontal line from `a` to `b` (pixels): the
 /// engineering sign for fixed ground.
 fn hatch(s: &mut String, a: (f64, f64), b: (f64, f64)) {
+    hatch_side(s, a, b, 1.0);
+}
+
+/// [`hatch`] below the line (`side` = 1) or above it (`side` = −1).
+fn hatch_side(s: &mut String, a: (f64, f64), b: (f64, f64), side: f64) {
     let (lo, hi) = (a.0.min(b.0), a.0.max(b.0));
     let mut d = String::new();
     let mut x = lo + 4.0;
     while x <= hi {
-        let _ = write!(d, "M{:.1},{:.1} L{:.1},{:.1} ", x, a.1, x - 7.0, a.1 + 7.0);
+        let _ = write!(
+            d,
+            "M{:.1},{:.1} L{:.1},{:.1} ",
+            x,
+            a.1,
+            x - 7.0,
+            a.1 + side * 7.0
+        );
         x += 9.0;
     }
     let _ = write!(s, r##"<path d="{d}" stroke="#555555" stroke-width="1"/>"##);

@@ -382,11 +382,50 @@ where
             .label_font((FAMILY, label_px))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(plot))
             .draw()
             .map_err(draw_err)?;
     }
     Ok(())
+}
+
+/// The corner of the plot where the legend hides the fewest points: the one whose
+/// quarter-width, third-height box holds the least data (upper right on a tie).
+fn legend_corner(plot: &Plot) -> SeriesLabelPosition {
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for s in &plot.series {
+        for (&x, &y) in s.x.iter().zip(&s.y) {
+            if drawable(x, plot.x_log) && drawable(y, plot.y_log) {
+                let f = |v: f64, log: bool| if log { v.log10() } else { v };
+                xs.push(f(x, plot.x_log));
+                ys.push(f(y, plot.y_log));
+            }
+        }
+    }
+    let lim = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo, (hi - lo).max(1e-300))
+    };
+    let ((x0, dx), (y0, dy)) = (lim(&xs), lim(&ys));
+    let count = |right: bool, top: bool| {
+        xs.iter()
+            .zip(&ys)
+            .filter(|&(&x, &y)| {
+                let (u, v) = ((x - x0) / dx, (y - y0) / dy);
+                (if right { u > 0.6 } else { u < 0.4 }) && (if top { v > 0.65 } else { v < 0.35 })
+            })
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperRight, count(true, true)),
+        (SeriesLabelPosition::UpperLeft, count(false, true)),
+        (SeriesLabelPosition::LowerRight, count(true, false)),
+        (SeriesLabelPosition::LowerLeft, count(false, false)),
+    ]
+    .into_iter()
+    .min_by_key(|&(_, n)| n)
+    .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
 }
 
 /// The smallest and largest finite z (a unit span when they coincide).
