@@ -648,3 +648,47 @@ fn speed_text(speed: f64) -> String {
         format!("×{speed}")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spring_stretches_keeping_its_turns_and_ends() {
+        for len in [100.0, 300.0] {
+            let pts = zigzag((10.0, 20.0), (10.0 + len, 20.0), 8, 5.0);
+            // Both ends, two lead ends, and two zigs per turn.
+            assert_eq!(pts.len(), 4 + 16);
+            assert_eq!(pts[0], (10.0, 20.0));
+            assert_eq!(pts[pts.len() - 1], (10.0 + len, 20.0));
+            // The zigs reach the coil radius on alternate sides.
+            for (k, p) in pts[2..18].iter().enumerate() {
+                let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+                assert!((p.1 - 20.0 - side * 5.0).abs() < 1e-12);
+            }
+        }
+        // Squeezed to 20 px it keeps zigs at least 3 px apart: fewer of them.
+        assert!(zigzag((0.0, 0.0), (20.0, 0.0), 8, 5.0).len() < 20);
+    }
+
+    #[test]
+    fn frames_are_taken_by_time() {
+        use dynlab_activities::view::Frame;
+        let scene = Scene {
+            bounds: [0.0, 1.0, 0.0, 1.0],
+            frames: [0.0, 0.1, 0.2, 0.35]
+                .iter()
+                .map(|&t| Frame {
+                    t,
+                    shapes: Vec::new(),
+                })
+                .collect(),
+            trails: Vec::new(),
+            speed: 1.0,
+        };
+        assert_eq!(nearest_frame(&scene, 0.12), Some(1));
+        assert_eq!(nearest_frame(&scene, 0.3), Some(3));
+        assert_eq!(nearest_frame(&scene, 9.0), Some(3)); // held at the end
+        assert_eq!(nearest_frame(&scene, -1.0), Some(0));
+    }
+}

@@ -376,3 +376,118 @@ fn every_workbook_opens_and_holds_the_outcome_numbers() {
         assert_eq!(count, outcome.table.rows(), "{}", a.id());
     }
 }
+
+/// Elements named `tag` in an SVG document.
+fn count_tag(svg: &str, tag: &str) -> usize {
+    roxmltree::Document::parse(svg)
+        .unwrap()
+        .descendants()
+        .filter(|n| n.tag_name().name() == tag)
+        .count()
+}
+
+#[test]
+fn styles_differ_as_asked_markers_dashes_lines() {
+    let x: Vec<f64> = (0..20).map(|k| 1e-4 * 1.5f64.powi(k)).collect();
+    let y: Vec<f64> = x.iter().map(|v| v * v).collect();
+    let with = |style| {
+        let mut p = demo(style, y.clone());
+        p.series[0].x = x.clone();
+        plot::svg(&p, 500, 400).unwrap()
+    };
+    // Markers: one circle per point; a line: none.
+    assert_eq!(count_tag(&with(Style::Points), "circle"), 20);
+    assert_eq!(count_tag(&with(Style::Line), "circle"), 0);
+    // Dashes: many separate strokes where a line is one.
+    let lines =
+        |svg: &str| count_tag(svg, "polyline") + count_tag(svg, "line") + count_tag(svg, "path");
+    assert!(lines(&with(Style::Dashed)) > lines(&with(Style::Line)) + 10);
+}
+
+#[test]
+fn equal_aspect_draws_a_circle_round() {
+    let n = 200;
+    let t: Vec<f64> = (0..=n)
+        .map(|k| std::f64::consts::TAU * k as f64 / n as f64)
+        .collect();
+    let p = Plot {
+        id: "circle",
+        title: "circle".into(),
+        x_label: "x [m]".into(),
+        y_label: "y [m]".into(),
+        equal_aspect: true,
+        x_log: false,
+        y_log: false,
+        series: vec![Series {
+            label: "path".into(),
+            x: t.iter().map(|a| 3.0 + 2.0 * a.cos()).collect(),
+            y: t.iter().map(|a| 2.0 * a.sin()).collect(),
+            style: Style::Line,
+        }],
+        heatmap: None,
+    };
+    // Wide and tall pictures alike: the curve's pixels span as many columns as rows.
+    for (w, h) in [(800, 400), (400, 700)] {
+        let (_, _, buf, bpp) = decode_png(&plot::png(&p, w, h).unwrap());
+        let blue = dynlab_render::colour(0);
+        let (mut x0, mut x1, mut y0, mut y1) = (u32::MAX, 0, u32::MAX, 0);
+        for (i, px) in buf.chunks_exact(bpp).enumerate() {
+            let d: i32 = (0..3).map(|k| (px[k] as i32 - blue[k] as i32).abs()).sum();
+            if d < 30 {
+                let (x, y) = (i as u32 % w, i as u32 / w);
+                (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+            }
+        }
+        let (dx, dy) = ((x1 - x0) as f64, (y1 - y0) as f64);
+        assert!(
+            dx > 100.0 && (dx / dy - 1.0).abs() < 0.03,
+            "{w}×{h}: {dx} × {dy} px"
+        );
+    }
+}
+
+#[test]
+fn a_default_gif_stays_small_and_long_motions_are_capped() {
+    // The longest default animation (the slider-crank at ×0.05, 20 s on screen) at the
+    // default size and rate.
+    let a = dynlab_activities::find("slider-crank").unwrap();
+    let p = a.defaults();
+    let first = view::animate(a, &p, &default_run(a));
+    let opts = GifOptions {
+        speed: first.speed,
+        ..GifOptions::default()
+    };
+    let n = anim::timeline(std::slice::from_ref(&first), &opts)
+        .unwrap()
+        .len();
+    let numerics = Numerics {
+        samples: Some(n),
+        ..Numerics::default()
+    };
+    let scene = view::animate(a, &p, &a.run(&p, &numerics).unwrap());
+    let mut bytes = Vec::new();
+    assert_eq!(anim::gif(&[scene], &opts, &mut bytes).unwrap(), n);
+    assert!(n <= MAX_FRAMES);
+    assert!(bytes.len() < 2_000_000, "{} bytes", bytes.len());
+
+    // A minute of whirling at 25 frames per second wants 1501 frames: it gets 600,
+    // still playing for a minute.
+    let w = dynlab_activities::find("whirling-mass").unwrap();
+    let mut p = w.defaults();
+    p.set_text("t_end", "60 s").unwrap();
+    let numerics = Numerics {
+        samples: Some(200),
+        ..Numerics::default()
+    };
+    let scene = view::animate(w, &p, &w.run(&p, &numerics).unwrap());
+    let opts = GifOptions {
+        width: 64,
+        height: 48,
+        ..GifOptions::default()
+    };
+    let timeline = anim::timeline(&[scene], &opts).unwrap();
+    assert_eq!(timeline.len(), MAX_FRAMES);
+    let centis: u64 = timeline.iter().map(|&(_, d)| d as u64).sum();
+    assert_eq!(centis - 100, 6000);
+    assert_eq!(timeline.last().unwrap().0, 60.0);
+}
