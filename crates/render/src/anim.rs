@@ -302,7 +302,7 @@ struct View {
 }
 
 /// Room at the top for the time stamp (px).
-const HEADER: f64 = 30.0;
+const HEADER: f64 = 40.0;
 /// Margin around the scene (px).
 const PAD: f64 = 10.0;
 
@@ -370,13 +370,14 @@ impl View {
                     &format!(r#"stroke="{c}" stroke-width="1.6" stroke-opacity="0.55""#),
                 );
             }
-            for shape in &scene.frames[i].shapes {
-                self.shape(&mut s, shape, r);
+            let shapes = &scene.frames[i].shapes;
+            for shape in shapes {
+                self.shape(&mut s, shape, r, shapes);
             }
         }
         let _ = write!(
             s,
-            r#"<text x="10" y="21" font-size="16" fill="black">t = {t:.d$} s   {}</text>"#,
+            r##"<text x="10" y="21" font-size="16" fill="black">t = {t:.d$} s</text><text x="10" y="37" font-size="12" fill="#555555">{}</text>"##,
             xml_escape(&self.header),
             d = self.decimals
         );
@@ -394,7 +395,7 @@ impl View {
         s
     }
 
-    fn shape(&self, s: &mut String, shape: &Shape, run: usize) {
+    fn shape(&self, s: &mut String, shape: &Shape, run: usize, all: &[Shape]) {
         const INK: &str = "#333333";
         match shape {
             Shape::Ground { y, .. } => {
@@ -482,11 +483,12 @@ impl View {
                             xml_escape(label)
                         );
                     } else {
+                        let (ux, uy) = label_side(*c, all);
+                        let (lx, ly) = (x + ux * (rpx + 9.0), y - uy * (rpx + 9.0));
                         let _ = write!(
                             s,
-                            r#"<text x="{:.1}" y="{:.1}" font-size="12" fill="{INK}">{}</text>"#,
-                            x + rpx + 3.0,
-                            y - rpx,
+                            r#"<text x="{lx:.1}" y="{:.1}" font-size="12" text-anchor="middle" fill="{INK}">{}</text>"#,
+                            ly + 4.0,
                             xml_escape(label)
                         );
                     }
@@ -536,6 +538,39 @@ impl View {
                 );
             }
         }
+    }
+}
+
+/// The direction (scene axes, unit length) in which to write a mass's label: away from
+/// the rods and springs attached to it, up and to the right when it is free.
+fn label_side(c: Point, shapes: &[Shape]) -> (f64, f64) {
+    let (mut dx, mut dy) = (0.0, 0.0);
+    let near = |p: &Point| (p[0] - c[0]).hypot(p[1] - c[1]) < 1e-9 * (1.0 + c[0].hypot(c[1]));
+    for shape in shapes {
+        if let Shape::Rod { a, b, .. } | Shape::Spring { a, b, .. } = shape {
+            let other = if near(a) {
+                b
+            } else if near(b) {
+                a
+            } else {
+                continue;
+            };
+            let (ex, ey) = (other[0] - c[0], other[1] - c[1]);
+            let len = ex.hypot(ey);
+            if len > 0.0 {
+                dx -= ex / len;
+                dy -= ey / len;
+            }
+        }
+    }
+    let len = dx.hypot(dy);
+    if len < 1e-6 {
+        (
+            std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+        )
+    } else {
+        (dx / len, dy / len)
     }
 }
 
@@ -640,12 +675,17 @@ fn hex(c: [u8; 3]) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }
 
-/// The speed for the corner of the picture: `real time`, or `×0.05`.
+/// The speed for the corner of the picture: `real time`, or `×0.05 real time (slow motion)`.
 fn speed_text(speed: f64) -> String {
     if (speed - 1.0).abs() < 1e-12 {
         "real time".to_string()
     } else {
-        format!("×{speed}")
+        let how = if speed < 1.0 {
+            "slow motion"
+        } else {
+            "fast forward"
+        };
+        format!("×{speed} real time ({how})")
     }
 }
 
