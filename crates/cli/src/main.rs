@@ -2,11 +2,12 @@
 //! parse arguments, call [`dynlab_activities`], print.
 
 mod output;
+mod study;
 
 use clap::{Parser, Subcommand};
 use dynlab_activities::param::closest;
 use dynlab_activities::units::{Dimension, parse_quantity};
-use dynlab_activities::{Activity, Numerics, ResultValue, all, find, report};
+use dynlab_activities::{Activity, Numerics, ParamError, ResultValue, all, find, report};
 use dynlab_core::Method;
 use std::process::ExitCode;
 
@@ -38,6 +39,11 @@ enum Command {
     /// name), `--csv FILE` writes FILE-1.csv, FILE-2.csv, …, and the plots, the workbook
     /// (one value column per run) and the animation overlay the runs.
     Run(Box<RunArgs>),
+    /// Compare integration methods on an activity: errors against a far tighter reference,
+    /// observed orders, cost.
+    Compare(study::CompareArgs),
+    /// What if: run an activity over a grid of one or two parameters, and find the best.
+    Sweep(study::SweepArgs),
 }
 
 #[derive(clap::Args)]
@@ -149,12 +155,30 @@ fn show(a: &dyn Activity) {
     }
 }
 
+/// A refused parameter is bad input.
+fn input(e: ParamError) -> Failure {
+    Failure::Input(e.to_string())
+}
+
 fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
-    let method: Method = args
-        .method
+    let n = parse_numerics(&args.method, args.dt.as_deref(), args.rtol, args.atol)?;
+    Ok(Numerics {
+        samples: args.samples,
+        ..n
+    })
+}
+
+/// The numerics the flags `--method --dt --rtol --atol` ask for.
+fn parse_numerics(
+    method: &str,
+    dt: Option<&str>,
+    rtol: f64,
+    atol: f64,
+) -> Result<Numerics, Failure> {
+    let method: Method = method
         .parse()
         .map_err(|e| Failure::Input(format!("--method: {e}")))?;
-    let dt = match &args.dt {
+    let dt = match dt {
         Some(text) => Some(
             parse_quantity(text, Dimension::Time)
                 .map_err(|e| Failure::Input(format!("--dt {e}")))?,
@@ -167,7 +191,7 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
     {
         return Err(Failure::Input(format!("--dt must be positive, got {dt} s")));
     }
-    for (name, v) in [("--rtol", args.rtol), ("--atol", args.atol)] {
+    for (name, v) in [("--rtol", rtol), ("--atol", atol)] {
         if !(v.is_finite() && v > 0.0) {
             return Err(Failure::Input(format!(
                 "{name} must be a positive finite number, got {v}"
@@ -177,9 +201,9 @@ fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
     Ok(Numerics {
         method,
         dt,
-        rtol: args.rtol,
-        atol: args.atol,
-        samples: args.samples,
+        rtol,
+        atol,
+        samples: None,
     })
 }
 
@@ -307,6 +331,11 @@ fn print_results(a: &dyn Activity, how: &str, outcome: &dynlab_activities::Outco
     }
 }
 
+/// Writes a plot as `DIR/<id>.svg` and `.png` (creating DIR).
+fn write_plot(dir: &std::path::Path, plot: &dynlab_activities::view::Plot) -> Result<(), Failure> {
+    output::write_plot(dir, plot)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -316,6 +345,8 @@ fn main() -> ExitCode {
         }
         Command::Show { activity: id } => activity(id).map(show),
         Command::Run(args) => run(args),
+        Command::Compare(args) => study::compare(args),
+        Command::Sweep(args) => study::sweep(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

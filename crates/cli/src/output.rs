@@ -130,17 +130,23 @@ pub fn overlaid_plots(a: &dyn Activity, runs: &[Run]) -> Vec<view::Plot> {
 
 /// `--plot DIR`: every plot as `DIR/<id>.svg` and `DIR/<id>.png`; the number of plots.
 pub fn write_plots(dir: &Path, a: &dyn Activity, runs: &[Run]) -> Result<usize, Failure> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Failure::Run(format!("--plot: cannot create {}: {e}", dir.display())))?;
     let plots = overlaid_plots(a, runs);
     for p in &plots {
-        let (w, h) = PLOT_SIZE;
-        let svg = plot::svg(p, w, h).map_err(|e| render_failure("--plot", e))?;
-        write_file("--plot", &dir.join(format!("{}.svg", p.id)), svg.as_bytes())?;
-        let png = plot::png(p, w, h).map_err(|e| render_failure("--plot", e))?;
-        write_file("--plot", &dir.join(format!("{}.png", p.id)), &png)?;
+        write_plot(dir, p)?;
     }
     Ok(plots.len())
+}
+
+/// One plot as `DIR/<id>.svg` and `DIR/<id>.png` (creating DIR): for `run`, `compare`
+/// and `sweep` alike.
+pub fn write_plot(dir: &Path, p: &view::Plot) -> Result<(), Failure> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::Run(format!("--plot: cannot create {}: {e}", dir.display())))?;
+    let (w, h) = PLOT_SIZE;
+    let svg = plot::svg(p, w, h).map_err(|e| render_failure("--plot", e))?;
+    write_file("--plot", &dir.join(format!("{}.svg", p.id)), svg.as_bytes())?;
+    let png = plot::png(p, w, h).map_err(|e| render_failure("--plot", e))?;
+    write_file("--plot", &dir.join(format!("{}.png", p.id)), &png)
 }
 
 /// `--xlsx FILE`: the workbook of every run.

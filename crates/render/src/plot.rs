@@ -11,7 +11,7 @@
 //! - a legend when there is more than one series;
 //! - [`Style::Line`] solid, [`Style::Dashed`] dashed (references), [`Style::Points`] markers;
 //! - the same scale on both axes when `equal_aspect` (trajectories keep their shape);
-//! - decades on log axes, where non-positive values cannot be drawn and are skipped;
+//! - log axes, where non-positive values cannot be drawn and are skipped;
 //! - a heat map of cells with a colour bar labelled `z_label`.
 //!
 //! Missing values (NaN, and non-positive values on a log axis) break a line rather than
@@ -177,10 +177,11 @@ fn span(v: &[f64], log: bool, tight: bool) -> Range<f64> {
         return if log { 0.1..10.0 } else { 0.0..1.0 };
     }
     if log {
-        // Whole decades: a log axis reads best from power to power of ten.
-        let (a, b) = (lo.log10().floor(), hi.log10().ceil());
-        let b = if b <= a { a + 1.0 } else { b };
-        return 10f64.powf(a)..10f64.powf(b);
+        // 5 % of the span in log space beyond the data (at least a tenth of a decade),
+        // so the end points and their decade ticks are inside the frame.
+        let (a, b) = (lo.log10(), hi.log10());
+        let m = (0.05 * (b - a)).max(0.1);
+        return 10f64.powf(a - m)..10f64.powf(b + m);
     }
     if hi == 0.0 && lo == 0.0 {
         return -1.0..1.0;
@@ -222,12 +223,11 @@ fn tick(v: f64, step: f64) -> String {
     }
     let a = v.abs();
     if !(1e-3..1e5).contains(&a) || !step.is_finite() {
-        let s = format!("{v:e}");
-        // `1.5e-3` reads well; `1.4999999e-3` does not: keep 3 significant digits.
+        // `1.5e-3` reads well; `1.4999999e-3` does not: 3 significant digits, rounded
+        // before the exponent is chosen (0.0099999 is `1e-2`, not `10e-3`).
+        let s = format!("{v:.2e}");
         return match s.split_once('e') {
             Some((m, e)) => {
-                let m: f64 = m.parse().unwrap_or(0.0);
-                let m = format!("{m:.2}");
                 let m = m.trim_end_matches('0').trim_end_matches('.');
                 if e == "0" {
                     m.to_string()
@@ -317,7 +317,10 @@ where
         let mut cells = Vec::new();
         for (j, row) in h.z.iter().enumerate().take(h.y.len()) {
             for (i, &z) in row.iter().enumerate().take(h.x.len()) {
-                let corners = [ex[i], ex[i + 1], ey[j], ey[j + 1]];
+                // Each cell overlaps its neighbours by 1 % of its size: abutting
+                // anti-aliased edges would otherwise leave faint seams between cells.
+                let (gx, gy) = (0.01 * (ex[i + 1] - ex[i]), 0.01 * (ey[j + 1] - ey[j]));
+                let corners = [ex[i] - gx, ex[i + 1] + gx, ey[j] - gy, ey[j + 1] + gy];
                 if !z.is_finite()
                     || corners[..2].iter().any(|&v| !drawable(v, plot.x_log))
                     || corners[2..].iter().any(|&v| !drawable(v, plot.y_log))
@@ -518,6 +521,8 @@ mod tests {
         assert_eq!(tick(0.30000000000000004, 0.1), "0.3");
         assert_eq!(tick(0.31255, 0.00005), "0.31255");
         assert_eq!(tick(1000.0, f64::NAN), "1e3");
+        assert_eq!(tick(0.009999999, f64::NAN), "1e-2");
+        assert_eq!(tick(2.5e-7, 1e-7), "2.5e-7");
     }
 
     #[test]
@@ -534,8 +539,9 @@ mod tests {
     }
 
     #[test]
-    fn log_ranges_are_whole_decades() {
-        let r = span(&[2e-4, 0.3], true, false);
-        assert!((r.start - 1e-4).abs() < 1e-18 && (r.end - 1.0).abs() < 1e-12);
+    fn log_ranges_hold_the_data_with_a_margin() {
+        let r = span(&[1e-4, 1e-2], true, false);
+        assert!((r.start - 1e-4 * 10f64.powf(-0.1)).abs() < 1e-16);
+        assert!((r.end - 1e-2 * 10f64.powf(0.1)).abs() < 1e-14);
     }
 }
