@@ -501,3 +501,42 @@ fn bad_output_flags_are_refused_naming_the_flag() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn compare_and_sweep_plots_are_written_through_the_renderer() {
+    let dir = scratch("study-plots");
+    let o = dynlab(&[
+        "sweep",
+        "spring-throw",
+        "--vary",
+        "vx2=2..14:5",
+        "--vary",
+        "vy2=6..20:4",
+        "--result",
+        "hit_t",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = svg_text(&std::fs::read_to_string(dir.join("sweep.svg")).unwrap());
+    for label in ["vx2 [m/s]", "vy2 [m/s]", "hit_t [s]"] {
+        assert!(text.iter().any(|t| t == label), "no '{label}' in {text:?}");
+    }
+    let o = dynlab(&[
+        "compare",
+        "pendulum-g",
+        "--methods",
+        "euler,heun",
+        "--dt",
+        "1e-2,1e-3",
+        "--plot",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = std::fs::read(dir.join("error_dt.png")).unwrap();
+    let info = png::Decoder::new(std::io::Cursor::new(png))
+        .read_info()
+        .unwrap();
+    assert_eq!((info.info().width, info.info().height), (800, 560));
+    std::fs::remove_dir_all(&dir).ok();
+}
