@@ -47,7 +47,7 @@ const DEFAULT_DT: f64 = 1e-3;
 
 /// Whether this build writes XLSX (`POST /api/activities/{id}/xlsx`); the page shows the
 /// button only when it does.
-const XLSX: bool = false;
+const XLSX: bool = true;
 
 /// The fields a run request may carry.
 const FIELDS: [&str; 6] = ["params", "method", "dt", "rtol", "atol", "samples"];
@@ -426,15 +426,40 @@ pub async fn csv(
         .into_response())
 }
 
-/// `POST /api/activities/{id}/xlsx`: the hook for the spreadsheet export. The render crate
-/// (`dynlab_render::xlsx`) fills it in; until then it says so.
-pub async fn xlsx(Path(id): Path<String>) -> Result<Response, ApiError> {
-    activity(&id)?;
-    Err(ApiError {
-        status: StatusCode::NOT_IMPLEMENTED,
-        message: "XLSX export is not in this build".into(),
-        field: None,
+/// `POST /api/activities/{id}/xlsx`: the run as the workbook `dynlab run --xlsx` writes
+/// (results, parameters, tables and a native chart; `dynlab_render::xlsx`).
+pub async fn xlsx(
+    Path(id): Path<String>,
+    raw: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    let a = activity(&id)?;
+    let req = RunRequest::parse(a, &body(raw)?)?;
+    let bytes = compute(move || {
+        let outcome = a.run(&req.params, &req.numerics)?;
+        let run = dynlab_render::xlsx::Run {
+            name: "",
+            params: &req.params,
+            outcome: &outcome,
+        };
+        dynlab_render::xlsx::workbook(a, &req.numerics, &[run]).map_err(|e| ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: format!("cannot write the workbook: {e}"),
+            field: None,
+        })
     })
+    .await?;
+    let disposition = format!("attachment; filename=\"{id}.xlsx\"");
+    Ok((
+        [
+            (
+                header::CONTENT_TYPE,
+                "application/vnd.openxmlformats-officedocument.spreadsheetml.sheet".to_string(),
+            ),
+            (header::CONTENT_DISPOSITION, disposition),
+        ],
+        bytes,
+    )
+        .into_response())
 }
 
 /// Anything else: JSON under `/api/`, the not-found page elsewhere.

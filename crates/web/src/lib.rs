@@ -13,7 +13,9 @@
 //! - `POST /api/activities/{id}/run` — `{"params": {NAME: number | "unit string"},
 //!   "method", "dt", "rtol", "atol", "samples"}`, all optional; answers the object of
 //!   `dynlab run --json` plus `"plots"` (every plot's series) and `"scene"` (the frames of
-//!   the animation, shapes common to every frame sent once: [`scene_json`]). `POST /api/activities/{id}/csv` answers the run's table as CSV.
+//!   the animation, shapes common to every frame sent once: [`scene_json`]).
+//! - `POST /api/activities/{id}/csv` and `.../xlsx` — the same run as the CSV table and
+//!   the workbook the CLI writes (`--csv`, `--xlsx`).
 //!
 //! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
 //!

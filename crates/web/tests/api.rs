@@ -494,8 +494,52 @@ async fn csv_download_is_the_library_csv() {
     report::write_csv(&outcome.table, &mut want).unwrap();
     assert_eq!(a.bytes, want);
     assert_eq!(String::from_utf8_lossy(&a.bytes).lines().count(), 21);
-    let a = post("/api/activities/whirling-mass/xlsx", json!({})).await;
-    assert_eq!(a.status, StatusCode::NOT_IMPLEMENTED);
+}
+
+#[tokio::test]
+async fn xlsx_download_holds_the_runs_numbers() {
+    use calamine::{Data, Reader, Xlsx};
+    let a = post(
+        "/api/activities/elastic-pendulum/xlsx",
+        json!({"params": {"k": "12 N/m"}, "samples": 30}),
+    )
+    .await;
+    assert_eq!(a.status, StatusCode::OK);
+    assert!(
+        a.headers[header::CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .contains("spreadsheetml")
+    );
+    let run = post(
+        "/api/activities/elastic-pendulum/run",
+        json!({"params": {"k": "12 N/m"}, "samples": 30}),
+    )
+    .await
+    .json();
+    let mut wb: Xlsx<_> = Xlsx::new(std::io::Cursor::new(a.bytes)).expect("an xlsx file");
+    let results = wb.worksheet_range("Results").expect("Results sheet");
+    for key in ["max_speed", "max_R", "slack_t"] {
+        let row = results
+            .rows()
+            .find(|r| r[0] == Data::String(key.into()))
+            .unwrap_or_else(|| panic!("no row {key}"));
+        assert_eq!(
+            Some(row[1].clone()),
+            run["results"][key].as_f64().map(Data::Float),
+            "{key}"
+        );
+    }
+    // The table sheet: a header and one row per sample.
+    assert_eq!(wb.worksheet_range("Table").expect("Table").height(), 31);
+    // Refusals as for a run.
+    let (s, f, _) = post(
+        "/api/activities/elastic-pendulum/xlsx",
+        json!({"params": {"k": -1}}),
+    )
+    .await
+    .refusal();
+    assert_eq!((s, f), (StatusCode::UNPROCESSABLE_ENTITY, json!("k")));
 }
 
 #[tokio::test]

@@ -458,7 +458,12 @@ async fn pages_in_headless_chromium() {
         vec![],
     )
     .await;
-    for sel in ["#dl-csv", "#dl-json", "figure[data-plot=R_t] button"] {
+    for sel in [
+        "#dl-csv",
+        "#dl-json",
+        "#dl-xlsx",
+        "figure[data-plot=R_t] button",
+    ] {
         driver
             .find(By::Css(sel))
             .await
@@ -467,12 +472,7 @@ async fn pages_in_headless_chromium() {
             .await
             .expect("click");
     }
-    wait_for(
-        &driver,
-        "window.__downloads.length === 3",
-        "three downloads",
-    )
-    .await;
+    wait_for(&driver, "window.__downloads.length === 4", "four downloads").await;
     let downloads = js(
         &driver,
         "return window.__downloads.sort((a, b) => a[0] < b[0] ? -1 : 1);",
@@ -488,6 +488,12 @@ async fn pages_in_headless_chromium() {
     );
     assert_eq!(d[1][0], "elastic-pendulum.csv");
     assert_eq!(d[2][0], "elastic-pendulum.json");
+    assert_eq!(d[3][0], "elastic-pendulum.xlsx");
+    assert_eq!(
+        d[3][3].as_array().map(|h| h[..4].to_vec()),
+        Some(vec![json!(80), json!(75), json!(3), json!(4)]),
+        "a zip (xlsx) signature"
+    );
     for item in d {
         assert!(item[1].as_u64().unwrap_or(0) > 1000, "{item}");
     }
