@@ -99,7 +99,7 @@
 use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params, fmt_num};
 use crate::units::Dimension::*;
-use crate::view::{PlotSpec, Row, Shape, Source, TrailSpec};
+use crate::view::{PlotSpec, Row, Shape, Source, Style, TrailSpec};
 use std::f64::consts::PI;
 
 /// The activity.
@@ -1070,45 +1070,50 @@ const PLOTS: &[PlotSpec] = &[
         id: "accelerations",
         title: "Acceleration of the piston C and of the rod's mass centre D",
         source: Source::Table,
-        series: &[("t", "a_C"), ("t", "aD")],
+        series: &[("t", "a_C", ""), ("t", "aD", "")],
         x_name: "",
         y_name: "acceleration",
         equal_aspect: false,
+        style: Style::Line,
     },
     PlotSpec {
         id: "rod_alpha",
         title: "Angular acceleration of the connecting rod",
         source: Source::Table,
-        series: &[("t", "rod_alpha")],
+        series: &[("t", "rod_alpha", "")],
         x_name: "",
         y_name: "",
         equal_aspect: false,
+        style: Style::Line,
     },
     PlotSpec {
         id: "pin_forces",
         title: "Pin forces at B and C",
         source: Source::Table,
-        series: &[("t", "F_B"), ("t", "F_C")],
+        series: &[("t", "F_B", ""), ("t", "F_C", "")],
         x_name: "",
         y_name: "force",
         equal_aspect: false,
+        style: Style::Line,
     },
     PlotSpec {
         id: "pin_force_angles",
         title: "Directions of the pin forces, from the rod's direction B→C",
         source: Source::Table,
-        series: &[("t", "angle_B"), ("t", "angle_C")],
+        series: &[("t", "angle_B", ""), ("t", "angle_C", "")],
         x_name: "",
         y_name: "angle",
         equal_aspect: false,
+        style: Style::Points,
     },
     PlotSpec {
         id: "torque",
         title: "Output torque on the crankshaft",
         source: Source::Table,
-        series: &[("t", "torque")],
+        series: &[("t", "torque", "")],
         x_name: "",
         y_name: "",
         equal_aspect: false,
+        style: Style::Line,
     },
 ];

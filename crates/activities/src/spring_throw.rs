@@ -51,7 +51,7 @@ use crate::activity::{
 };
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
 use crate::units::Dimension::*;
-use crate::view::{PlotSpec, Row, Shape, Source, TrailSpec};
+use crate::view::{PlotSpec, Row, Shape, Source, Style, TrailSpec};
 use dynlab_core::{Direction, Event, SecondOrder, Status, System, solve};
 
 /// The activity.
@@ -546,27 +546,34 @@ const PLOTS: &[PlotSpec] = &[
         id: "trajectories",
         title: "Paths of both masses and of the centre of mass",
         source: Source::Table,
-        series: &[("x1", "y1"), ("x2", "y2"), ("com_x", "com_y")],
+        series: &[
+            ("x1", "y1", "mass 1"),
+            ("x2", "y2", "mass 2"),
+            ("com_x", "com_y", "centre of mass"),
+        ],
         x_name: "x",
         y_name: "y",
         equal_aspect: true,
+        style: Style::Line,
     },
     PlotSpec {
         id: "energy",
         title: "Kinetic, potential and total energy",
         source: Source::Table,
-        series: &[("t", "KE"), ("t", "PE"), ("t", "E")],
+        series: &[("t", "KE", ""), ("t", "PE", ""), ("t", "E", "")],
         x_name: "",
         y_name: "energy",
         equal_aspect: false,
+        style: Style::Line,
     },
     PlotSpec {
         id: "angular_momentum",
         title: "Angular momentum about the origin",
         source: Source::Table,
-        series: &[("t", "H")],
+        series: &[("t", "H", "")],
         x_name: "",
         y_name: "",
         equal_aspect: false,
+        style: Style::Line,
     },
 ];

@@ -37,7 +37,7 @@
 use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
 use crate::units::Dimension::*;
-use crate::view::{PlotSpec, Row, Shape, Source};
+use crate::view::{PlotSpec, Row, Shape, Source, Style};
 
 /// The activity.
 pub struct StackedBalls;
@@ -421,28 +421,29 @@ const PLOTS: &[PlotSpec] = &[PlotSpec {
     title: "Height of each ball (1 = bottom) through the drop and the rebound",
     source: Source::Motion,
     series: &[
-        ("t", "y1"),
-        ("t", "y2"),
-        ("t", "y3"),
-        ("t", "y4"),
-        ("t", "y5"),
-        ("t", "y6"),
-        ("t", "y7"),
-        ("t", "y8"),
-        ("t", "y9"),
-        ("t", "y10"),
-        ("t", "y11"),
-        ("t", "y12"),
-        ("t", "y13"),
-        ("t", "y14"),
-        ("t", "y15"),
-        ("t", "y16"),
-        ("t", "y17"),
-        ("t", "y18"),
-        ("t", "y19"),
-        ("t", "y20"),
+        ("t", "y1", "ball 1"),
+        ("t", "y2", "ball 2"),
+        ("t", "y3", "ball 3"),
+        ("t", "y4", "ball 4"),
+        ("t", "y5", "ball 5"),
+        ("t", "y6", "ball 6"),
+        ("t", "y7", "ball 7"),
+        ("t", "y8", "ball 8"),
+        ("t", "y9", "ball 9"),
+        ("t", "y10", "ball 10"),
+        ("t", "y11", "ball 11"),
+        ("t", "y12", "ball 12"),
+        ("t", "y13", "ball 13"),
+        ("t", "y14", "ball 14"),
+        ("t", "y15", "ball 15"),
+        ("t", "y16", "ball 16"),
+        ("t", "y17", "ball 17"),
+        ("t", "y18", "ball 18"),
+        ("t", "y19", "ball 19"),
+        ("t", "y20", "ball 20"),
     ],
     x_name: "",
     y_name: "height",
     equal_aspect: false,
+    style: Style::Line,
 }];

@@ -45,15 +45,18 @@ pub struct PlotSpec {
     pub title: &'static str,
     /// The table it reads.
     pub source: Source,
-    /// The curves: (x column, y column) each. All x columns share one unit, and all y
-    /// columns another.
-    pub series: &'static [(&'static str, &'static str)],
+    /// The curves: (x column, y column, legend label) each; an empty label means the y
+    /// column's name. All x columns share one unit, and all y columns another.
+    pub series: &'static [(&'static str, &'static str, &'static str)],
     /// The x-axis quantity; empty: the first curve's x column.
     pub x_name: &'static str,
     /// The y-axis quantity ("energy"); empty: the first curve's y column.
     pub y_name: &'static str,
     /// Draw x and y to the same scale (trajectories).
     pub equal_aspect: bool,
+    /// How the curves are drawn: lines, or markers for values that jump (angles wrapped
+    /// to (−π, π]).
+    pub style: Style,
 }
 
 /// How a series is drawn.
@@ -168,7 +171,7 @@ pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
             )
         })
     };
-    let (x0, y0) = spec.series[0];
+    let (x0, y0, _) = spec.series[0];
     let name_or = |name: &'static str, fallback: &'static str| {
         display_name(if name.is_empty() { fallback } else { name })
     };
@@ -186,12 +189,17 @@ pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
         series: spec
             .series
             .iter()
-            .filter_map(|&(x, y)| {
+            .filter_map(|&(x, y, label)| {
                 Some(Series {
-                    label: display_name(y).to_string(),
+                    label: if label.is_empty() {
+                        display_name(y)
+                    } else {
+                        label
+                    }
+                    .to_string(),
                     x: table.column(x)?.values.clone(),
                     y: table.column(y)?.values.clone(),
-                    style: Style::Line,
+                    style: spec.style,
                 })
             })
             .collect(),
@@ -286,7 +294,8 @@ pub enum Shape {
         /// Drawn size (m).
         size: f64,
     },
-    /// The ground: a hatched horizontal line at height `y` from `x0` to `x1`.
+    /// The ground: a hatched horizontal line at height `y` from `x0` to `x1`
+    /// ([`animate`] stretches it across the whole view).
     Ground {
         /// Height (m).
         y: f64,
@@ -428,6 +437,14 @@ pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene 
         })
         .collect();
     let bounds = bounds_of(&frames, &trails);
+    // The ground runs across the whole view, however far the motion goes.
+    let mut frames = frames;
+    for shape in frames.iter_mut().flat_map(|f| f.shapes.iter_mut()) {
+        if let Shape::Ground { x0, x1, .. } = shape {
+            *x0 = x0.min(bounds[0]);
+            *x1 = x1.max(bounds[1]);
+        }
+    }
     Scene {
         bounds,
         frames,

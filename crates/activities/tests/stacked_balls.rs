@@ -369,7 +369,7 @@ fn heights_plot_has_one_curve_per_ball() {
         let plots = dynlab_activities::view::plots(act, &p, &outcome);
         let labels: Vec<&str> = plots[0].series.iter().map(|s| s.label.as_str()).collect();
         let want: Vec<String> = (1..=n.parse::<usize>().unwrap())
-            .map(|i| format!("y{i}"))
+            .map(|i| format!("ball {i}"))
             .collect();
         assert_eq!(labels, want);
     }

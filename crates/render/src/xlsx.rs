@@ -286,11 +286,15 @@ fn main_chart(activity: &dyn Activity, runs: &[Run]) -> Option<Chart> {
             continue;
         }
         let index = |name: &str| table.columns.iter().position(|c| c.name == name);
-        for &(x, y) in spec.series {
+        for &(x, y, label) in spec.series {
             let (Some(cx), Some(cy)) = (index(x), index(y)) else {
                 continue; // a curve this run does not have (the 20 balls of the list)
             };
-            let label = view::display_name(y);
+            let label = if label.is_empty() {
+                view::display_name(y)
+            } else {
+                label
+            };
             let name = if run.name.is_empty() {
                 label.to_string()
             } else {
