@@ -380,16 +380,19 @@ impl Activity for StackedBalls {
             x0: -4.0 * widest,
             x1: 4.0 * widest,
         }];
-        // Each ball is drawn on top of those below it (the model's balls are points, all
-        // at the height in the motion table): its centre is its height plus the diameters
-        // below it, until it is back on the floor.
+        // The model's balls are points, all at the heights of the motion table. Each is
+        // drawn on top of the balls below it: in flight, its height plus the diameters of
+        // the stack below it; back on the floor, on top of the balls already landed.
         let mut below = 0.0;
+        let mut landed = 0.0;
         for (i, &r) in radii.iter().enumerate() {
             let y = row.get(BALL_HEIGHT[i]);
-            let c = if y > 0.0 || row.get("t") <= model.fall_time() {
-                y + below + r
+            let on_floor = y <= 0.0 && row.get("t") > model.fall_time();
+            let c = if on_floor {
+                landed += 2.0 * r;
+                landed - r
             } else {
-                r
+                y + below + r
             };
             shapes.push(Shape::Mass {
                 c: [0.0, c],
