@@ -1,6 +1,7 @@
 //! `dynlab`: the command line of the dynamics lab. A thin layer over the library crates:
 //! parse arguments, call [`dynlab_activities`], print.
 
+mod analyze;
 mod output;
 mod study;
 
@@ -50,6 +51,10 @@ enum Command {
     Compare(study::CompareArgs),
     /// What if: run an activity over a grid of one or two parameters, and find the best.
     Sweep(study::SweepArgs),
+    /// Analyse an experiment's measurements: g ± σ from pendulum trials, e ± σ from drop tests.
+    Analyze(analyze::AnalyzeArgs),
+    /// Fit a line, a polynomial, a sinusoid or a damped sinusoid to two columns of a CSV file.
+    Fit(analyze::FitArgs),
 }
 
 #[derive(clap::Args)]
@@ -358,7 +363,20 @@ fn write_plot(dir: &std::path::Path, plot: &dynlab_activities::view::Plot) -> Re
     output::write_plot(dir, plot)
 }
 
+/// Output piped into `head` and closed early ends the program quietly, as for any Unix
+/// tool, instead of a panic in `println!`: restore the default action of SIGPIPE, which
+/// Rust's runtime sets to ignore.
+fn quiet_on_broken_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at the start of main, before any thread exists; SIG_DFL is a
+    // valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::List => {
@@ -370,6 +388,8 @@ fn main() -> ExitCode {
         Command::Serve { addr } => serve(*addr),
         Command::Compare(args) => study::compare(args),
         Command::Sweep(args) => study::sweep(args),
+        Command::Analyze(args) => analyze::analyze(args),
+        Command::Fit(args) => analyze::fit_command(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

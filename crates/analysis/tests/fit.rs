@@ -1,0 +1,131 @@
+//! Fits: exact recovery on exact data, and stated standard errors that cover the truth
+//! about 95 % of the time at ±2σ over many noisy repetitions.
+
+use dynlab_analysis::fit::{Model, fit};
+
+/// A small deterministic normal generator (xorshift64* and Box–Muller), so the
+/// repetitions are the same on every machine.
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// Fraction of repetitions whose ±2σ interval holds the true value, per parameter.
+fn coverage(
+    model: Model,
+    truth: &[f64],
+    x: &[f64],
+    noise: f64,
+    reps: usize,
+    seed: u64,
+) -> Vec<f64> {
+    let mut rng = Noise(seed);
+    let mut inside = vec![0usize; truth.len()];
+    for _ in 0..reps {
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&xi| model.eval(truth, xi) + noise * rng.normal())
+            .collect();
+        let f = fit(model, x, &y).unwrap();
+        for (k, p) in f.params.iter().enumerate() {
+            if (p.value - truth[k]).abs() <= 2.0 * p.sigma {
+                inside[k] += 1;
+            }
+        }
+    }
+    inside.iter().map(|&n| n as f64 / reps as f64).collect()
+}
+
+fn grid(n: usize, lo: f64, hi: f64) -> Vec<f64> {
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+#[test]
+fn exact_data_is_recovered_exactly() {
+    let x = grid(12, -1.0, 3.0);
+    for (model, truth) in [
+        (Model::Line, vec![0.5, -2.0]),
+        (Model::Poly(3), vec![1.0, -0.5, 0.25, 0.125]),
+        (Model::Sine, vec![1.5, 2.0, 0.3, -0.2]),
+        (Model::DampedSine, vec![2.0, 0.4, 3.0, -1.0, 0.5]),
+    ] {
+        let x = if matches!(model, Model::Sine | Model::DampedSine) {
+            grid(80, 0.0, 8.0)
+        } else {
+            x.clone()
+        };
+        let y: Vec<f64> = x.iter().map(|&xi| model.eval(&truth, xi)).collect();
+        let f = fit(model, &x, &y).unwrap();
+        for (p, t) in f.params.iter().zip(&truth) {
+            assert!(
+                (p.value - t).abs() < 1e-7 * (1.0 + t.abs()),
+                "{model:?} {}: {} vs {t}",
+                p.name,
+                p.value
+            );
+        }
+        assert!(f.s < 1e-7, "{model:?}: s = {}", f.s);
+    }
+}
+
+#[test]
+fn line_and_polynomial_errors_cover_the_truth() {
+    let x = grid(15, 0.0, 10.0);
+    for (model, truth) in [
+        (Model::Line, vec![2.0, 0.7]),
+        (Model::Poly(2), vec![1.0, -0.3, 0.05]),
+    ] {
+        for c in coverage(model, &truth, &x, 0.4, 1000, 7) {
+            println!("{model:?} {c}");
+            // Binomial: 95 % ± 1.4 % (2 s.d.) at 1000 repetitions; the t-distribution
+            // with 12–13 dof puts the true coverage of ±2σ near 93 %.
+            assert!((0.905..=0.975).contains(&c), "{model:?}: coverage {c}");
+        }
+    }
+}
+
+#[test]
+fn sinusoid_errors_cover_the_truth() {
+    let x = grid(60, 0.0, 6.0);
+    let truth = [0.8, 2.5, 0.4, 0.1];
+    for c in coverage(Model::Sine, &truth, &x, 0.1, 400, 11) {
+        println!("sine {c}");
+        assert!((0.90..=0.985).contains(&c), "coverage {c}");
+    }
+    let truth = [1.0, 0.3, 4.0, -0.6, 0.05];
+    for c in coverage(
+        Model::DampedSine,
+        &truth,
+        &grid(100, 0.0, 8.0),
+        0.05,
+        300,
+        13,
+    ) {
+        println!("damped {c}");
+        assert!((0.89..=0.99).contains(&c), "damped coverage {c}");
+    }
+}
+
+#[test]
+fn bad_data_is_refused_with_a_reason() {
+    let e = fit(Model::Line, &[1.0, 2.0], &[1.0, 2.0]).unwrap_err();
+    assert!(e.message.contains("at least 3 points"), "{e}");
+    let e = fit(Model::Line, &[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err();
+    assert!(e.message.contains("do not determine"), "{e}");
+    let e = fit(Model::Line, &[1.0, 2.0, 3.0], &[1.0, f64::NAN, 3.0]).unwrap_err();
+    assert!(e.message.contains("point 2"), "{e}");
+    assert!("poly12".parse::<Model>().is_err());
+    assert_eq!("poly3".parse::<Model>().unwrap(), Model::Poly(3));
+}

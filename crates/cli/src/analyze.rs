@@ -1,0 +1,317 @@
+//! `dynlab analyze` and `dynlab fit`: measured tables in, answers with standard errors out,
+//! over [`dynlab_analysis`].
+
+use crate::{Failure, write_plot};
+use dynlab_activities::param::fmt_num;
+use dynlab_activities::view::{Plot, Series, Style};
+use dynlab_analysis::AnalysisError;
+use dynlab_analysis::fit::{Model, fit};
+use dynlab_analysis::measure::{pendulum, restitution, trials_from};
+use dynlab_analysis::table::Table;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Which experiment a table comes from.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Experiment {
+    /// Pendulum trials: L, and T or (N, total); optional sigma_L, sigma_T, theta0.
+    #[value(name = "pendulum-g")]
+    PendulumG,
+    /// Drop tests: h_drop, h_rebound; optional ball, sigma_h.
+    Restitution,
+}
+
+#[derive(clap::Args)]
+pub struct AnalyzeArgs {
+    /// The experiment: pendulum-g or restitution.
+    experiment: Experiment,
+    /// The measurements, CSV with units in the headers (`L [ft],T [s]`).
+    file: PathBuf,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+pub struct FitArgs {
+    /// The data, CSV with units in the headers (`t [s],x [m]`).
+    file: PathBuf,
+    /// line, poly2 … poly9, sine or damped-sine.
+    #[arg(long)]
+    model: String,
+    /// The column along x.
+    #[arg(long)]
+    x: String,
+    /// The column along y.
+    #[arg(long)]
+    y: String,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Write the fit and its residuals as SVG and PNG here.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+}
+
+fn bad(e: AnalysisError) -> Failure {
+    Failure::Input(e.to_string())
+}
+
+fn read(path: &Path) -> Result<Table, Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+    Table::parse(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+/// A value with its standard error: the error to two significant digits and the value to
+/// the same decimal place (9.804 ± 0.053), the way a lab report writes it.
+fn pm(v: f64, s: Option<f64>) -> String {
+    match s {
+        Some(s) if s > 0.0 && s.is_finite() => {
+            let decimals = (1 - s.log10().floor() as i32).max(0) as usize;
+            format!("{v:.decimals$} ± {s:.decimals$}")
+        }
+        _ => fmt_num(v),
+    }
+}
+
+pub fn analyze(args: &AnalyzeArgs) -> Result<(), Failure> {
+    let table = read(&args.file)?;
+    match args.experiment {
+        Experiment::PendulumG => {
+            let trials = trials_from(&table).map_err(bad)?;
+            let a = pendulum(&trials).map_err(bad)?;
+            if args.json {
+                let out = json!({
+                    "experiment": "pendulum-g",
+                    "trials": a.trials.iter().map(|t| json!({
+                        "L": t.trial.l, "T": t.trial.t, "theta0": t.trial.theta0,
+                        "g_small": t.g_small, "g_corrected": t.g_corrected, "sigma_g": t.sigma_g,
+                    })).collect::<Vec<_>>(),
+                    "weighted_mean": a.weighted_mean.map(|(g, s)| json!({"g": g, "sigma_g": s})),
+                    "regression": a.regression.map(|r| json!({
+                        "slope": r.slope, "sigma_slope": r.sigma_slope,
+                        "intercept": r.intercept, "sigma_intercept": r.sigma_intercept,
+                        "g": r.g, "sigma_g": r.sigma_g,
+                    })),
+                });
+                println!("{out}");
+                return Ok(());
+            }
+            println!(
+                "g from {} pendulum trials ({})\n",
+                a.trials.len(),
+                args.file.display()
+            );
+            println!(
+                "  {:>10} {:>10} {:>9} {:>12} {:>24}",
+                "L [m]", "T [s]", "θ0 [°]", "g_small", "g (amplitude-corrected)"
+            );
+            for t in &a.trials {
+                println!(
+                    "  {:>10} {:>10} {:>9} {:>12} {:>24}",
+                    fmt_num(t.trial.l),
+                    fmt_num(t.trial.t),
+                    fmt_num(t.trial.theta0.to_degrees()),
+                    fmt_num(t.g_small),
+                    format!("{} m/s²", pm(t.g_corrected, Some(t.sigma_g))),
+                );
+            }
+            if let Some((g, s)) = a.weighted_mean {
+                println!(
+                    "\n  weighted mean of the trials: g = {} m/s²",
+                    pm(g, Some(s))
+                );
+            }
+            match a.regression {
+                Some(r) => println!(
+                    "  T0² against L (T0: the small-angle period): slope {} s²/m, intercept {} s²\n  \
+                     g = 4π²/slope = {} m/s²",
+                    pm(r.slope, Some(r.sigma_slope)),
+                    pm(r.intercept, Some(r.sigma_intercept)),
+                    pm(r.g, Some(r.sigma_g))
+                ),
+                None => println!(
+                    "  (three or more different lengths give g from the T² against L line too)"
+                ),
+            }
+        }
+        Experiment::Restitution => {
+            let balls = restitution(&table).map_err(bad)?;
+            if args.json {
+                let out = json!({
+                    "experiment": "restitution",
+                    "balls": balls.iter().map(|b| json!({
+                        "ball": b.ball, "e": b.e, "sigma_e": b.sigma, "drops": b.drops,
+                    })).collect::<Vec<_>>(),
+                });
+                println!("{out}");
+                return Ok(());
+            }
+            println!(
+                "restitution from drop tests ({}): e = √(h_rebound / h_drop)\n",
+                args.file.display()
+            );
+            for b in &balls {
+                println!(
+                    "  {:<14} e = {:<22} ({} drop{})",
+                    b.ball,
+                    pm(b.e, b.sigma),
+                    b.drops.len(),
+                    if b.drops.len() == 1 { "" } else { "s" }
+                );
+            }
+            let list: Vec<String> = balls.iter().map(|b| format!("{:.3}", b.e)).collect();
+            println!(
+                "\n  for stacked-balls (floor–ball values, bottom ball first): --set e={}",
+                list.join(",")
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The unit of each parameter of `model` with x in `xu` and y in `yu`.
+fn param_units(model: Model, xu: &str, yu: &str) -> Vec<String> {
+    let per = |k: usize| match (k, xu.is_empty()) {
+        (0, _) => yu.to_string(),
+        (_, true) => yu.to_string(),
+        (1, false) => format!("{yu}/{xu}"),
+        (k, false) => format!("{yu}/{xu}^{k}"),
+    };
+    let inv = if xu.is_empty() {
+        String::new()
+    } else {
+        format!("1/{xu}")
+    };
+    let rad_per = if xu.is_empty() {
+        "rad".to_string()
+    } else {
+        format!("rad/{xu}")
+    };
+    match model {
+        Model::Line => vec![per(0), per(1)],
+        Model::Poly(n) => (0..=n).map(per).collect(),
+        Model::Sine => vec![yu.into(), rad_per, "rad".into(), yu.into()],
+        Model::DampedSine => vec![yu.into(), inv, rad_per, "rad".into(), yu.into()],
+    }
+}
+
+pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
+    let model: Model = args.model.parse().map_err(bad)?;
+    let table = read(&args.file)?;
+    let column = |name: &str, flag: &str| {
+        let c = table.column(name).ok_or_else(|| {
+            let have: Vec<&str> = table.columns.iter().map(|c| c.name.as_str()).collect();
+            Failure::Input(format!(
+                "{flag}: no column '{name}'; the table has {}",
+                have.join(", ")
+            ))
+        })?;
+        let values = c
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v.parse::<f64>().map_err(|_| {
+                    Failure::Input(format!("{}: row {}: '{v}' is not a number", c.name, i + 1))
+                })
+            })
+            .collect::<Result<Vec<f64>, _>>()?;
+        Ok::<_, Failure>((c.unit.clone(), values))
+    };
+    let (xu, x) = column(&args.x, "--x")?;
+    let (yu, y) = column(&args.y, "--y")?;
+    let f = fit(model, &x, &y).map_err(bad)?;
+    let units = param_units(model, &xu, &yu);
+    if let Some(dir) = &args.plot {
+        let label = |n: &str, u: &str| {
+            if u.is_empty() {
+                n.to_string()
+            } else {
+                format!("{n} [{u}]")
+            }
+        };
+        let (lo, hi) = x
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let xs: Vec<f64> = (0..400)
+            .map(|k| lo + (hi - lo) * k as f64 / 399.0)
+            .collect();
+        let curve = Plot {
+            id: "fit",
+            title: format!(
+                "{} fitted to {} against {}",
+                model.formula(),
+                args.y,
+                args.x
+            ),
+            x_label: label(&args.x, &xu),
+            y_label: label(&args.y, &yu),
+            equal_aspect: false,
+            x_log: false,
+            y_log: false,
+            series: vec![
+                Series {
+                    label: "measured".into(),
+                    x: x.clone(),
+                    y: y.clone(),
+                    style: Style::Points,
+                },
+                Series {
+                    label: "fit".into(),
+                    y: xs.iter().map(|&v| f.predict(v)).collect(),
+                    x: xs,
+                    style: Style::Line,
+                },
+            ],
+            heatmap: None,
+        };
+        let residuals = Plot {
+            id: "residuals",
+            title: format!("Residuals (s = {} {yu})", fmt_num(f.s)),
+            x_label: label(&args.x, &xu),
+            y_label: label("residual", &yu),
+            series: vec![Series {
+                label: "y − fit".into(),
+                x: x.clone(),
+                y: f.residuals.clone(),
+                style: Style::Points,
+            }],
+            ..curve.clone()
+        };
+        write_plot(dir, &curve)?;
+        write_plot(dir, &residuals)?;
+    }
+    if args.json {
+        let out = json!({
+            "model": args.model,
+            "formula": model.formula(),
+            "params": f.params.iter().zip(&units).map(|(p, u)| json!({
+                "name": p.name, "value": p.value, "sigma": p.sigma, "unit": u,
+            })).collect::<Vec<_>>(),
+            "s": f.s,
+            "dof": f.dof,
+            "residuals": f.residuals,
+        });
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "{} on {} points ({} degrees of freedom)\n",
+        model.formula(),
+        x.len(),
+        f.dof
+    );
+    for (p, u) in f.params.iter().zip(&units) {
+        println!("  {:<6} = {:>28} {u}", p.name, pm(p.value, Some(p.sigma)));
+    }
+    println!("\n  residual standard deviation s = {} {yu}", fmt_num(f.s));
+    println!("  (± one standard error from the covariance s² (JᵀJ)⁻¹)");
+    if let Some(dir) = &args.plot {
+        println!("wrote fit and residuals plots to {}", dir.display());
+    }
+    Ok(())
+}
