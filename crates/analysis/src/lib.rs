@@ -9,6 +9,7 @@
 //!   s² (JᵀJ)⁻¹ and the residuals;
 //! - [`measure`]: g ± σ from pendulum trials (per trial, with the amplitude correction,
 //!   and from the T² against L regression), and e ± σ from drop tests;
+//! - [`model_fit`]: an activity fitted to measured motion (g, L, c, k … with σ);
 //! - [`table`]: CSV tables whose headers carry units (`L [ft]`, `T [s]`), read into SI.
 //!
 //! ```
@@ -21,6 +22,7 @@
 
 pub mod fit;
 pub mod measure;
+pub mod model_fit;
 pub mod table;
 
 /// Why an analysis could not be made.

@@ -3,10 +3,12 @@
 
 use crate::{Failure, write_plot};
 use dynlab_activities::param::fmt_num;
+use dynlab_activities::units::Dimension;
 use dynlab_activities::view::{Plot, Series, Style};
 use dynlab_analysis::AnalysisError;
 use dynlab_analysis::fit::{Model, fit};
 use dynlab_analysis::measure::{pendulum, restitution, trials_from};
+use dynlab_analysis::model_fit::fit_activity;
 use dynlab_analysis::table::Table;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -37,8 +39,21 @@ pub struct FitArgs {
     /// The data, CSV with units in the headers (`t [s],x [m]`).
     file: PathBuf,
     /// line, poly2 … poly9, sine or damped-sine.
-    #[arg(long)]
-    model: String,
+    #[arg(
+        long,
+        required_unless_present = "activity",
+        conflicts_with = "activity"
+    )]
+    model: Option<String>,
+    /// Fit an activity instead of a curve: its motion-table column --y against time --x.
+    #[arg(long, requires = "estimate")]
+    activity: Option<String>,
+    /// The activity's parameters to estimate, comma-separated (`g` or `k,L0`).
+    #[arg(long, value_name = "NAMES")]
+    estimate: Option<String>,
+    /// The activity's other parameters: `--set L=15ft`.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
     /// The column along x.
     #[arg(long)]
     x: String,
@@ -198,7 +213,15 @@ fn param_units(model: Model, xu: &str, yu: &str) -> Vec<String> {
 }
 
 pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
-    let model: Model = args.model.parse().map_err(bad)?;
+    if let Some(id) = &args.activity {
+        return fit_activity_command(args, id);
+    }
+    let model: Model = args
+        .model
+        .as_deref()
+        .unwrap_or_default()
+        .parse()
+        .map_err(bad)?;
     let table = read(&args.file)?;
     let column = |name: &str, flag: &str| {
         let c = table.column(name).ok_or_else(|| {
@@ -287,7 +310,7 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
     }
     if args.json {
         let out = json!({
-            "model": args.model,
+            "model": model_name(args),
             "formula": model.formula(),
             "params": f.params.iter().zip(&units).map(|(p, u)| json!({
                 "name": p.name, "value": p.value, "sigma": p.sigma, "unit": u,
@@ -313,5 +336,100 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
     if let Some(dir) = &args.plot {
         println!("wrote fit and residuals plots to {}", dir.display());
     }
+    Ok(())
+}
+
+fn model_name(args: &FitArgs) -> String {
+    args.model.clone().unwrap_or_default()
+}
+
+/// `dynlab fit FILE --activity ID --estimate NAMES --x t --y COLUMN`.
+fn fit_activity_command(args: &FitArgs, id: &str) -> Result<(), Failure> {
+    let a = crate::activity(id)?;
+    let base = dynlab_activities::params_from_text(a, args.set.iter().map(String::as_str))
+        .map_err(crate::input)?;
+    let names: Vec<&str> = args
+        .estimate
+        .as_deref()
+        .unwrap_or_default()
+        .split(',')
+        .map(str::trim)
+        .filter(|n| !n.is_empty())
+        .collect();
+    // The measured column is read in the SI unit of the activity's column it is compared
+    // with: find that column's dimension from a default run's motion table.
+    let probe = a
+        .run(
+            &base,
+            &dynlab_activities::Numerics {
+                samples: Some(2),
+                ..Default::default()
+            },
+        )
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    let motion = probe.motion();
+    let Some(model_column) = motion.column(&args.y) else {
+        let have: Vec<&str> = motion.columns.iter().map(|c| c.name).collect();
+        return Err(Failure::Input(format!(
+            "--y: {} has no motion column '{}'; it has {}",
+            a.id(),
+            args.y,
+            have.join(", ")
+        )));
+    };
+    let dim = Dimension::ALL
+        .into_iter()
+        .find(|d| d.si_unit() == model_column.unit)
+        .unwrap_or(Dimension::Dimensionless);
+    let table = read(&args.file)?;
+    let t = table
+        .require(&args.x, Dimension::Time, "the times of the measurements")
+        .map_err(bad)?;
+    let y = table
+        .require(&args.y, dim, "the measured values")
+        .map_err(bad)?;
+    let f = fit_activity(a, &base, &names, &args.y, &t, &y).map_err(bad)?;
+    let unit_of = |n: &str| {
+        a.params()
+            .iter()
+            .find(|s| s.name == n)
+            .map_or("", |s| s.unit())
+    };
+    if args.json {
+        let out = json!({
+            "activity": a.id(),
+            "column": args.y,
+            "params": f.params.iter().map(|p| json!({
+                "name": p.name, "value": p.value, "sigma": p.sigma, "unit": unit_of(&p.name),
+            })).collect::<Vec<_>>(),
+            "s": f.s,
+            "dof": f.dof,
+            "runs": f.runs,
+            "residuals": f.residuals,
+        });
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "{} fitted to {} measurements of {} ({} degrees of freedom, {} runs of the model)\n",
+        a.id(),
+        t.len(),
+        args.y,
+        f.dof,
+        f.runs
+    );
+    for p in &f.params {
+        println!(
+            "  {:<8} = {:>26} {}",
+            p.name,
+            pm(p.value, Some(p.sigma)),
+            unit_of(&p.name)
+        );
+    }
+    println!(
+        "\n  residual standard deviation s = {} {}",
+        fmt_num(f.s),
+        model_column.unit
+    );
     Ok(())
 }

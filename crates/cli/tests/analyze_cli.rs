@@ -147,3 +147,56 @@ fn bad_tables_and_options_exit_2_naming_the_problem() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn an_activity_fitted_to_a_swing_in_degrees_gives_g() {
+    // θ(t) of the default pendulum with g = 9.6 m/s², as a tracker would export it.
+    let run = dynlab(&[
+        "run",
+        "pendulum-g",
+        "--set",
+        "g=9.6",
+        "--samples",
+        "101",
+        "--json",
+    ]);
+    assert!(run.status.success());
+    let csv_path = file("truth.csv", "");
+    let o = dynlab(&[
+        "run",
+        "pendulum-g",
+        "--set",
+        "g=9.6",
+        "--samples",
+        "101",
+        "--csv",
+        csv_path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let mut csv = String::from("t [s],theta [deg]\n");
+    for line in std::fs::read_to_string(&csv_path).unwrap().lines().skip(1) {
+        let c: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        if c[0] <= 8.0 {
+            csv += &format!("{},{}\n", c[0], c[1].to_degrees());
+        }
+    }
+    let path = file("swing-deg.csv", &csv);
+    let o = dynlab(&[
+        "fit",
+        path.to_str().unwrap(),
+        "--activity",
+        "pendulum-g",
+        "--estimate",
+        "g",
+        "--x",
+        "t",
+        "--y",
+        "theta",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let g = v["params"][0]["value"].as_f64().unwrap();
+    assert!((g - 9.6).abs() < 1e-6, "{g}");
+    assert_eq!(v["params"][0]["unit"], "m/s²");
+}
