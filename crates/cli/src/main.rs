@@ -254,7 +254,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         }
     }
     if let Some(dir) = &args.plot {
-        let n = output::write_plots(dir, a, &runs)?;
+        let n = output::write_plots(dir, a, &numerics, &runs)?;
         notes.push(format!(
             "wrote {n} plots to {} (SVG and PNG)",
             dir.display()

@@ -128,8 +128,43 @@ pub fn overlaid_plots(a: &dyn Activity, runs: &[Run]) -> Vec<view::Plot> {
         .collect()
 }
 
+/// Points per curve of a plot when `--samples` is not given.
+const PLOT_SAMPLES: usize = 1001;
+
 /// `--plot DIR`: every plot as `DIR/<id>.svg` and `DIR/<id>.png`; the number of plots.
-pub fn write_plots(dir: &Path, a: &dyn Activity, runs: &[Run]) -> Result<usize, Failure> {
+///
+/// An adaptive run's step points can be far apart (DOP853 takes a few steps per swing),
+/// and a line through them shows corners the motion does not have; unless `--samples`
+/// says otherwise, each run is drawn from its dense output at 1001 equally spaced times.
+pub fn write_plots(
+    dir: &Path,
+    a: &dyn Activity,
+    numerics: &Numerics,
+    runs: &[Run],
+) -> Result<usize, Failure> {
+    let resampled;
+    let runs = if numerics.samples.is_none() && !numerics.is_fixed_step() {
+        let sampled = Numerics {
+            samples: Some(PLOT_SAMPLES),
+            ..numerics.clone()
+        };
+        resampled = runs
+            .iter()
+            .map(|r| {
+                let outcome = a
+                    .run(&r.params, &sampled)
+                    .map_err(|e| Failure::Run(format!("--plot: {e}")))?;
+                Ok(Run {
+                    name: r.name.clone(),
+                    params: r.params.clone(),
+                    outcome,
+                })
+            })
+            .collect::<Result<Vec<Run>, Failure>>()?;
+        &resampled[..]
+    } else {
+        runs
+    };
     let plots = overlaid_plots(a, runs);
     for p in &plots {
         write_plot(dir, p)?;

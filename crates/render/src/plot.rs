@@ -218,7 +218,8 @@ fn edges(c: &[f64]) -> Vec<f64> {
 /// neighbours apart and no more; scientific notation for very small or large numbers
 /// (and on log axes, `step` NaN).
 fn tick(v: f64, step: f64) -> String {
-    if v == 0.0 {
+    // A tick computed as a sum of steps lands a rounding error away from zero (2.78e-17).
+    if v == 0.0 || (step.is_finite() && v.abs() < 1e-9 * step.abs()) {
         return "0".to_string();
     }
     let a = v.abs();
@@ -512,6 +513,13 @@ pub fn viridis(t: f64) -> [u8; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tick_a_rounding_error_from_zero_is_zero() {
+        assert_eq!(tick(2.78e-17, 0.1), "0");
+        assert_eq!(tick(-1e-18, 0.05), "0");
+        assert_eq!(tick(1e-4, 1e-4), "1e-4");
+    }
 
     #[test]
     fn ticks_are_short() {
