@@ -111,6 +111,9 @@ pub struct Numerics {
     /// Time series on this many equally spaced times (from the dense output) instead of
     /// at the step points; animations need it.
     pub samples: Option<usize>,
+    /// The most steps a run may take (None: the core's default, 10⁶). The web server sets
+    /// a stricter budget than the command line.
+    pub max_steps: Option<usize>,
 }
 
 impl Default for Numerics {
@@ -123,6 +126,7 @@ impl Default for Numerics {
             rtol: 1e-12,
             atol: 1e-12,
             samples: None,
+            max_steps: None,
         }
     }
 }
@@ -130,10 +134,12 @@ impl Default for Numerics {
 impl Numerics {
     /// The solver options these numerics mean.
     pub fn options(&self) -> Options {
+        let defaults = Options::default();
         Options {
             method: self.method,
             dt: self.dt,
-            ..Options::default()
+            max_steps: self.max_steps.unwrap_or(defaults.max_steps),
+            ..defaults
         }
         .with_tol(self.rtol, self.atol)
     }

@@ -215,6 +215,7 @@ fn parse_numerics(
         rtol,
         atol,
         samples: None,
+        max_steps: None,
     })
 }
 

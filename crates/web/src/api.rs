@@ -8,8 +8,8 @@
 use crate::error::ApiError;
 use axum::Json;
 use axum::body::Bytes;
-use axum::extract::Path;
 use axum::extract::rejection::BytesRejection;
+use axum::extract::{Extension, Path};
 use axum::http::{StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 use dynlab_activities::param::{Bound, Default as ParamDefault, Kind, closest};
@@ -17,6 +17,8 @@ use dynlab_activities::units::{Dimension, parse_quantity};
 use dynlab_activities::{Activity, Numerics, Params, all, find, report, view};
 use dynlab_core::Method;
 use serde_json::{Map, Value, json};
+use std::sync::Arc;
+use tokio::sync::Semaphore;
 
 /// Frames of the animation (and points of every time series) when the request does not
 /// say: smooth at 30 frames per second for the activities' default durations.
@@ -44,6 +46,10 @@ pub const MAX_SAMPLES: usize = 5000;
 
 /// The fixed step used when a fixed-step method is chosen without `dt` (as the CLI does).
 const DEFAULT_DT: f64 = 1e-3;
+
+/// The most steps one run may take on the server (the command line allows 10⁶): a run of
+/// 2·10⁵ steps takes well under a second, and its dense output stays within tens of MB.
+pub const MAX_STEPS: usize = 200_000;
 
 /// Whether this build writes XLSX (`POST /api/activities/{id}/xlsx`); the page shows the
 /// button only when it does.
@@ -258,6 +264,7 @@ impl RunRequest {
             rtol,
             atol,
             samples: Some(samples),
+            max_steps: Some(MAX_STEPS),
         };
         numerics.check()?;
         Ok(Self { params, numerics })
@@ -317,16 +324,88 @@ fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
     })
 }
 
-/// Runs the solve off the async threads: a run is milliseconds of pure computation, and a
-/// class of clients must not stall each other's I/O.
+/// Runs the solve off the async threads, within the server's [`Limits`]: a run is
+/// milliseconds of pure computation, and a class of clients must not stall each other's
+/// I/O. Beyond `max_in_flight` runs a request is turned away at once (503); the others
+/// take turns on `workers` threads, and one that has not finished within `run_timeout`
+/// (queueing included) is answered with a 503. The abandoned computation still holds its
+/// worker until it ends, so overload cannot pile up work: `MAX_STEPS` bounds every run.
 async fn compute<T: Send + 'static>(
+    limits: &Limits,
     f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ApiError> {
-    tokio::task::spawn_blocking(f).await.map_err(|e| ApiError {
-        status: StatusCode::INTERNAL_SERVER_ERROR,
-        message: format!("the run failed inside dynlab (a defect, please report it): {e}"),
+    let busy = || ApiError {
+        status: StatusCode::SERVICE_UNAVAILABLE,
+        message: format!(
+            "the server is busy ({} runs in progress); try again in a moment",
+            limits.max_in_flight
+        ),
         field: None,
-    })?
+    };
+    let admitted = limits
+        .in_flight
+        .clone()
+        .try_acquire_owned()
+        .map_err(|_| busy())?;
+    let workers = limits.workers.clone();
+    let work = async move {
+        let worker = workers.acquire_owned().await.map_err(|_| busy())?;
+        tokio::task::spawn_blocking(move || {
+            let result = f();
+            drop((worker, admitted));
+            result
+        })
+        .await
+        .map_err(|e| ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: format!("the run failed inside dynlab (a defect, please report it): {e}"),
+            field: None,
+        })?
+    };
+    match tokio::time::timeout(limits.run_timeout, work).await {
+        Ok(result) => result,
+        Err(_) => Err(ApiError {
+            status: StatusCode::SERVICE_UNAVAILABLE,
+            message: format!(
+                "the run took longer than the server's limit of {} s; ask for fewer steps or \
+                 samples, or try again when the server is less busy",
+                limits.run_timeout.as_secs_f64()
+            ),
+            field: None,
+        }),
+    }
+}
+
+/// How much work the server takes on at once.
+#[derive(Debug, Clone)]
+pub struct Limits {
+    /// Runs accepted at once (computing or waiting for a worker); more get a 503.
+    pub max_in_flight: usize,
+    /// A run not answered within this time (waiting included) gets a 503.
+    pub run_timeout: std::time::Duration,
+    in_flight: Arc<Semaphore>,
+    workers: Arc<Semaphore>,
+}
+
+impl Limits {
+    /// `max_in_flight` runs accepted, `workers` computing at once, each answered within
+    /// `run_timeout`.
+    pub fn new(max_in_flight: usize, workers: usize, run_timeout: std::time::Duration) -> Self {
+        Self {
+            max_in_flight,
+            run_timeout,
+            in_flight: Arc::new(Semaphore::new(max_in_flight)),
+            workers: Arc::new(Semaphore::new(workers.max(1))),
+        }
+    }
+}
+
+impl Default for Limits {
+    /// 256 runs accepted at once, one worker per core, 10 s per run.
+    fn default() -> Self {
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+        Self::new(256, cores, std::time::Duration::from_secs(10))
+    }
 }
 
 /// The answer to a run: `report::json` plus the plots and the scene.
@@ -379,12 +458,13 @@ pub fn scene_json(scene: &view::Scene) -> Value {
 /// `POST /api/activities/{id}/run`. The `Server-Timing` header says how long the run and
 /// its plots and scene took (the page shows it; so do the browser's developer tools).
 pub async fn run(
+    Extension(limits): Extension<Arc<Limits>>,
     Path(id): Path<String>,
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &body(raw)?)?;
-    let (value, seconds) = compute(move || {
+    let (value, seconds) = compute(&limits, move || {
         let t0 = std::time::Instant::now();
         let v = run_json(a, &req)?;
         Ok((v, t0.elapsed().as_secs_f64()))
@@ -399,12 +479,13 @@ pub async fn run(
 
 /// `POST /api/activities/{id}/csv`: the run's table as `dynlab run --csv` writes it.
 pub async fn csv(
+    Extension(limits): Extension<Arc<Limits>>,
     Path(id): Path<String>,
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &body(raw)?)?;
-    let bytes = compute(move || {
+    let bytes = compute(&limits, move || {
         let outcome = a.run(&req.params, &req.numerics)?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
@@ -429,12 +510,13 @@ pub async fn csv(
 /// `POST /api/activities/{id}/xlsx`: the run as the workbook `dynlab run --xlsx` writes
 /// (results, parameters, tables and a native chart; `dynlab_render::xlsx`).
 pub async fn xlsx(
+    Extension(limits): Extension<Arc<Limits>>,
     Path(id): Path<String>,
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &body(raw)?)?;
-    let bytes = compute(move || {
+    let bytes = compute(&limits, move || {
         let outcome = a.run(&req.params, &req.numerics)?;
         let run = dynlab_render::xlsx::Run {
             name: "",

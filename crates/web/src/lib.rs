@@ -34,7 +34,9 @@ mod api;
 mod assets;
 mod error;
 
-pub use api::{DEFAULT_SAMPLES, MAX_SAMPLES, RunRequest, default_samples, scene_json};
+pub use api::{
+    DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, scene_json,
+};
 pub use error::ApiError;
 
 use axum::Router;
@@ -56,9 +58,14 @@ const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self'; \
      img-src 'self' data: blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; \
      form-action 'self'; frame-ancestors 'none'";
 
-/// The whole service: pages, assets and API. Tests drive it without a socket through
-/// `tower::ServiceExt::oneshot`.
+/// The whole service: pages, assets and API, with the default [`Limits`]. Tests drive it
+/// without a socket through `tower::ServiceExt::oneshot`.
 pub fn app() -> Router {
+    app_with(Limits::default())
+}
+
+/// The service with the given limits on concurrent work.
+pub fn app_with(limits: Limits) -> Router {
     Router::new()
         .route("/", get(assets::index_page))
         .route("/activities/{id}", get(assets::activity_page))
@@ -69,6 +76,7 @@ pub fn app() -> Router {
         .route("/api/activities/{id}/csv", post(api::csv))
         .route("/api/activities/{id}/xlsx", post(api::xlsx))
         .fallback(api::fallback)
+        .layer(axum::Extension(std::sync::Arc::new(limits)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
         .layer(axum::middleware::map_response(security_headers))
         .layer(CompressionLayer::new())

@@ -6,7 +6,7 @@ use axum::body::Body;
 use axum::http::{HeaderMap, Request, StatusCode, header};
 use dynlab_activities::{Numerics, all, find, report, view};
 use dynlab_core::Method;
-use dynlab_web::{DEFAULT_SAMPLES, MAX_SAMPLES, app, default_samples};
+use dynlab_web::{DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, app, app_with, default_samples};
 use http_body_util::BodyExt;
 use serde_json::{Value, json};
 use tower::ServiceExt;
@@ -38,13 +38,17 @@ impl Answer {
 }
 
 async fn call(method: &str, uri: &str, body: impl Into<Body>) -> Answer {
+    call_on(app(), method, uri, body).await
+}
+
+async fn call_on(service: axum::Router, method: &str, uri: &str, body: impl Into<Body>) -> Answer {
     let request = Request::builder()
         .method(method)
         .uri(uri)
         .header(header::CONTENT_TYPE, "application/json")
         .body(body.into())
         .expect("request");
-    let response = app().oneshot(request).await.expect("infallible service");
+    let response = service.oneshot(request).await.expect("infallible service");
     let status = response.status();
     let headers = response.headers().clone();
     let bytes = response
@@ -599,4 +603,40 @@ async fn runs_say_how_long_they_took() {
         .and_then(|d| d.parse().ok())
         .unwrap_or_else(|| panic!("no duration in {timing}"));
     assert!(ms > 0.0 && ms < 60_000.0, "{timing}");
+}
+
+#[tokio::test]
+async fn a_run_beyond_the_servers_step_budget_is_refused_with_the_reason() {
+    // Euler at 10 µs over 10 s is 10⁶ steps: the command line allows it, the server not.
+    let a = post(
+        "/api/activities/elastic-pendulum/run",
+        json!({"method": "euler", "dt": 1e-5}),
+    )
+    .await;
+    let (status, _, error) = a.refusal();
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(error.contains(&MAX_STEPS.to_string()), "{error}");
+}
+
+#[tokio::test]
+async fn beyond_the_concurrency_limit_the_server_says_it_is_busy() {
+    let full = app_with(Limits::new(0, 1, std::time::Duration::from_secs(10)));
+    let a = call_on(full, "POST", "/api/activities/pendulum-g/run", "{}").await;
+    let (status, field, error) = a.refusal();
+    assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
+    assert_eq!(field, Value::Null);
+    assert!(error.contains("busy"), "{error}");
+    // The pages and the parameter tables do not wait for a worker.
+    let full = app_with(Limits::new(0, 1, std::time::Duration::from_secs(10)));
+    let d = call_on(full, "GET", "/api/activities/pendulum-g", Body::empty()).await;
+    assert_eq!(d.status, StatusCode::OK);
+}
+
+#[tokio::test]
+async fn a_run_over_the_time_limit_is_answered_with_a_503() {
+    let hasty = app_with(Limits::new(8, 1, std::time::Duration::ZERO));
+    let a = call_on(hasty, "POST", "/api/activities/slider-crank/run", "{}").await;
+    let (status, _, error) = a.refusal();
+    assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
+    assert!(error.contains("longer than"), "{error}");
 }
