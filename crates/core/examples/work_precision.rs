@@ -287,8 +287,59 @@ fn sweep<Sys: System, S: State + Copy>(out: &Out, prob: &str, sys: &Sys, y0: S, 
     }
 }
 
+/// `--repeat METHOD TOL N`: N untimed-by-the-harness solves of each chosen problem, printing
+/// the median thread-CPU time per solve; for profiling the hot loop (callgrind, perf) and
+/// quick before/after checks without the whole sweep.
+fn repeat<Sys: System, S: State + Copy>(prob: &str, sys: &Sys, y0: S, t_end: f64, spec: &[String]) {
+    let method: Method = spec[0].parse().expect("--repeat METHOD");
+    let tol: f64 = spec[1].parse().expect("--repeat TOL");
+    let reps: usize = spec[2].parse().expect("--repeat N");
+    let opts = if method.is_adaptive() {
+        Options {
+            dense: false,
+            ..Options::method(method).with_tol(tol, tol)
+        }
+    } else {
+        // TOL is the step for fixed-step methods.
+        let h = t_end / (t_end / tol - 1e-9).ceil();
+        Options {
+            dense: false,
+            ..Options::method(method).with_dt(h)
+        }
+    };
+    let mut cpus = Vec::with_capacity(reps);
+    let mut nfev = 0;
+    for _ in 0..reps {
+        let c0 = cpu_now();
+        let sol = black_box(solve(sys, (0.0, t_end), y0, &opts, &[])).expect("solve");
+        cpus.push(cpu_now() - c0);
+        nfev = sol.stats.n_rhs;
+    }
+    let cpu = median(&mut cpus);
+    println!(
+        "{prob} {method} {tol:e}: nfev {nfev}, cpu {:.2} us/solve, {:.2} ns/eval",
+        cpu * 1e6,
+        cpu * 1e9 / nfev as f64
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(i) = args.iter().position(|a| a == "--repeat") {
+        let spec = &args[i + 1..i + 4];
+        let probs: Vec<&String> = args[i + 4..].iter().collect();
+        let want = |p: &str| probs.is_empty() || probs.iter().any(|w| *w == p);
+        if want("pendulum") {
+            repeat("pendulum", &Pendulum, PEND_Y0, PEND_T, spec);
+        }
+        if want("arenstorf") {
+            repeat("arenstorf", &Arenstorf, AR_Y0, AR_T, spec);
+        }
+        if want("pleiades") {
+            repeat("pleiades", &Pleiades, PL_Y0, PL_T, spec);
+        }
+        return;
+    }
     let raw = args.iter().any(|a| a == "--raw");
     let mut pos = args.iter().filter(|a| !a.starts_with("--"));
     let Some(ref_path) = pos.next() else {

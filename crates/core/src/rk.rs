@@ -33,39 +33,122 @@ rk_method!(Bs23, tableau::BS23);
 rk_method!(Dopri5, tableau::DOPRI5);
 rk_method!(Dop853, tableau::DOP853);
 
-/// `out = y + h Σ_j coef_j k_j`, skipping zero coefficients.
+/// Runs `$body` for each stage index `$i = 1, 2, …` below `$s` (at most [`MAX_STAGES`]).
+///
+/// `$i` is bound to a literal, so once the stage loop is inlined into a method's
+/// instantiation the tableau row `a[$i]` is a compile-time constant: the combination over
+/// the previous stages is unrolled, its zero coefficients vanish and, for `[f64; N]` states,
+/// the loop over components has a fixed length (no bounds checks, vectorised). The body is
+/// still written once for every method; this only spells out the stage indices.
+macro_rules! for_each_stage {
+    ($s:expr, $i:ident => $body:block) => {
+        for_each_stage!(@ $s, $i, $body; 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
+    };
+    (@ $s:expr, $i:ident, $body:block; $($n:literal)*) => {
+        $(
+            if $n < $s {
+                let $i: usize = $n;
+                $body
+            }
+        )*
+    };
+}
+
+/// Most stages a tableau may have for [`for_each_stage`] (DOP853 has 12).
+const MAX_STAGES: usize = 16;
+
+/// The tolerances of a run as the error norm reads them. Scalar tolerances (the common
+/// case) are kept as two numbers so the norm does no per-component loads.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Tols<'a> {
+    /// The same atol and rtol for every component.
+    Scalar { atol: f64, rtol: f64 },
+    /// One atol and one rtol per component.
+    PerComponent { atol: &'a [f64], rtol: &'a [f64] },
+}
+
+/// Components handled together by [`lane_sum`]: four f64 fill two SSE2 or one AVX register.
+const LANES: usize = 4;
+
+/// `Σ_j coef_j k_j[c + l]` for `l < L`, skipping zero coefficients.
+///
+/// The sums live in a local array, not in the output, so that the compiler keeps them in
+/// registers across the (unrolled) stages and pairs the lanes into vector instructions.
+/// Each lane receives its terms in stage order, starting from 0, so the sums are bit for
+/// bit those of Hairer's `a_1 k_1 + a_2 k_2 + …` component by component.
 #[inline(always)]
-fn combine<S: State>(out: &mut S, y: &S, h: f64, coef: &[f64], k: &[S]) {
-    let y = y.as_slice();
-    let out = out.as_mut_slice();
-    for (c, o) in out.iter_mut().enumerate() {
-        let mut acc = 0.0;
-        for (j, &a) in coef.iter().enumerate() {
-            if a != 0.0 {
-                acc += a * k[j].as_slice()[c];
+fn lane_sum<S: State, const L: usize>(coef: &[f64], k: &[S], c: usize) -> [f64; L] {
+    let k = &k[..coef.len()];
+    let mut acc = [0.0; L];
+    for (j, &a) in coef.iter().enumerate() {
+        if a != 0.0 {
+            let kj = &k[j].as_slice()[c..c + L];
+            for l in 0..L {
+                acc[l] += a * kj[l];
             }
         }
-        *o = y[c] + h * acc;
+    }
+    acc
+}
+
+/// Calls `f(c, Σ_j coef_j k_j[c])` for every component c, [`LANES`] at a time.
+#[inline(always)]
+fn for_each_sum<S: State>(n: usize, coef: &[f64], k: &[S], mut f: impl FnMut(usize, f64)) {
+    let mut c = 0;
+    while c + LANES <= n {
+        let acc: [f64; LANES] = lane_sum(coef, k, c);
+        for (l, &v) in acc.iter().enumerate() {
+            f(c + l, v);
+        }
+        c += LANES;
+    }
+    while c < n {
+        let [v] = lane_sum(coef, k, c);
+        f(c, v);
+        c += 1;
     }
 }
 
-/// Σ_i (Σ_j e_j k_j[i] / sk_i)², the squared, unnormalised error.
+/// `out = y + h Σ_j coef_j k_j`, skipping zero coefficients.
 #[inline(always)]
-fn error_sum<S: State>(e: &[f64], k: &[S], y: &S, ynew: &S, atol: &[f64], rtol: &[f64]) -> f64 {
-    let (y, ynew) = (y.as_slice(), ynew.as_slice());
-    let mut sum = 0.0;
-    for i in 0..y.len() {
-        let mut acc = 0.0;
-        for (j, &ej) in e.iter().enumerate() {
-            if ej != 0.0 {
-                acc += ej * k[j].as_slice()[i];
-            }
-        }
-        let sk = atol[i] + rtol[i] * y[i].abs().max(ynew[i].abs());
-        let r = acc / sk.max(f64::MIN_POSITIVE);
-        sum += r * r;
+fn combine<S: State>(out: &mut S, y: &S, h: f64, coef: &[f64], k: &[S]) {
+    let out = out.as_mut_slice();
+    let n = out.len();
+    let y = &y.as_slice()[..n];
+    for_each_sum(n, coef, k, |c, acc| out[c] = y[c] + h * acc);
+}
+
+/// Σ_i (Σ_j e_j k_j[i] / sk_i)², the squared, unnormalised error norm (without the factor
+/// h), with `sk_i = atol_i + rtol_i max(|y_i|, |ynew_i|)`, summed in component order.
+#[inline(always)]
+fn error_sum<S: State>(e: &[f64], k: &[S], y: &S, ynew: &S, tol: Tols<'_>) -> f64 {
+    #[inline(always)]
+    fn sum<S: State>(
+        e: &[f64],
+        k: &[S],
+        y: &[f64],
+        ynew: &[f64],
+        sk: impl Fn(usize, f64) -> f64,
+    ) -> f64 {
+        let n = y.len();
+        let ynew = &ynew[..n];
+        let mut sum = 0.0;
+        for_each_sum(n, e, k, |i, err| {
+            let sk = sk(i, y[i].abs().max(ynew[i].abs())).max(f64::MIN_POSITIVE);
+            let r = err / sk;
+            sum += r * r;
+        });
+        sum
     }
-    sum
+    let (y, ynew) = (y.as_slice(), ynew.as_slice());
+    match tol {
+        Tols::Scalar { atol, rtol } => sum(e, k, y, ynew, |_, m| atol + rtol * m),
+        Tols::PerComponent { atol, rtol } => {
+            let n = y.len();
+            let (atol, rtol) = (&atol[..n], &rtol[..n]);
+            sum(e, k, y, ynew, |i, m| atol[i] + rtol[i] * m)
+        }
+    }
 }
 
 /// Stage storage of an explicit Runge–Kutta method.
@@ -82,6 +165,7 @@ pub(crate) struct RkScheme<M, S> {
 
 impl<M: Rk, S: State> RkScheme<M, S> {
     pub(crate) fn new(y0: &S) -> Self {
+        const { assert!(M::T.stages() <= MAX_STAGES) };
         let z = y0.zeros_like();
         let extra = if M::T.dense == DenseKind::Dop853 {
             vec![z.clone(); 3]
@@ -123,37 +207,35 @@ impl<M: Rk, S: State> Scheme<S> for RkScheme<M, S> {
         h: f64,
         y: &S,
         ynew: &mut S,
-        atol: &[f64],
-        rtol: &[f64],
+        tol: Tols<'_>,
         n_rhs: &mut usize,
     ) -> Result<f64, SolveError> {
         let tab = M::T;
         let s = tab.stages();
-        for i in 1..s {
-            let (done, rest) = self.k.split_at_mut(i);
+        let k = &mut self.k[..s];
+        for_each_stage!(s, i => {
+            let (done, rest) = k.split_at_mut(i);
             combine(&mut self.ytmp, y, h, tab.a[i], done);
             sys.rhs(
                 t + tab.c[i] * h,
                 self.ytmp.as_slice(),
                 rest[0].as_mut_slice(),
             );
-        }
+        });
         *n_rhs += s - 1;
         if tab.fsal {
             // The last stage was evaluated at y_{n+1} itself.
             ynew.clone_from(&self.ytmp);
         } else {
-            combine(ynew, y, h, tab.b, &self.k);
+            combine(ynew, y, h, tab.b, k);
         }
         let n = y.as_slice().len() as f64;
         Ok(match tab.error {
             ErrorEstimate::None => 0.0,
-            ErrorEstimate::Embedded { e } => {
-                h.abs() * (error_sum(e, &self.k, y, ynew, atol, rtol) / n).sqrt()
-            }
+            ErrorEstimate::Embedded { e } => h.abs() * (error_sum(e, k, y, ynew, tol) / n).sqrt(),
             ErrorEstimate::Dop853 { e5, e3 } => {
-                let err5 = error_sum(e5, &self.k, y, ynew, atol, rtol);
-                let err3 = error_sum(e3, &self.k, y, ynew, atol, rtol);
+                let err5 = error_sum(e5, k, y, ynew, tol);
+                let err3 = error_sum(e3, k, y, ynew, tol);
                 let mut deno = err5 + 0.01 * err3;
                 if deno <= 0.0 {
                     deno = 1.0;

@@ -10,8 +10,8 @@
 
 use crate::SolveError;
 use crate::events::{Action, Event, EventHit, brent};
-use crate::options::{Method, Options};
-use crate::rk::{self, RkScheme};
+use crate::options::{Method, Options, Tolerance};
+use crate::rk::{self, RkScheme, Tols};
 use crate::solution::{Dense, Solution, Stats, Status, eval_nested};
 use crate::system::{State, System};
 use crate::tableau::{ErrorEstimate, Tableau};
@@ -35,8 +35,7 @@ pub(crate) trait Scheme<S: State> {
         h: f64,
         y: &S,
         ynew: &mut S,
-        atol: &[f64],
-        rtol: &[f64],
+        tol: Tols<'_>,
         n_rhs: &mut usize,
     ) -> Result<f64, SolveError>;
     /// After acceptance: f(t_{n+1}, y_{n+1}).
@@ -78,6 +77,13 @@ pub fn solve<Sys: System, S: State>(
     let n = validate(sys, t0, t_end, y0.as_slice(), opts)?;
     let atol = opts.atol.expand(n);
     let rtol = opts.rtol.expand(n);
+    let tols = match (&opts.atol, &opts.rtol) {
+        (&Tolerance::Scalar(atol), &Tolerance::Scalar(rtol)) => Tols::Scalar { atol, rtol },
+        _ => Tols::PerComponent {
+            atol: &atol,
+            rtol: &rtol,
+        },
+    };
     let ctx = Ctx {
         sys,
         t0,
@@ -86,6 +92,7 @@ pub fn solve<Sys: System, S: State>(
         events,
         atol: &atol,
         rtol: &rtol,
+        tols,
     };
     match opts.method {
         Method::Euler => ctx.run(
@@ -255,6 +262,8 @@ struct Ctx<'a, 'e, Sys> {
     events: &'a [Event<'e>],
     atol: &'a [f64],
     rtol: &'a [f64],
+    /// The same tolerances as the error norm reads them (scalar when both are).
+    tols: Tols<'a>,
 }
 
 /// Hairer's `HINIT` (HNW I §II.4, "Starting step size"), `order` = the method's order.
@@ -304,7 +313,12 @@ fn initial_step<Sys: System, S: State>(
     (100.0 * h).min(h1).min(h_max)
 }
 
+#[inline(always)]
 fn first_non_finite(v: &[f64]) -> Option<usize> {
+    // x · 0 is 0 for finite x and NaN otherwise: one branch-free pass for the common case.
+    if v.iter().fold(0.0, |acc, &x| acc + x * 0.0) == 0.0 {
+        return None;
+    }
     v.iter().position(|x| !x.is_finite())
 }
 
@@ -453,16 +467,7 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
                 t_next = if last { t_end } else { t + h };
             }
             stats.n_steps += 1;
-            let err = scheme.attempt(
-                sys,
-                t,
-                h,
-                &w.y,
-                &mut w.ynew,
-                self.atol,
-                self.rtol,
-                &mut stats.n_rhs,
-            )?;
+            let err = scheme.attempt(sys, t, h, &w.y, &mut w.ynew, self.tols, &mut stats.n_rhs)?;
 
             let mut h_next = h;
             if let Control::Adaptive { tab } = control {
@@ -482,8 +487,13 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
                 };
                 let expo1 = 1.0 / (q + 1.0) - c.beta * 0.75;
                 let fac11 = err.powf(expo1);
-                let fac = (fac11 / facold.powf(c.beta) / c.safety)
-                    .clamp(1.0 / c.fac_max, 1.0 / c.fac_min);
+                // β = 0 (DOP853): facold^0 = 1 exactly, so the power is skipped.
+                let fac_old = if c.beta == 0.0 {
+                    1.0
+                } else {
+                    facold.powf(c.beta)
+                };
+                let fac = (fac11 / fac_old / c.safety).clamp(1.0 / c.fac_max, 1.0 / c.fac_min);
                 if err > 1.0 {
                     h /= (1.0 / c.fac_min).min(fac11 / c.safety);
                     reject = true;

@@ -16,6 +16,7 @@
 //! Between steps the solution is the cubic Hermite interpolant.
 
 use crate::SolveError;
+use crate::rk::Tols;
 use crate::solution::hermite;
 use crate::solve::Scheme;
 use crate::system::{State, System};
@@ -59,8 +60,7 @@ impl<S: State> Scheme<S> for VerletScheme<S> {
         h: f64,
         y: &S,
         ynew: &mut S,
-        _atol: &[f64],
-        _rtol: &[f64],
+        _tol: Tols<'_>,
         n_rhs: &mut usize,
     ) -> Result<f64, SolveError> {
         let m = y.as_slice().len() / 2;
