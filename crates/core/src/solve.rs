@@ -404,6 +404,14 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
             }
             _ => 0,
         };
+        if fixed_steps > 0 {
+            // The number of steps is known: store them without regrowing.
+            w.sol.t.reserve(fixed_steps);
+            w.sol.y.reserve(fixed_steps * n);
+            if let Some(d) = &mut w.sol.dense {
+                d.coef.reserve(fixed_steps * (1 + ncoef * n));
+            }
+        }
 
         // Adaptive state (Hairer's variables).
         let h_max = opts.h_max.unwrap_or(t_end - self.t0).min(t_end - self.t0);
