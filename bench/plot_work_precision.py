@@ -2,7 +2,7 @@
 
 For each problem, docs/bench/work_precision_<problem>.png: error vs RHS evaluations and
 error vs median thread CPU time, log–log, one line per solver (dynlab's solid and thick,
-peers thin and dashed).
+peers thin and dashed; an older dynlab build run as BASELINE grey and dotted).
 
 Usage: python3 plot_work_precision.py RESULTS.csv OUTDIR
 """
@@ -38,6 +38,9 @@ def main():
             style = dict(marker="o" if ours else ".", lw=2.4 if ours else 1.0,
                          ls="-" if ours else "--", ms=5 if ours else 4, label=s,
                          color=next(ours_colors) if ours else cmap((2 * i + 1) % 20), alpha=1 if ours else 0.8)
+            if s.startswith("before_dynlab"):
+                # An older dynlab build from the same session (BASELINE=...): grey, dotted.
+                style.update(color="0.55", ls=":", lw=1.6, marker="x", alpha=0.9)
             err = [float(r["err"]) for r in sr]
             axes[0].loglog([int(r["nfev"]) for r in sr], err, **style)
             axes[1].loglog([float(r["cpu_s"]) for r in sr], err, **style)

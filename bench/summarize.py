@@ -22,6 +22,15 @@ def ft(t):
     return "%.3g ms" % (t * 1e3) if t >= 1e-3 else "%.3g µs" % (t * 1e6)
 
 
+def is_ours(s):
+    return s.startswith("dynlab")
+
+
+def is_before(s):
+    """Rows of an older dynlab build run in the same session (BASELINE=... in work_precision.sh)."""
+    return s.startswith("before_dynlab")
+
+
 def knob(r):
     return ("rtol " + r["rtol"]) if r["rtol"] else ("dt " + r["dt"])
 
@@ -41,11 +50,17 @@ for prob in PROBS:
                 best.append(min(ok, key=lambda r: r["nfev"]))
         best.sort(key=lambda r: r["cpu_s"])
         for b in best:
-            name = "**%s**" % b["solver"] if b["solver"].startswith("dynlab") else b["solver"]
+            name = "**%s**" % b["solver"] if is_ours(b["solver"]) else (
+                "*%s*" % b["solver"] if is_before(b["solver"]) else b["solver"])
             print("| %s | %s | %d | %.1e | %s | %.1f× |" % (name, knob(b), b["nfev"], b["err"], ft(b["cpu_s"]),
                                                       b["cpu_s"] / (b["nfev"] * c * 1e-9)))
-        ours = [b for b in best if b["solver"].startswith("dynlab")]
-        peers = [b for b in best if not b["solver"].startswith("dynlab")]
+        ours = [b for b in best if is_ours(b["solver"])]
+        before = {b["solver"]: b for b in best if is_before(b["solver"])}
+        peers = [b for b in best if not is_ours(b["solver"]) and not is_before(b["solver"])]
+        if ours and before:
+            print("\ndynlab after ÷ before (cpu, cheapest run each): " + ", ".join(
+                "%s %.2f" % (o["solver"], o["cpu_s"] / before["before_" + o["solver"]]["cpu_s"])
+                for o in ours if "before_" + o["solver"] in before))
         if ours and peers:
             o, p = ours[0], peers[0]
             print("\nfastest dynlab: %s %s; fastest peer: %s %s; ratio dynlab/peer = %.2f" % (

@@ -15,7 +15,10 @@
 #    docs/bench/work_precision_<problem>.png (error vs nfev, error vs CPU time; matplotlib)
 #    and docs/bench/summary.md (bench/summarize.py: the tables of docs/performance.md).
 #
-# Env: ANCHORS=path of the harness, KEEP=1 keeps the temp dir, SKIP_INSTALL=1 passed to run_all.sh.
+# Env: ANCHORS=path of the harness, KEEP=1 keeps the temp dir, SKIP_INSTALL=1 passed to run_all.sh,
+#      BASELINE=path of an older build of the work_precision example (e.g. one built from the
+#      commit before an optimisation): it runs right after the current one, in the same session,
+#      and its rows are named before_dynlab_* (summarize.py lists them apart from the peers).
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 ANCHORS="${ANCHORS:-/work/shared/bench-anchors}"
@@ -40,6 +43,15 @@ for p in pendulum arenstorf pleiades; do
   echo "group dynlab_$p: $((SECONDS - t0)) s, loadavg $(cut -d' ' -f1-3 /proc/loadavg)" >> "$WORK/raw/meta.txt"
   log "dynlab $p done in $((SECONDS - t0)) s"
 done
+if [ -n "${BASELINE:-}" ]; then
+  for p in pendulum arenstorf pleiades; do
+    t0=$SECONDS
+    "$BASELINE" "$WORK/reference.json" --raw "$p" 2> "$WORK/raw/before_dynlab_$p.log" \
+      | sed 's/^\([a-z]*\),dynlab_/\1,before_dynlab_/' > "$WORK/raw/before_dynlab_$p.csv"
+    echo "group before_dynlab_$p: $((SECONDS - t0)) s, loadavg $(cut -d' ' -f1-3 /proc/loadavg)" >> "$WORK/raw/meta.txt"
+    log "baseline $p done in $((SECONDS - t0)) s"
+  done
+fi
 find "$WORK/raw" -name '*.log' -empty -delete
 echo "dynlab: $(cd "$REPO" && git rev-parse --short HEAD) $(cd "$REPO" && git diff --quiet && echo clean || echo dirty)" >> "$WORK/raw/meta.txt"
 
