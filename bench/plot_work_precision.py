@@ -51,7 +51,7 @@ def main():
             for target in (1e-6, 1e-10):
                 ax.axhline(target, color="k", lw=0.6, alpha=0.5)
         axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-        fig.suptitle("work-precision, %s (dynlab: solid lines; peers: dashed)" % prob)
+        fig.suptitle("work-precision, %s (dynlab: solid lines; peers: dashed; before_dynlab: grey dotted)" % prob)
         fig.tight_layout()
         out = os.path.join(outdir, "work_precision_%s.png" % prob)
         fig.savefig(out, dpi=90)

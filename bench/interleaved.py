@@ -1,0 +1,79 @@
+"""Tables from bench/interleaved.sh output: median CPU time over the rounds per configuration.
+
+Usage: python3 bench/interleaved.py ROWS.csv REFERENCE.json   (prints Markdown)
+
+err = largest absolute final-state error against reference.json's y_ref_float, as the harness's
+py/collect.py computes it. The cheapest run of a solver is its configuration with the fewest RHS
+evaluations reaching the target error; its time is the median over rounds of the per-round median
+CPU time. Overhead = cpu / (nfev x C chain RHS cost, median over rounds).
+"""
+import json
+import math
+import statistics
+import sys
+from collections import defaultdict
+
+rows_path, ref_path = sys.argv[1], sys.argv[2]
+refs = json.load(open(ref_path))
+cost = defaultdict(list)
+runs = defaultdict(list)  # (problem, solver, setting) -> [(nfev, cpu, err)]
+rounds = set()
+for line in open(rows_path):
+    parts = line.strip().split(",")
+    if len(parts) < 3:
+        continue
+    rounds.add(parts[0])
+    if parts[1] == "rhs_cost":
+        _, _, prob, lang, mode, ns = parts
+        cost[(prob, lang, mode)].append(float(ns))
+        continue
+    _, prob, solver, rtol, dt, nfev, nsteps, t, cpu, reps, ys = parts
+    y = [float(v) for v in ys.split()]
+    yr = refs[prob]["y_ref_float"]
+    err = max((abs(a - b) if math.isfinite(a) else math.inf) for a, b in zip(y, yr))
+    setting = ("rtol " + rtol) if rtol else ("dt " + dt)
+    runs[(prob, solver, setting)].append((int(nfev), float(cpu), err))
+
+
+def ft(t):
+    return "%.3g ms" % (t * 1e3) if t >= 1e-3 else "%.3g µs" % (t * 1e6)
+
+
+def kind(s):
+    return "before" if s.startswith("before_dynlab") else ("ours" if s.startswith("dynlab") else "peer")
+
+
+print("%d rounds.\n" % len(rounds))
+for prob in ("pendulum", "arenstorf", "pleiades"):
+    c = statistics.median(cost[(prob, "c", "chain")])
+    print("### %s (C RHS cost %.1f ns/call, median of the rounds)\n" % (prob, c))
+    for target in (1e-6, 1e-10):
+        best = {}
+        for (p, s, setting), v in runs.items():
+            if p != prob:
+                continue
+            nfev, _, err = v[0]
+            if err <= target and (s not in best or nfev < best[s][1]):
+                cpus = [x[1] for x in v]
+                best[s] = (setting, nfev, err, statistics.median(cpus), min(cpus), max(cpus))
+        if not best:
+            print("err ≤ %.0e: no run reaches it\n" % target)
+            continue
+        print("err ≤ %.0e | setting | nfev | err | cpu median (min–max) | overhead |" % target)
+        print("|---|---|---|---|---|---|")
+        order = sorted(best, key=lambda s: best[s][3])
+        for s in order:
+            setting, nfev, err, med, lo, hi = best[s]
+            name = {"ours": "**%s**", "before": "*%s*", "peer": "%s"}[kind(s)] % s
+            print("| %s | %s | %d | %.1e | %s (%s–%s) | %.2f× |" % (
+                name, setting, nfev, err, ft(med), ft(lo), ft(hi), med / (nfev * c * 1e-9)))
+        ours = [s for s in order if kind(s) == "ours"]
+        peers = [s for s in order if kind(s) == "peer"]
+        if ours and peers:
+            o = ours[0]
+            print("\nfastest dynlab %s: ÷ each peer " % o + ", ".join(
+                "%s %.2f" % (p, best[o][3] / best[p][3]) for p in peers))
+        after_before = ["%s %.2f" % (s, best[s][3] / best["before_" + s][3]) for s in ours if "before_" + s in best]
+        if after_before:
+            print("dynlab after ÷ before: " + ", ".join(after_before))
+        print()
