@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Runs every fuzz target for a set number of executions (default 10⁶ each; RUNS=… to
+# change) with cargo-fuzz on the nightly toolchain, and prints the counts. A crash stops
+# its target with the input saved under fuzz/artifacts/<target>/: turn it into a
+# regression test before fixing it.
+# Usage: bash fuzz/run.sh [TARGET…]
+set -euo pipefail
+cd "$(dirname "$0")"
+if ! cargo +nightly --version >/dev/null 2>&1; then
+  echo "fuzz: skipped — no nightly toolchain on this machine (rustup toolchain install nightly)"
+  exit 0
+fi
+if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+  echo "fuzz: installing cargo-fuzz"
+  cargo install cargo-fuzz --locked
+fi
+runs="${RUNS:-1000000}"
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(units run_request table fit)
+for t in "${targets[@]}"; do
+  mkdir -p "corpus/$t"
+  start=$(date +%s)
+  cargo +nightly fuzz run "$t" "corpus/$t" -- -runs="$runs" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
+    2>&1 | grep -E "^(#[0-9]+ +DONE|==[0-9]+== ERROR|SUMMARY|Done)" || true
+  status=${PIPESTATUS[0]}
+  echo "fuzz $t: $runs runs, exit $status, $(( $(date +%s) - start )) s"
+  [ "$status" -eq 0 ] || exit "$status"
+done
