@@ -1,0 +1,1339 @@
+//! A model file read and checked: every name resolved, every equation matched to its
+//! state, every error located at a line and column of the file.
+
+use crate::expr::{Expr, FUNCTIONS, Span};
+use crate::file::{self, NumOrText, RawFile, RawOutput, RawParam, RawShape, RawState};
+use dynlab_activities::param::closest;
+use dynlab_activities::units::{Dimension, parse_quantity};
+use std::collections::{HashMap, HashSet};
+use std::fmt;
+use toml::Spanned;
+
+/// A refused model file: where (line and column, 1-based, columns in characters), what
+/// is wrong and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("line {line}, column {column}: {message}")]
+pub struct ModelError {
+    /// Line in the file (1-based).
+    pub line: usize,
+    /// Column in that line (1-based, in characters).
+    pub column: usize,
+    /// The section or name at fault (`equations`, `params.k`, `R''`).
+    pub field: String,
+    /// What is wrong, and what was expected.
+    pub message: String,
+    /// The text of that line, for [`ModelError::render`].
+    pub line_text: String,
+    /// How many characters to underline.
+    pub width: usize,
+}
+
+impl ModelError {
+    /// The error as a compiler prints it: `file:line:column: message`, the line, a caret.
+    pub fn render(&self, file_name: &str) -> String {
+        let gutter = self.line.to_string().len();
+        format!(
+            "{file_name}:{}:{}: {}\n{:gutter$} |\n{} | {}\n{:gutter$} | {}{}",
+            self.line,
+            self.column,
+            self.message,
+            "",
+            self.line,
+            self.line_text,
+            "",
+            " ".repeat(self.column.saturating_sub(1)),
+            "^".repeat(self.width.max(1)),
+        )
+    }
+}
+
+/// The file text, to turn byte offsets into lines and columns.
+#[derive(Debug, Clone)]
+pub struct Source {
+    text: String,
+}
+
+impl Source {
+    /// Line and column (1-based, columns in characters) of byte `offset`.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let before = self.text.get(..offset).unwrap_or("");
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let column = self
+            .text
+            .get(line_start..offset)
+            .map_or(1, |s| s.chars().count() + 1);
+        (line, column)
+    }
+
+    /// An error at bytes `offset..offset + len`.
+    pub fn error(
+        &self,
+        offset: usize,
+        len: usize,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ModelError {
+        let (line, column) = self.line_col(offset);
+        let line_text = self.text.lines().nth(line - 1).unwrap_or("").to_string();
+        let width = self
+            .text
+            .get(offset..(offset + len).min(self.text.len()))
+            .map_or(1, |s| s.lines().next().unwrap_or("").chars().count());
+        ModelError {
+            line,
+            column,
+            field: field.into(),
+            message: message.into(),
+            line_text,
+            width,
+        }
+    }
+}
+
+/// An expression with where it was written.
+#[derive(Debug, Clone)]
+pub struct Src {
+    /// The parsed expression.
+    pub expr: Expr,
+    /// As typed.
+    pub text: String,
+    /// File offset of the text's first byte.
+    pub origin: usize,
+    /// True when byte k of the text is byte origin + k of the file (no escapes).
+    pub exact: bool,
+}
+
+impl Src {
+    /// File offset and length of `span` of this expression.
+    pub fn locate(&self, span: Span) -> (usize, usize) {
+        if self.exact {
+            (
+                self.origin + span.start,
+                span.end.saturating_sub(span.start),
+            )
+        } else {
+            (self.origin, self.text.len())
+        }
+    }
+}
+
+/// A parameter.
+#[derive(Debug, Clone)]
+pub struct Param {
+    /// Name (`k`).
+    pub name: String,
+    /// Default in SI units.
+    pub value: f64,
+    /// Its dimension, from the unit it was written with (plain numbers: dimensionless).
+    pub dimension: Dimension,
+    /// One line of meaning.
+    pub meaning: String,
+    /// Allowed range (SI, inclusive).
+    pub range: Option<[f64; 2]>,
+}
+
+/// A state variable.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// Name (`R`, `Rdot`).
+    pub name: String,
+    /// SI unit text ("" when not known).
+    pub unit: String,
+    /// Initial value: an expression of the parameters.
+    pub initial: Src,
+    /// One line of meaning.
+    pub meaning: String,
+}
+
+/// The equation giving one state's derivative.
+#[derive(Debug, Clone)]
+pub struct Equation {
+    /// How it was written on the left (`R''`, `x'`).
+    pub lhs: String,
+    /// The state whose derivative the right side is (for `R''`: `Rdot`).
+    pub state: usize,
+    /// The right side as written.
+    pub rhs: Src,
+    /// True for the implicit `R' = Rdot` of a second-order equation.
+    pub implicit: bool,
+}
+
+/// A derived quantity.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// Name (`speed`).
+    pub name: String,
+    /// Unit text as given ("" when not given).
+    pub unit: String,
+    /// The expression.
+    pub expr: Src,
+    /// One line of meaning.
+    pub meaning: String,
+}
+
+/// An event: a function of the state whose sign change is recorded or ends the run.
+#[derive(Debug, Clone)]
+pub struct EventDef {
+    /// Name (`slack`); results are `<name>_t` and `<name>_<var>`.
+    pub name: String,
+    /// g(t, y).
+    pub expr: Src,
+    /// Which crossings count.
+    pub direction: dynlab_core::Direction,
+    /// Stop the run there.
+    pub stop: bool,
+    /// States or outputs whose values at the first hit are results.
+    pub report: Vec<String>,
+}
+
+/// How a reported quantity is summarised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Summary {
+    /// Largest value and when: `max_q`, `t_max_q`.
+    Max,
+    /// Smallest value and when: `min_q`, `t_min_q`.
+    Min,
+    /// Value at the end of the run: `final_q`.
+    Final,
+}
+
+/// A plot: columns against one column.
+#[derive(Debug, Clone)]
+pub struct PlotDef {
+    /// Id.
+    pub id: String,
+    /// Title.
+    pub title: String,
+    /// x column.
+    pub x: String,
+    /// y columns.
+    pub y: Vec<String>,
+    /// Same scale on both axes.
+    pub equal_aspect: bool,
+}
+
+/// The kinds of scene shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShapeKind {
+    /// `at`, `size`
+    Pivot,
+    /// `from`, `to`, `width`
+    Rod,
+    /// `from`, `to`, `coils`, `radius`
+    Spring,
+    /// `at`, `r`, `label`, `trail`
+    Mass,
+    /// `y`, `x0`, `x1`
+    Ground,
+    /// `from`, `to`
+    Wall,
+}
+
+/// A shape of the scene with its coordinates as expressions.
+#[derive(Debug, Clone)]
+pub struct ShapeDef {
+    /// Which shape.
+    pub kind: ShapeKind,
+    /// Its expressions, in the order the kind lists them.
+    pub exprs: Vec<Src>,
+    /// Turns of a spring.
+    pub coils: u32,
+    /// A mass's label.
+    pub label: String,
+    /// Trace a mass's path (its `at` are two column names).
+    pub trail: bool,
+}
+
+/// A checked model.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Id (`dynlab solve` prints it).
+    pub id: String,
+    /// Title.
+    pub title: String,
+    /// One line.
+    pub summary: String,
+    /// The problem statement as given (the equations are appended when shown).
+    pub statement: String,
+    /// Parameters, `t_end` and the initial values written as numbers (`R0`) included.
+    pub params: Vec<Param>,
+    /// The state vector, in order: positions of second-order equations, their
+    /// velocities, then the first-order states.
+    pub states: Vec<State>,
+    /// One per state, in state order.
+    pub equations: Vec<Equation>,
+    /// Derived quantities.
+    pub outputs: Vec<Output>,
+    /// Events.
+    pub events: Vec<EventDef>,
+    /// Reported summaries of states and outputs.
+    pub summaries: Vec<(Summary, String)>,
+    /// Plots.
+    pub plots: Vec<PlotDef>,
+    /// The scene.
+    pub scene: Vec<ShapeDef>,
+    /// Every equation is second order: the state is `[q, q']` (Verlet can run it).
+    pub second_order: bool,
+    /// The file, for locating run-time errors.
+    pub source: Source,
+}
+
+const RESERVED: &[&str] = &["t", "pi"];
+
+fn is_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// What a name refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sym {
+    /// Time.
+    T,
+    /// Parameter i.
+    Param(usize),
+    /// State i.
+    State(usize),
+    /// Output i.
+    Output(usize),
+}
+
+impl fmt::Display for Model {
+    /// The model's equations, as the statement shows them.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for e in self.equations.iter().filter(|e| !e.implicit) {
+            writeln!(f, "  {} = {}", e.lhs, e.rhs.text.trim())?;
+        }
+        Ok(())
+    }
+}
+
+struct Loader<'a> {
+    src: &'a Source,
+    text: &'a str,
+}
+
+impl Loader<'_> {
+    fn err_at(&self, span: std::ops::Range<usize>, field: &str, message: String) -> ModelError {
+        self.src.error(
+            span.start,
+            span.end.saturating_sub(span.start),
+            field,
+            message,
+        )
+    }
+
+    /// Parses an expression that is the whole TOML value at `span`.
+    fn expr_value(
+        &self,
+        text: &str,
+        span: std::ops::Range<usize>,
+        field: &str,
+    ) -> Result<Src, ModelError> {
+        let start = file::content_start(self.text, span.clone());
+        self.expr_at(text, start, span.start, field)
+    }
+
+    /// Parses an expression written inside the inline table at `within`.
+    fn expr_inside(
+        &self,
+        text: &str,
+        within: std::ops::Range<usize>,
+        field: &str,
+    ) -> Result<Src, ModelError> {
+        let start = file::find_inside(self.text, within.clone(), text);
+        self.expr_at(text, start, within.start, field)
+    }
+
+    fn expr_at(
+        &self,
+        text: &str,
+        start: Option<usize>,
+        fallback: usize,
+        field: &str,
+    ) -> Result<Src, ModelError> {
+        let src = Src {
+            expr: Expr::num(0.0),
+            text: text.to_string(),
+            origin: start.unwrap_or(fallback),
+            exact: start.is_some(),
+        };
+        match Expr::parse(text) {
+            Ok(expr) => Ok(Src { expr, ..src }),
+            Err(e) => {
+                let (offset, len) = src.locate(e.span);
+                Err(self
+                    .src
+                    .error(offset, len, field, format!("{field}: {}", e.message)))
+            }
+        }
+    }
+}
+
+/// The dimension and SI value of a number typed with a unit: the first dimension whose
+/// units it parses as. Plain numbers are dimensionless.
+fn quantity(text: &str) -> Option<(Dimension, f64)> {
+    Dimension::ALL
+        .iter()
+        .find_map(|&d| parse_quantity(text, d).ok().map(|v| (d, v)))
+}
+
+/// True when `text` starts like a number (so it is meant as a quantity, not an
+/// expression).
+fn starts_numeric(text: &str) -> bool {
+    let t = text.trim().trim_start_matches(['+', '-']);
+    t.starts_with(|c: char| c.is_ascii_digit() || c == '.')
+}
+
+impl Model {
+    /// Reads and checks a model file.
+    ///
+    /// ```
+    /// let text = r#"
+    /// [model]
+    /// id = "decay"
+    /// [params]
+    /// k = "2 N/m"
+    /// [state]
+    /// x = "1 m"
+    /// [equations]
+    /// "x'" = "-k*x"
+    /// "#;
+    /// let model = dynlab_model::Model::parse(text).unwrap();
+    /// assert_eq!(model.states[0].name, "x");
+    /// let err = dynlab_model::Model::parse(&text.replace("-k*x", "-kk*x")).unwrap_err();
+    /// assert_eq!((err.line, err.column), (9, 10));
+    /// assert!(err.message.contains("did you mean k?"));
+    /// ```
+    pub fn parse(text: &str) -> Result<Model, ModelError> {
+        let source = Source {
+            text: text.to_string(),
+        };
+        let raw: RawFile = toml::from_str(text).map_err(|e| toml_error(&source, text, &e))?;
+        let l = Loader { src: &source, text };
+        let model_span = raw.model.span();
+        let m = raw.model.into_inner();
+        if !m
+            .id
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            || m.id.is_empty()
+        {
+            return Err(l.err_at(
+                model_span,
+                "model.id",
+                format!("model.id '{}' must be letters, digits, '-' or '_'", m.id),
+            ));
+        }
+
+        // Parameters.
+        let mut params: Vec<Param> = Vec::new();
+        let mut param_spans: Vec<std::ops::Range<usize>> = Vec::new();
+        for (name, entry) in &raw.params {
+            let span = entry.span();
+            let field = format!("params.{name}");
+            check_new_name(&l, name, span.clone(), &field, &[])?;
+            let (value, unit, meaning, range) = match entry.get_ref() {
+                RawParam::Short(v) => (v.clone(), None, None, None),
+                RawParam::Full(f) => (f.value.clone(), f.unit.clone(), f.meaning.clone(), f.range),
+            };
+            let text = match unit {
+                Some(u) => format!("{} {u}", value.text()),
+                None => value.text(),
+            };
+            let (dimension, v) = quantity(&text).ok_or_else(|| {
+                l.err_at(
+                    span.clone(),
+                    &field,
+                    format!(
+                        "{field}: '{text}' is not a number with a unit dynlab knows; expected e.g. \"0.25 kg\", \"10 N/m\", \"9.81 m/s^2\" (units of {}) or a plain number in SI units",
+                        Dimension::ALL
+                            .iter()
+                            .map(|d| d.si_unit())
+                            .filter(|u| !u.is_empty())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+            if let Some([lo, hi]) = range
+                && !(lo <= v && v <= hi)
+            {
+                return Err(l.err_at(
+                    span,
+                    &field,
+                    format!("{field}: the value {v} (SI) is outside its range [{lo}, {hi}]"),
+                ));
+            }
+            params.push(Param {
+                name: name.clone(),
+                value: v,
+                dimension,
+                meaning: meaning.unwrap_or_default(),
+                range,
+            });
+            param_spans.push(span);
+        }
+        if !params.iter().any(|p| p.name == "t_end") {
+            let (v, at) = match &m.t_end {
+                Some(t) => {
+                    let text = t.get_ref().text();
+                    let v = parse_quantity(&text, Dimension::Time).map_err(|e| {
+                        l.err_at(t.span(), "model.t_end", format!("model.t_end {e}"))
+                    })?;
+                    (v, t.span())
+                }
+                None => (10.0, model_span.clone()),
+            };
+            if v <= 0.0 {
+                return Err(l.err_at(at, "model.t_end", "model.t_end must be positive".into()));
+            }
+            params.push(Param {
+                name: "t_end".into(),
+                value: v,
+                dimension: Dimension::Time,
+                meaning: "end of the integration".into(),
+                range: Some([f64::MIN_POSITIVE, f64::INFINITY]),
+            });
+            param_spans.push(at);
+        }
+
+        // Equations: which states have derivatives, and of which order.
+        struct Eq {
+            name: String,
+            order: u8,
+            rhs: Src,
+            lhs: String,
+            span: std::ops::Range<usize>,
+        }
+        let mut eqs: Vec<Eq> = Vec::new();
+        for (key, value) in &raw.equations {
+            let lhs = key.get_ref().trim().to_string();
+            let key_span = key.span();
+            let primes = lhs.len() - lhs.trim_end_matches('\'').len();
+            let name = lhs.trim_end_matches('\'').trim().to_string();
+            if primes == 0 || primes > 2 || !is_identifier(&name) {
+                return Err(l.err_at(
+                    key_span,
+                    "equations",
+                    format!(
+                        "equations: the left side '{lhs}' should be a state name with one or two primes, like \"x'\" or \"R''\"{}",
+                        if primes > 2 {
+                            " (third and higher derivatives: introduce the lower ones as states)"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+            let rhs = l.expr_value(value.get_ref(), value.span(), &lhs)?;
+            eqs.push(Eq {
+                name,
+                order: primes as u8,
+                rhs,
+                lhs,
+                span: key_span,
+            });
+        }
+        if eqs.is_empty() {
+            return Err(l.err_at(
+                model_span,
+                "equations",
+                "the model has no equations; expected an [equations] section such as \"x''\" = \"-k/m*x\"".into(),
+            ));
+        }
+
+        // States: the order of the state vector.
+        let state_names: Vec<&str> = raw.state.keys().map(String::as_str).collect();
+        let dot = |n: &str| format!("{n}dot");
+        let mut order: Vec<(String, usize)> = Vec::new(); // (state, equation index or MAX for q' = qdot)
+        let mut defined: HashMap<String, &str> = HashMap::new();
+        for (i, e) in eqs.iter().enumerate() {
+            let missing = |name: &str| {
+                let hint = closest(name, &state_names)
+                    .map(|c| format!("did you mean {c}? "))
+                    .unwrap_or_default();
+                l.err_at(
+                    e.span.clone(),
+                    &e.lhs,
+                    format!(
+                        "equation for {}, but [state] has no state {name}; {hint}the states are {}",
+                        e.lhs,
+                        if state_names.is_empty() {
+                            "(none)".to_string()
+                        } else {
+                            state_names.join(", ")
+                        }
+                    ),
+                )
+            };
+            if !raw.state.contains_key(&e.name) {
+                return Err(missing(&e.name));
+            }
+            if e.order == 2 && !raw.state.contains_key(&dot(&e.name)) {
+                return Err(l.err_at(
+                    e.span.clone(),
+                    &e.lhs,
+                    format!(
+                        "{} makes two states, {} and {} = {}'; give {} an initial value in [state] ({} = 0)",
+                        e.lhs,
+                        e.name,
+                        dot(&e.name),
+                        e.name,
+                        dot(&e.name),
+                        dot(&e.name)
+                    ),
+                ));
+            }
+            let mut claim = |state: String| -> Result<(), ModelError> {
+                if let Some(prev) = defined.insert(state.clone(), &e.lhs) {
+                    return Err(l.err_at(
+                        e.span.clone(),
+                        &e.lhs,
+                        format!(
+                            "{} and {prev} both give the derivative of {state}; keep one",
+                            e.lhs
+                        ),
+                    ));
+                }
+                Ok(())
+            };
+            claim(e.name.clone())?;
+            if e.order == 2 {
+                claim(dot(&e.name))?;
+            }
+            let _ = i;
+        }
+        let all_second = eqs.iter().all(|e| e.order == 2);
+        for (i, e) in eqs.iter().enumerate().filter(|(_, e)| e.order == 2) {
+            order.push((e.name.clone(), usize::MAX - i));
+        }
+        for (i, e) in eqs.iter().enumerate().filter(|(_, e)| e.order == 2) {
+            order.push((dot(&e.name), i));
+        }
+        for (i, e) in eqs.iter().enumerate().filter(|(_, e)| e.order == 1) {
+            order.push((e.name.clone(), i));
+        }
+        for (name, entry) in &raw.state {
+            if !defined.contains_key(name) {
+                let velocity_of = name
+                    .strip_suffix("dot")
+                    .filter(|q| raw.state.contains_key(*q));
+                let how = match velocity_of {
+                    Some(q) => format!(
+                        "\"{q}''\" = \"...\" (it is the velocity of {q}) or \"{name}'\" = \"...\""
+                    ),
+                    None => format!("\"{name}'\" = \"...\""),
+                };
+                return Err(l.err_at(
+                    entry.span(),
+                    &format!("state.{name}"),
+                    format!("state {name} has no equation; add {how} to [equations]"),
+                ));
+            }
+        }
+
+        // Initial values: numbers with units become parameters `<state>0` (so --set and
+        // --ic reach them); expressions of parameters stay expressions.
+        let mut states: Vec<State> = Vec::new();
+        let mut pending_ic: Vec<(usize, Src)> = Vec::new();
+        for (name, _) in &order {
+            let entry = &raw.state[name];
+            let span = entry.span();
+            let field = format!("state.{name}");
+            check_new_name(
+                &l,
+                name,
+                span.clone(),
+                &field,
+                &params.iter().map(|p| p.name.as_str()).collect::<Vec<_>>(),
+            )?;
+            let (initial, unit, meaning, inline) = match entry.get_ref() {
+                RawState::Short(v) => (v.clone(), None, None, false),
+                RawState::Full(f) => (f.initial.clone(), f.unit.clone(), f.meaning.clone(), true),
+            };
+            let text = initial.text();
+            let numeric = matches!(initial, NumOrText::Num(_)) || starts_numeric(&text);
+            let mut state_unit = unit.clone().unwrap_or_default();
+            let ic = if numeric && quantity(&with_unit(&text, unit.as_deref())).is_some() {
+                let (dim, v) = quantity(&with_unit(&text, unit.as_deref()))
+                    .unwrap_or((Dimension::Dimensionless, 0.0));
+                if unit.is_none() {
+                    state_unit = dim.si_unit().to_string();
+                }
+                let pname = format!("{name}0");
+                if params.iter().any(|p| p.name == pname) {
+                    Src {
+                        expr: Expr::num(v),
+                        text: format!("{v}"),
+                        origin: span.start,
+                        exact: false,
+                    }
+                } else {
+                    params.push(Param {
+                        name: pname.clone(),
+                        value: v,
+                        dimension: dim,
+                        meaning: format!("initial value of {name}"),
+                        range: None,
+                    });
+                    param_spans.push(span.clone());
+                    Src {
+                        expr: Expr::parse(&pname).unwrap_or_else(|_| Expr::num(v)),
+                        text: pname,
+                        origin: span.start,
+                        exact: false,
+                    }
+                }
+            } else if numeric && !text.trim().contains(|c: char| c.is_ascii_alphabetic()) {
+                // Looks like a number but is not one: let the parser say why.
+                if inline {
+                    l.expr_inside(&text, span.clone(), &field)?
+                } else {
+                    l.expr_value(&text, span.clone(), &field)?
+                }
+            } else if numeric && Expr::parse(&text).is_err() {
+                // "0.75 mm" with an unknown unit, "3 kgg".
+                return Err(l.err_at(
+                    span,
+                    &field,
+                    format!("{field}: '{text}' is neither a number with a known unit nor an expression of the parameters"),
+                ));
+            } else if inline {
+                l.expr_inside(&text, span.clone(), &field)?
+            } else {
+                l.expr_value(&text, span.clone(), &field)?
+            };
+            pending_ic.push((states.len(), ic.clone()));
+            states.push(State {
+                name: name.clone(),
+                unit: state_unit,
+                initial: ic,
+                meaning: meaning.unwrap_or_default(),
+            });
+        }
+        // A velocity's unit follows from its position's: m → m/s.
+        for i in 0..states.len() {
+            if states[i].unit.is_empty()
+                && let Some(q) = states[i].name.strip_suffix("dot")
+                && let Some(qs) = states.iter().find(|s| s.name == q)
+                && !qs.unit.is_empty()
+            {
+                states[i].unit = format!("{}/s", qs.unit);
+            }
+        }
+        let param_names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
+        for (i, ic) in &pending_ic {
+            check_names(
+                &l,
+                ic,
+                &format!("state.{}", states[*i].name),
+                &param_names.iter().map(String::as_str).collect::<Vec<_>>(),
+                "the initial values may use the parameters",
+            )?;
+        }
+
+        let equations: Vec<Equation> = order
+            .iter()
+            .enumerate()
+            .map(|(k, (name, idx))| {
+                if *idx > usize::MAX / 2 {
+                    // q' = qdot, implicit in a second-order equation.
+                    let v = dot(name);
+                    Equation {
+                        lhs: format!("{name}'"),
+                        state: k,
+                        rhs: Src {
+                            expr: Expr::parse(&v).unwrap_or_else(|_| Expr::num(0.0)),
+                            text: v,
+                            origin: 0,
+                            exact: false,
+                        },
+                        implicit: true,
+                    }
+                } else {
+                    Equation {
+                        lhs: eqs[*idx].lhs.clone(),
+                        state: k,
+                        rhs: eqs[*idx].rhs.clone(),
+                        implicit: false,
+                    }
+                }
+            })
+            .collect();
+
+        // Outputs.
+        let mut taken: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
+        taken.extend(states.iter().map(|s| s.name.as_str()));
+        let mut outputs: Vec<Output> = Vec::new();
+        for (name, entry) in &raw.outputs {
+            let span = entry.span();
+            let field = format!("outputs.{name}");
+            check_new_name(&l, name, span.clone(), &field, &taken)?;
+            let (text, unit, meaning, inline) = match entry.get_ref() {
+                RawOutput::Short(s) => (s.clone(), None, None, false),
+                RawOutput::Full(f) => (f.expr.clone(), f.unit.clone(), f.meaning.clone(), true),
+            };
+            let expr = if inline {
+                l.expr_inside(&text, span, name)?
+            } else {
+                l.expr_value(&text, span, name)?
+            };
+            outputs.push(Output {
+                name: name.clone(),
+                unit: unit.unwrap_or_default(),
+                expr,
+                meaning: meaning.unwrap_or_default(),
+            });
+        }
+
+        let mut all_names: Vec<&str> = vec!["t"];
+        all_names.extend(params.iter().map(|p| p.name.as_str()));
+        all_names.extend(states.iter().map(|s| s.name.as_str()));
+        all_names.extend(outputs.iter().map(|o| o.name.as_str()));
+        for e in equations.iter().filter(|e| !e.implicit) {
+            check_names(&l, &e.rhs, &e.lhs, &all_names, "")?;
+        }
+        for o in &outputs {
+            check_names(&l, &o.expr, &o.name, &all_names, "")?;
+        }
+        check_cycles(&l, &outputs)?;
+
+        // Events.
+        let columns: Vec<&str> = std::iter::once("t")
+            .chain(states.iter().map(|s| s.name.as_str()))
+            .chain(outputs.iter().map(|o| o.name.as_str()))
+            .collect();
+        let mut events = Vec::new();
+        for ev in &raw.events {
+            let ev = ev.get_ref();
+            let name = ev.name.get_ref().clone();
+            if !is_identifier(&name) {
+                return Err(l.err_at(
+                    ev.name.span(),
+                    "events.name",
+                    format!("event name '{name}' must be a name like slack or hit"),
+                ));
+            }
+            let when = ev.when.get_ref();
+            let (body, direction) = match when.trim_end().rsplit_once(char::is_whitespace) {
+                Some((body, "falling")) => (body, dynlab_core::Direction::Falling),
+                Some((body, "rising")) => (body, dynlab_core::Direction::Rising),
+                Some((body, "either")) => (body, dynlab_core::Direction::Either),
+                _ => (when.as_str(), dynlab_core::Direction::Either),
+            };
+            // The condition is a prefix of the string, so its offsets are the string's.
+            let start = file::content_start(text, ev.when.span());
+            let expr = l.expr_at(body, start, ev.when.span().start, &name)?;
+            check_names(&l, &expr, &name, &all_names, "")?;
+            let stop = match ev.action.as_ref().map(|a| (a.get_ref().as_str(), a.span())) {
+                None | Some(("record", _)) => false,
+                Some(("stop", _)) => true,
+                Some((other, span)) => {
+                    return Err(l.err_at(
+                        span,
+                        &name,
+                        format!("event {name}: action '{other}' should be record or stop"),
+                    ));
+                }
+            };
+            let mut report = Vec::new();
+            for r in &ev.report {
+                check_column(&l, r, &columns)?;
+                report.push(r.get_ref().clone());
+            }
+            events.push(EventDef {
+                name,
+                expr,
+                direction,
+                stop,
+                report,
+            });
+        }
+
+        // Summaries.
+        let mut summaries = Vec::new();
+        if let Some(r) = &raw.results {
+            let r = r.get_ref();
+            for (kind, list) in [
+                (Summary::Max, &r.max),
+                (Summary::Min, &r.min),
+                (Summary::Final, &r.last),
+            ] {
+                for name in list {
+                    check_column(&l, name, &columns[1..])?;
+                    summaries.push((kind, name.get_ref().clone()));
+                }
+            }
+        }
+
+        // Plots.
+        let mut plots = Vec::new();
+        for p in &raw.plots {
+            let p = p.get_ref();
+            check_column(&l, &p.x, &columns)?;
+            let ys: Vec<&Spanned<String>> = match &p.y {
+                file::OneOrMany::One(y) => vec![y],
+                file::OneOrMany::Many(ys) => ys.iter().collect(),
+            };
+            if ys.is_empty() {
+                return Err(l.err_at(
+                    p.x.span(),
+                    "plots",
+                    "plots: y needs at least one column".into(),
+                ));
+            }
+            for y in &ys {
+                check_column(&l, y, &columns)?;
+            }
+            let x = p.x.get_ref().clone();
+            let y: Vec<String> = ys.iter().map(|s| s.get_ref().clone()).collect();
+            plots.push(PlotDef {
+                id: p.id.clone().unwrap_or_else(|| format!("{}_{x}", y[0])),
+                title: p
+                    .title
+                    .clone()
+                    .unwrap_or_else(|| format!("{} against {x}", y.join(", "))),
+                x,
+                y,
+                equal_aspect: p.equal_aspect,
+            });
+        }
+        if plots.is_empty() {
+            for s in &states {
+                plots.push(PlotDef {
+                    id: format!("{}_t", s.name),
+                    title: format!("{} against time", s.name),
+                    x: "t".into(),
+                    y: vec![s.name.clone()],
+                    equal_aspect: false,
+                });
+            }
+        }
+
+        let scene = raw
+            .scene
+            .iter()
+            .map(|s| shape(&l, s, &all_names, &columns))
+            .collect::<Result<Vec<_>, _>>()?;
+
+        let mut keys = HashSet::new();
+        let mut result_keys: Vec<String> = Vec::new();
+        for (kind, name) in &summaries {
+            match kind {
+                Summary::Max => {
+                    result_keys.extend([format!("max_{name}"), format!("t_max_{name}")])
+                }
+                Summary::Min => {
+                    result_keys.extend([format!("min_{name}"), format!("t_min_{name}")])
+                }
+                Summary::Final => result_keys.push(format!("final_{name}")),
+            }
+        }
+        for e in &events {
+            result_keys.push(format!("{}_t", e.name));
+            result_keys.extend(e.report.iter().map(|r| format!("{}_{r}", e.name)));
+        }
+        for k in &result_keys {
+            if !keys.insert(k.clone()) {
+                return Err(l.err_at(
+                    model_span.clone(),
+                    "results",
+                    format!("the result {k} is asked for twice"),
+                ));
+            }
+        }
+
+        let title = m.title.clone().unwrap_or_else(|| m.id.clone());
+        Ok(Model {
+            id: m.id.clone(),
+            summary: m.summary.clone().unwrap_or_else(|| title.clone()),
+            title,
+            statement: m.statement.clone().unwrap_or_default(),
+            params,
+            states,
+            equations,
+            outputs,
+            events,
+            summaries,
+            plots,
+            scene,
+            second_order: all_second,
+            source,
+        })
+    }
+
+    /// What `name` refers to.
+    pub fn sym(&self, name: &str) -> Option<Sym> {
+        if name == "t" {
+            return Some(Sym::T);
+        }
+        if let Some(i) = self.states.iter().position(|s| s.name == name) {
+            return Some(Sym::State(i));
+        }
+        if let Some(i) = self.outputs.iter().position(|o| o.name == name) {
+            return Some(Sym::Output(i));
+        }
+        self.params
+            .iter()
+            .position(|p| p.name == name)
+            .map(Sym::Param)
+    }
+
+    /// `e` with every output replaced by its expression (recursively; the loader has
+    /// refused cycles).
+    pub fn inline(&self, e: &Expr) -> Expr {
+        e.substitute(&|n: &str| match self.sym(n) {
+            Some(Sym::Output(i)) => Some(self.inline(&self.outputs[i].expr.expr)),
+            _ => None,
+        })
+    }
+
+    /// The result keys, in order.
+    pub fn result_keys(&self) -> Vec<(String, String, String)> {
+        let unit_of = |name: &str| -> String {
+            match self.sym(name) {
+                Some(Sym::State(i)) => self.states[i].unit.clone(),
+                Some(Sym::Output(i)) => self.outputs[i].unit.clone(),
+                Some(Sym::T) => "s".into(),
+                _ => String::new(),
+            }
+        };
+        let mut keys = Vec::new();
+        for (kind, name) in &self.summaries {
+            match kind {
+                Summary::Max => {
+                    keys.push((
+                        format!("max_{name}"),
+                        unit_of(name),
+                        format!("largest {name} over [0, t_end]"),
+                    ));
+                    keys.push((
+                        format!("t_max_{name}"),
+                        "s".into(),
+                        "when it happens".into(),
+                    ));
+                }
+                Summary::Min => {
+                    keys.push((
+                        format!("min_{name}"),
+                        unit_of(name),
+                        format!("smallest {name} over [0, t_end]"),
+                    ));
+                    keys.push((
+                        format!("t_min_{name}"),
+                        "s".into(),
+                        "when it happens".into(),
+                    ));
+                }
+                Summary::Final => keys.push((
+                    format!("final_{name}"),
+                    unit_of(name),
+                    format!("{name} at the end of the run"),
+                )),
+            }
+        }
+        for e in &self.events {
+            keys.push((
+                format!("{}_t", e.name),
+                "s".into(),
+                format!("first instant of event {}", e.name),
+            ));
+            for r in &e.report {
+                keys.push((
+                    format!("{}_{r}", e.name),
+                    unit_of(r),
+                    format!("{r} at that instant"),
+                ));
+            }
+        }
+        keys
+    }
+
+    /// Where the right side of equation `k` (state order) is, for run-time errors:
+    /// "line 12, column 14".
+    pub fn where_is(&self, src: &Src, span: Span) -> String {
+        let (offset, _) = src.locate(span);
+        let (line, column) = self.source.line_col(offset);
+        format!("line {line}, column {column}")
+    }
+}
+
+fn with_unit(text: &str, unit: Option<&str>) -> String {
+    match unit {
+        Some(u) => format!("{text} {u}"),
+        None => text.to_string(),
+    }
+}
+
+/// Refuses names that are not identifiers, are reserved, are functions, or are taken.
+fn check_new_name(
+    l: &Loader<'_>,
+    name: &str,
+    span: std::ops::Range<usize>,
+    field: &str,
+    taken: &[&str],
+) -> Result<(), ModelError> {
+    let why = if !is_identifier(name) {
+        Some("must start with a letter and contain only letters, digits and _".to_string())
+    } else if RESERVED.contains(&name) {
+        Some(format!("'{name}' is reserved (t is time, pi is π)"))
+    } else if FUNCTIONS.iter().any(|(f, ..)| *f == name) {
+        Some(format!("'{name}' is the name of a function"))
+    } else if taken.contains(&name) {
+        Some(format!("'{name}' is already a parameter or state"))
+    } else {
+        None
+    };
+    match why {
+        Some(w) => Err(l.err_at(span, field, format!("{field}: the name {w}"))),
+        None => Ok(()),
+    }
+}
+
+/// Every name in `src` must be in `known` (or be `pi`); else an error at the name with
+/// the closest known name.
+fn check_names(
+    l: &Loader<'_>,
+    src: &Src,
+    field: &str,
+    known: &[&str],
+    note: &str,
+) -> Result<(), ModelError> {
+    let mut bad = None;
+    src.expr.visit_names(&mut |name, span| {
+        if bad.is_none() && name != "pi" && !known.contains(&name) {
+            bad = Some((name.to_string(), span));
+        }
+    });
+    let Some((name, span)) = bad else {
+        return Ok(());
+    };
+    let hint = if FUNCTIONS.iter().any(|(f, ..)| *f == name) {
+        format!("{name} is a function: write {name}(...)")
+    } else {
+        match closest(&name, known) {
+            Some(c) => format!("did you mean {c}?"),
+            None => format!("the names are {}", known.join(", ")),
+        }
+    };
+    let note = if note.is_empty() {
+        String::new()
+    } else {
+        format!(" ({note})")
+    };
+    let (offset, len) = src.locate(span);
+    Err(l.src.error(
+        offset,
+        len,
+        field,
+        format!("{field}: unknown name '{name}'{note}; {hint}"),
+    ))
+}
+
+fn check_column(
+    l: &Loader<'_>,
+    name: &Spanned<String>,
+    columns: &[&str],
+) -> Result<(), ModelError> {
+    let n = name.get_ref();
+    if columns.contains(&n.as_str()) {
+        return Ok(());
+    }
+    let hint = closest(n, columns)
+        .map(|c| format!("did you mean {c}? "))
+        .unwrap_or_default();
+    Err(l.err_at(
+        name.span(),
+        n,
+        format!(
+            "unknown quantity '{n}'; {hint}expected t, a state or an output: {}",
+            columns.join(", ")
+        ),
+    ))
+}
+
+/// Outputs may use other outputs, but not in a circle.
+fn check_cycles(l: &Loader<'_>, outputs: &[Output]) -> Result<(), ModelError> {
+    fn visit(
+        i: usize,
+        outputs: &[Output],
+        stack: &mut Vec<usize>,
+        done: &mut HashSet<usize>,
+    ) -> Option<Vec<usize>> {
+        if done.contains(&i) {
+            return None;
+        }
+        if let Some(pos) = stack.iter().position(|&j| j == i) {
+            return Some(stack[pos..].to_vec());
+        }
+        stack.push(i);
+        let mut uses = Vec::new();
+        outputs[i].expr.expr.visit_names(&mut |n, _| {
+            if let Some(j) = outputs.iter().position(|o| o.name == n) {
+                uses.push(j);
+            }
+        });
+        for j in uses {
+            if let Some(c) = visit(j, outputs, stack, done) {
+                return Some(c);
+            }
+        }
+        stack.pop();
+        done.insert(i);
+        None
+    }
+    let mut done = HashSet::new();
+    for i in 0..outputs.len() {
+        if let Some(cycle) = visit(i, outputs, &mut Vec::new(), &mut done) {
+            let o = &outputs[cycle[0]];
+            let names: Vec<&str> = cycle.iter().map(|&j| outputs[j].name.as_str()).collect();
+            return Err(l.src.error(
+                o.expr.origin,
+                o.expr.text.len(),
+                &o.name,
+                format!(
+                    "outputs {} are defined in terms of each other",
+                    names.join(" → ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn shape(
+    l: &Loader<'_>,
+    s: &Spanned<RawShape>,
+    names: &[&str],
+    columns: &[&str],
+) -> Result<ShapeDef, ModelError> {
+    let span = s.span();
+    let s = s.get_ref();
+    let kind = match s.kind.get_ref().as_str() {
+        "pivot" => ShapeKind::Pivot,
+        "rod" => ShapeKind::Rod,
+        "spring" => ShapeKind::Spring,
+        "mass" => ShapeKind::Mass,
+        "ground" => ShapeKind::Ground,
+        "wall" => ShapeKind::Wall,
+        other => {
+            return Err(l.err_at(
+                s.kind.span(),
+                "scene.kind",
+                format!("scene: unknown shape '{other}'; expected pivot, rod, spring, mass, ground or wall"),
+            ));
+        }
+    };
+    let kind_name = s.kind.get_ref().as_str();
+    let need = |v: &Option<[Spanned<NumOrText>; 2]>,
+                what: &str|
+     -> Result<[Spanned<NumOrText>; 2], ModelError> {
+        v.clone().ok_or_else(|| {
+            l.err_at(
+                span.clone(),
+                "scene",
+                format!("scene: a {kind_name} needs {what} = [\"x\", \"y\"]"),
+            )
+        })
+    };
+    let one = |v: &Spanned<NumOrText>| -> Result<Src, ModelError> {
+        let text = v.get_ref().text();
+        let src = l.expr_value(&text, v.span(), &format!("scene {kind_name}"))?;
+        check_names(l, &src, &format!("scene {kind_name}"), names, "")?;
+        Ok(src)
+    };
+    let opt = |v: &Option<Spanned<NumOrText>>, default: f64| -> Result<Src, ModelError> {
+        match v {
+            Some(v) => one(v),
+            None => Ok(Src {
+                expr: Expr::num(default),
+                text: format!("{default}"),
+                origin: span.start,
+                exact: false,
+            }),
+        }
+    };
+    let pair = |p: [Spanned<NumOrText>; 2]| -> Result<Vec<Src>, ModelError> {
+        Ok(vec![one(&p[0])?, one(&p[1])?])
+    };
+    let mut exprs = Vec::new();
+    match kind {
+        ShapeKind::Pivot => {
+            exprs.extend(pair(need(&s.at, "at")?)?);
+            exprs.push(opt(&s.size, 0.03)?);
+        }
+        ShapeKind::Rod => {
+            exprs.extend(pair(need(&s.from, "from")?)?);
+            exprs.extend(pair(need(&s.to, "to")?)?);
+            exprs.push(opt(&s.width, 0.02)?);
+        }
+        ShapeKind::Spring => {
+            exprs.extend(pair(need(&s.from, "from")?)?);
+            exprs.extend(pair(need(&s.to, "to")?)?);
+            exprs.push(opt(&s.radius, 0.03)?);
+        }
+        ShapeKind::Wall => {
+            exprs.extend(pair(need(&s.from, "from")?)?);
+            exprs.extend(pair(need(&s.to, "to")?)?);
+        }
+        ShapeKind::Mass => {
+            let at = need(&s.at, "at")?;
+            if s.trail {
+                for c in &at {
+                    let text = c.get_ref().text();
+                    if !columns.contains(&text.as_str()) {
+                        return Err(l.err_at(
+                            c.span(),
+                            "scene",
+                            format!("scene: a traced mass needs at = two states or outputs (columns), and '{text}' is not one; add an output for it"),
+                        ));
+                    }
+                }
+            }
+            exprs.extend(pair(at)?);
+            exprs.push(opt(&s.r, 0.05)?);
+        }
+        ShapeKind::Ground => {
+            exprs.push(opt(&s.y, 0.0)?);
+            exprs.push(opt(&s.x0, -1.0)?);
+            exprs.push(opt(&s.x1, 1.0)?);
+        }
+    }
+    Ok(ShapeDef {
+        kind,
+        exprs,
+        coils: s.coils.unwrap_or(10),
+        label: s.label.clone().unwrap_or_default(),
+        trail: s.trail,
+    })
+}
+
+/// A TOML error at its line and column, with a hint for the usual slip: an equation's
+/// left side written without quotes.
+fn toml_error(source: &Source, text: &str, e: &toml::de::Error) -> ModelError {
+    let span = e.span().unwrap_or(0..0);
+    let mut message = e.message().trim().to_string();
+    let (line, _) = source.line_col(span.start);
+    let line_text = text.lines().nth(line - 1).unwrap_or("");
+    if let Some((lhs, _)) = line_text.split_once('=')
+        && lhs.contains('\'')
+        && !lhs.trim_start().starts_with('"')
+    {
+        message.push_str(&format!(
+            "; write the left side of an equation in double quotes: \"{}\" = \"...\"",
+            lhs.trim()
+        ));
+    }
+    source.error(
+        span.start,
+        span.end.saturating_sub(span.start),
+        "file",
+        message,
+    )
+}

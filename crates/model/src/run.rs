@@ -1,0 +1,587 @@
+//! A model run as an activity: compiled for the run's parameters, integrated by the core,
+//! summarised into results, plots and a scene exactly as the built-in activities are.
+//!
+//! # Why `'static` tables are leaked
+//!
+//! [`Activity`] hands out `&'static` parameter, result and plot tables because the
+//! built-in activities are constants. A model read at run time has none, so
+//! [`ModelActivity::new`] leaks its tables once (`Box::leak`: a few kilobytes per loaded
+//! model, never freed). That is right for the command line, which loads one model per
+//! process. A long-running server that compiles a model per request (the web editor)
+//! must not leak per request: it will need a variant of the trait that borrows from the
+//! model (or an `Arc`), which is work for the web page's part of issue 6.
+
+use crate::compile::{Leaf, Program};
+use crate::expr::Expr;
+use crate::model::{Model, ShapeKind, Summary, Sym};
+use dynlab_activities::activity::{Column, Numerics, Outcome, ResultSpec, maximum};
+use dynlab_activities::param::{Bound, Default as ParamDefault, Kind, ParamSpec};
+use dynlab_activities::view::{PlotSpec, Row, Shape, Source, Style, TrailSpec};
+use dynlab_activities::{Activity, ActivityError, ParamError, Params, ResultValue, Table};
+use dynlab_core::{Direction, Event, SecondOrder, SolveError, System, solve};
+use std::cell::RefCell;
+
+fn leak(s: &str) -> &'static str {
+    Box::leak(s.to_string().into_boxed_str())
+}
+
+/// A model's right-hand side compiled for one set of parameter values: a
+/// [`dynlab_core::System`].
+pub struct CompiledSystem {
+    program: Program,
+    regs: RefCell<Vec<f64>>,
+    n: usize,
+    second_order: bool,
+    /// The last state at which the right-hand side was not finite: what the diagnosis
+    /// replays when the core reports a non-finite solution.
+    fault: RefCell<Option<(f64, Vec<f64>)>>,
+}
+
+impl CompiledSystem {
+    /// Number of bytecode instructions of the right-hand side.
+    pub fn n_ops(&self) -> usize {
+        self.program.n_ops()
+    }
+}
+
+impl System for CompiledSystem {
+    fn dim(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.program.eval(t, y, &mut self.regs.borrow_mut(), dy);
+        if dy.iter().any(|v| !v.is_finite()) {
+            *self.fault.borrow_mut() = Some((t, y.to_vec()));
+        }
+    }
+
+    fn second_order(&self) -> Option<SecondOrder> {
+        self.second_order.then_some(SecondOrder {
+            velocity_dependent: true,
+        })
+    }
+}
+
+impl Model {
+    /// What each name means for a run with parameter values `values` (one per
+    /// [`Model::params`], SI).
+    fn leaf<'a>(&'a self, values: &'a [f64]) -> impl Fn(&str) -> Option<Leaf> + 'a {
+        move |name| match self.sym(name)? {
+            Sym::T => Some(Leaf::Input(0)),
+            Sym::State(i) => Some(Leaf::Input(1 + i)),
+            Sym::Param(i) => Some(Leaf::Const(values[i])),
+            Sym::Output(_) => None,
+        }
+    }
+
+    /// Compiles expressions of this model (outputs inlined) for parameter values
+    /// `values`.
+    pub fn program(&self, exprs: &[Expr], values: &[f64]) -> Program {
+        let inlined: Vec<Expr> = exprs.iter().map(|e| self.inline(e)).collect();
+        let refs: Vec<&Expr> = inlined.iter().collect();
+        // Every name was resolved when the file was loaded.
+        Program::compile(&refs, self.states.len(), &self.leaf(values))
+            .unwrap_or_else(|e| panic!("model {}: {e} after checking", self.id))
+    }
+
+    /// The right-hand side compiled for parameter values `values` (one per
+    /// [`Model::params`], SI).
+    pub fn system(&self, values: &[f64]) -> CompiledSystem {
+        let rhs: Vec<Expr> = self.equations.iter().map(|e| e.rhs.expr.clone()).collect();
+        let program = self.program(&rhs, values);
+        CompiledSystem {
+            regs: RefCell::new(program.registers()),
+            program,
+            n: self.states.len(),
+            second_order: self.second_order,
+            fault: RefCell::new(None),
+        }
+    }
+
+    /// The default parameter values.
+    pub fn default_values(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.value).collect()
+    }
+
+    /// The initial state for parameter values `values`.
+    pub fn initial_state(&self, values: &[f64]) -> Result<Vec<f64>, ParamError> {
+        self.states
+            .iter()
+            .map(|s| {
+                let lookup = |n: &str| match self.sym(n) {
+                    Some(Sym::Param(i)) => Some(values[i]),
+                    _ => None,
+                };
+                match crate::compile::eval_once(&s.initial.expr, &lookup) {
+                    Some(v) if v.is_finite() => Ok(v),
+                    _ => Err(ParamError::new(
+                        format!("state.{}", s.name),
+                        format!(
+                            "the initial value {} is not a finite number for these parameters",
+                            s.initial.text
+                        ),
+                    )),
+                }
+            })
+            .collect()
+    }
+
+    /// dq/dt along the motion: ∂q/∂t + Σ ∂q/∂y_i f_i(t, y), the event function whose
+    /// falling zeros are the maxima of q.
+    fn rate_of(&self, q: &Expr) -> Expr {
+        let q = self.inline(q);
+        let mut rate = q.derivative("t");
+        for (s, eq) in self.states.iter().zip(&self.equations) {
+            let dq = q.derivative(&s.name);
+            if dq.kind != crate::expr::ExprKind::Num(0.0) {
+                let term = Expr {
+                    kind: crate::expr::ExprKind::Bin(
+                        crate::expr::BinOp::Mul,
+                        Box::new(dq),
+                        Box::new(self.inline(&eq.rhs.expr)),
+                    ),
+                    span: crate::expr::Span::default(),
+                };
+                rate = Expr {
+                    kind: crate::expr::ExprKind::Bin(
+                        crate::expr::BinOp::Add,
+                        Box::new(rate),
+                        Box::new(term),
+                    ),
+                    span: crate::expr::Span::default(),
+                };
+            }
+        }
+        rate
+    }
+
+    fn column_expr(&self, name: &str) -> Expr {
+        Expr::parse(name).unwrap_or_else(|_| Expr::num(f64::NAN))
+    }
+
+    /// The error for a non-finite value at `(t, y)` of `program`, whose outputs are the
+    /// expressions `labels[k]` written at `srcs[k]`.
+    fn fault_error(
+        &self,
+        program: &Program,
+        t: f64,
+        y: &[f64],
+        labels: &[(String, &crate::model::Src)],
+    ) -> Option<ActivityError> {
+        let f = program.diagnose(t, y)?;
+        let (label, src) = labels.get(f.output)?;
+        let state: Vec<String> = self
+            .states
+            .iter()
+            .zip(y)
+            .map(|(s, v)| format!("{} = {v:.6}", s.name))
+            .collect();
+        let (at, piece) = if src.exact && f.span.end > f.span.start {
+            (
+                format!(" ({})", self.where_is(src, f.span)),
+                format!(
+                    " in '{}'",
+                    src.text.get(f.span.start..f.span.end).unwrap_or(&src.text)
+                ),
+            )
+        } else {
+            (String::new(), String::new())
+        };
+        Some(ActivityError::Param(ParamError::new(
+            label.clone(),
+            format!(
+                "not finite at t = {t:.6} s: {}{piece}{at}; the state there: {}",
+                f.what,
+                state.join(", ")
+            ),
+        )))
+    }
+}
+
+/// A model that runs as an [`Activity`]: `dynlab solve FILE` runs it like `dynlab run`.
+pub struct ModelActivity {
+    model: Model,
+    id: &'static str,
+    title: &'static str,
+    summary: &'static str,
+    statement: &'static str,
+    params: &'static [ParamSpec],
+    results: &'static [ResultSpec],
+    plots: &'static [PlotSpec],
+    trails: &'static [TrailSpec],
+    /// (name, unit) of every table column: t, the states, the outputs.
+    columns: Vec<(&'static str, &'static str)>,
+}
+
+impl ModelActivity {
+    /// Wraps a checked model, leaking its tables (see the module notes).
+    pub fn new(model: Model) -> Self {
+        let params: Vec<ParamSpec> = model
+            .params
+            .iter()
+            .map(|p| ParamSpec {
+                name: leak(&p.name),
+                symbol: leak(&p.name),
+                kind: Kind::Quantity(p.dimension),
+                default: ParamDefault::Number(p.value),
+                min: p.range.map_or(Bound::None, |r| Bound::Inclusive(r[0])),
+                max: p
+                    .range
+                    .filter(|r| r[1].is_finite())
+                    .map_or(Bound::None, |r| Bound::Inclusive(r[1])),
+                meaning: leak(&p.meaning),
+            })
+            .collect();
+        let results: Vec<ResultSpec> = model
+            .result_keys()
+            .into_iter()
+            .map(|(key, unit, meaning)| ResultSpec {
+                key: leak(&key),
+                unit: leak(&unit),
+                meaning: leak(&meaning),
+            })
+            .collect();
+        let plots: Vec<PlotSpec> = model
+            .plots
+            .iter()
+            .map(|p| {
+                let series: Vec<(&'static str, &'static str, &'static str)> =
+                    p.y.iter().map(|y| (leak(&p.x), leak(y), "")).collect();
+                PlotSpec {
+                    id: leak(&p.id),
+                    title: leak(&p.title),
+                    source: Source::Table,
+                    series: Box::leak(series.into_boxed_slice()),
+                    x_name: "",
+                    y_name: "",
+                    equal_aspect: p.equal_aspect,
+                    style: Style::Line,
+                }
+            })
+            .collect();
+        let mut tone = 0;
+        let mut trails = Vec::new();
+        for s in &model.scene {
+            if s.kind == ShapeKind::Mass {
+                if s.trail {
+                    trails.push(TrailSpec {
+                        label: leak(if s.label.is_empty() { "mass" } else { &s.label }),
+                        x: leak(&s.exprs[0].text),
+                        y: leak(&s.exprs[1].text),
+                        tone,
+                    });
+                }
+                tone += 1;
+            }
+        }
+        let mut columns = vec![("t", "s")];
+        columns.extend(model.states.iter().map(|s| (leak(&s.name), leak(&s.unit))));
+        columns.extend(model.outputs.iter().map(|o| (leak(&o.name), leak(&o.unit))));
+        let statement = if model.statement.trim().is_empty() {
+            format!("Equations of motion:\n{model}")
+        } else {
+            format!(
+                "{}\nEquations of motion:\n{model}",
+                model.statement.trim_end()
+            )
+        };
+        Self {
+            id: leak(&model.id),
+            title: leak(&model.title),
+            summary: leak(&model.summary),
+            statement: leak(statement.trim_end()),
+            params: Box::leak(params.into_boxed_slice()),
+            results: Box::leak(results.into_boxed_slice()),
+            plots: Box::leak(plots.into_boxed_slice()),
+            trails: Box::leak(trails.into_boxed_slice()),
+            columns,
+            model,
+        }
+    }
+
+    /// Reads a model file and wraps it, leaked for the life of the process, as the
+    /// `&'static dyn Activity` the command line's run path takes.
+    pub fn load(text: &str) -> Result<&'static ModelActivity, crate::ModelError> {
+        let model = Model::parse(text)?;
+        Ok(Box::leak(Box::new(ModelActivity::new(model))))
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn values(&self, p: &Params) -> Vec<f64> {
+        self.model.params.iter().map(|q| p.num(&q.name)).collect()
+    }
+}
+
+impl Activity for ModelActivity {
+    fn id(&self) -> &'static str {
+        self.id
+    }
+    fn title(&self) -> &'static str {
+        self.title
+    }
+    fn summary(&self) -> &'static str {
+        self.summary
+    }
+    fn statement(&self) -> &'static str {
+        self.statement
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        self.params
+    }
+    fn results(&self) -> &'static [ResultSpec] {
+        self.results
+    }
+    fn plots(&self) -> &'static [PlotSpec] {
+        self.plots
+    }
+    fn trails(&self) -> &'static [TrailSpec] {
+        self.trails
+    }
+
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+        let m = &self.model;
+        let values = self.values(p);
+        let sys = m.system(&values);
+        let y0 = m.initial_state(&values)?;
+
+        // Event functions: the model's own, then one rate dq/dt per reported extremum.
+        let mut event_exprs: Vec<Expr> = m.events.iter().map(|e| e.expr.expr.clone()).collect();
+        let mut peak_index = Vec::new();
+        for (kind, name) in &m.summaries {
+            if *kind != Summary::Final {
+                peak_index.push(event_exprs.len());
+                event_exprs.push(m.rate_of(&m.column_expr(name)));
+            } else {
+                peak_index.push(usize::MAX);
+            }
+        }
+        let event_programs: Vec<(Program, RefCell<Vec<f64>>)> = event_exprs
+            .iter()
+            .map(|e| {
+                let prog = m.program(std::slice::from_ref(e), &values);
+                let regs = RefCell::new(prog.registers());
+                (prog, regs)
+            })
+            .collect();
+        let g = |k: usize| {
+            let (prog, regs) = &event_programs[k];
+            move |t: f64, y: &[f64]| {
+                let mut out = [0.0];
+                prog.eval(t, y, &mut regs.borrow_mut(), &mut out);
+                out[0]
+            }
+        };
+        let mut events = Vec::new();
+        for (k, e) in m.events.iter().enumerate() {
+            events.push(if e.stop {
+                Event::stop(e.name.clone(), e.direction, g(k))
+            } else {
+                Event::record(e.name.clone(), e.direction, g(k))
+            });
+        }
+        for (j, (kind, name)) in m.summaries.iter().enumerate() {
+            let dir = match kind {
+                Summary::Max => Direction::Falling,
+                Summary::Min => Direction::Rising,
+                Summary::Final => continue,
+            };
+            events.push(Event::record(format!("{name} peak"), dir, g(peak_index[j])));
+        }
+
+        let sol = match solve(
+            &sys,
+            (0.0, p.num("t_end")),
+            y0,
+            &numerics.options(),
+            &events,
+        ) {
+            Ok(sol) => sol,
+            Err(SolveError::NonFinite { t, component }) => {
+                let labels: Vec<(String, &crate::model::Src)> = m
+                    .equations
+                    .iter()
+                    .map(|e| (e.lhs.clone(), &e.rhs))
+                    .collect();
+                let fault = sys.fault.borrow().clone();
+                if let Some((tf, yf)) = fault
+                    && let Some(err) = m.fault_error(&sys.program, tf, &yf, &labels)
+                {
+                    return Err(err);
+                }
+                let eq = &m.equations[component.min(m.equations.len() - 1)];
+                return Err(ActivityError::Param(ParamError::new(
+                    eq.lhs.clone(),
+                    format!(
+                        "the solution is not finite at t = {t:.6} s (state {}): it diverges there, or dt is too large",
+                        m.states[component.min(m.states.len() - 1)].name
+                    ),
+                )));
+            }
+            Err(e) => return Err(e.into()),
+        };
+
+        // The table: t, the states, the outputs.
+        let out_exprs: Vec<Expr> = m.outputs.iter().map(|o| o.expr.expr.clone()).collect();
+        let outputs = m.program(&out_exprs, &values);
+        let mut regs = outputs.registers();
+        let mut table = Table {
+            columns: self
+                .columns
+                .iter()
+                .map(|&(name, unit)| Column {
+                    name,
+                    unit,
+                    values: Vec::new(),
+                })
+                .collect(),
+        };
+        let mut row = vec![0.0; self.columns.len()];
+        let n = m.states.len();
+        let mut bad: Option<(f64, Vec<f64>)> = None;
+        dynlab_activities::activity::for_each_point(&sol, numerics.samples, |t, y| {
+            row[0] = t;
+            row[1..=n].copy_from_slice(y);
+            outputs.eval(t, y, &mut regs, &mut row[1 + n..]);
+            if bad.is_none() && row.iter().any(|v| !v.is_finite()) {
+                bad = Some((t, y.to_vec()));
+            }
+            for (c, v) in table.columns.iter_mut().zip(&row) {
+                c.values.push(*v);
+            }
+        })?;
+        if let Some((t, y)) = bad {
+            let labels: Vec<(String, &crate::model::Src)> = m
+                .outputs
+                .iter()
+                .map(|o| (o.name.clone(), &o.expr))
+                .collect();
+            return Err(m.fault_error(&outputs, t, &y, &labels).unwrap_or_else(|| {
+                ActivityError::Param(ParamError::new(
+                    "outputs",
+                    format!("an output is not finite at t = {t:.6} s"),
+                ))
+            }));
+        }
+
+        // Results.
+        let quantity = |name: &str| {
+            let prog = m.program(&[m.column_expr(name)], &values);
+            let regs = RefCell::new(prog.registers());
+            move |t: f64, y: &[f64]| {
+                let mut out = [0.0];
+                prog.eval(t, y, &mut regs.borrow_mut(), &mut out);
+                out[0]
+            }
+        };
+        let keys = self.results;
+        let mut results: Vec<(&'static str, ResultValue)> = Vec::new();
+        let mut k = 0;
+        let mut push = |v: ResultValue| {
+            results.push((keys[k].key, v));
+            k += 1;
+        };
+        let user_events = m.events.len();
+        let mut peak = user_events;
+        for (kind, name) in &m.summaries {
+            let q = quantity(name);
+            match kind {
+                Summary::Max => {
+                    let (t, v) = maximum(&sol, peak, &q);
+                    peak += 1;
+                    push(v.into());
+                    push(t.into());
+                }
+                Summary::Min => {
+                    let (t, v) = maximum(&sol, peak, |t, y| -q(t, y));
+                    peak += 1;
+                    push((-v).into());
+                    push(t.into());
+                }
+                Summary::Final => push(q(sol.t_end(), sol.final_state()).into()),
+            }
+        }
+        for (i, e) in m.events.iter().enumerate() {
+            let hit = sol.events_of(i).next();
+            push(hit.map(|h| h.t).into());
+            for r in &e.report {
+                let q = quantity(r);
+                push(hit.map(|h| q(h.t, &h.y)).into());
+            }
+        }
+
+        Ok(Outcome {
+            results,
+            stats: Some(sol.stats),
+            table,
+            motion: None,
+            solution: Some(sol),
+        })
+    }
+
+    fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
+        let m = &self.model;
+        if m.scene.is_empty() {
+            return Vec::new();
+        }
+        let values = self.values(p);
+        let exprs: Vec<Expr> = m
+            .scene
+            .iter()
+            .flat_map(|s| s.exprs.iter().map(|e| e.expr.clone()))
+            .collect();
+        let prog = m.program(&exprs, &values);
+        let y: Vec<f64> = m.states.iter().map(|s| row.get(&s.name)).collect();
+        let mut out = vec![0.0; exprs.len()];
+        prog.eval(row.get("t"), &y, &mut prog.registers(), &mut out);
+        let mut k = 0;
+        let mut next = || {
+            k += 1;
+            out[k - 1]
+        };
+        let mut tone = 0;
+        m.scene
+            .iter()
+            .map(|s| match s.kind {
+                ShapeKind::Pivot => Shape::Pivot {
+                    c: [next(), next()],
+                    size: next(),
+                },
+                ShapeKind::Rod => Shape::Rod {
+                    a: [next(), next()],
+                    b: [next(), next()],
+                    width: next(),
+                },
+                ShapeKind::Spring => Shape::Spring {
+                    a: [next(), next()],
+                    b: [next(), next()],
+                    coils: s.coils,
+                    radius: next(),
+                },
+                ShapeKind::Wall => Shape::Wall {
+                    a: [next(), next()],
+                    b: [next(), next()],
+                },
+                ShapeKind::Mass => {
+                    tone += 1;
+                    Shape::Mass {
+                        c: [next(), next()],
+                        r: next(),
+                        tone: tone - 1,
+                        label: s.label.clone(),
+                    }
+                }
+                ShapeKind::Ground => Shape::Ground {
+                    y: next(),
+                    x0: next(),
+                    x1: next(),
+                },
+            })
+            .collect()
+    }
+}
