@@ -396,8 +396,8 @@ fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
 fn add(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(x), Some(y)) => Expr::num(x + y),
-        (Some(x), _) if x == 0.0 => b,
-        (_, Some(y)) if y == 0.0 => a,
+        (Some(0.0), _) => b,
+        (_, Some(0.0)) => a,
         _ => bin(BinOp::Add, a, b),
     }
 }
@@ -405,8 +405,8 @@ fn add(a: Expr, b: Expr) -> Expr {
 fn sub(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(x), Some(y)) => Expr::num(x - y),
-        (Some(x), _) if x == 0.0 => neg(b),
-        (_, Some(y)) if y == 0.0 => a,
+        (Some(0.0), _) => neg(b),
+        (_, Some(0.0)) => a,
         _ => bin(BinOp::Sub, a, b),
     }
 }
@@ -414,25 +414,25 @@ fn sub(a: Expr, b: Expr) -> Expr {
 fn mul(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(x), Some(y)) => Expr::num(x * y),
-        (Some(x), _) | (_, Some(x)) if x == 0.0 => Expr::num(0.0),
-        (Some(x), _) if x == 1.0 => b,
-        (_, Some(y)) if y == 1.0 => a,
+        (Some(0.0), _) | (_, Some(0.0)) => Expr::num(0.0),
+        (Some(1.0), _) => b,
+        (_, Some(1.0)) => a,
         _ => bin(BinOp::Mul, a, b),
     }
 }
 
 fn div(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
-        (Some(x), _) if x == 0.0 => Expr::num(0.0),
-        (_, Some(y)) if y == 1.0 => a,
+        (Some(0.0), _) => Expr::num(0.0),
+        (_, Some(1.0)) => a,
         _ => bin(BinOp::Div, a, b),
     }
 }
 
 fn pow(a: Expr, b: Expr) -> Expr {
     match as_num(&b) {
-        Some(y) if y == 1.0 => a,
-        Some(y) if y == 0.0 => Expr::num(1.0),
+        Some(1.0) => a,
+        Some(0.0) => Expr::num(1.0),
         _ => bin(BinOp::Pow, a, b),
     }
 }
@@ -736,11 +736,13 @@ impl Parser {
                 let inner = self.expr()?;
                 match self.next() {
                     Some((Tok::RParen, close)) => Ok(Expr::new(inner.kind, span.to(close))),
+                    Some(other @ (Tok::Num(_) | Tok::Name(_) | Tok::LParen, _)) => {
+                        Err(self.after_operand(&other))
+                    }
                     Some(other) => Err(SyntaxError {
                         span: other.1,
                         message: format!(
-                            "expected ')' to close the '(' at offset {}, found {}",
-                            span.start,
+                            "expected ')' to close the '(', found {}",
                             other.0.describe()
                         ),
                     }),

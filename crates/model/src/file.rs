@@ -137,8 +137,8 @@ pub struct RawResults {
 #[derive(Debug, Deserialize)]
 #[serde(untagged)]
 pub enum OneOrMany {
-    One(Spanned<String>),
-    Many(Vec<Spanned<String>>),
+    One(String),
+    Many(Vec<String>),
 }
 
 /// `[[plots]]`
@@ -147,8 +147,8 @@ pub enum OneOrMany {
 pub struct RawPlot {
     pub id: Option<String>,
     pub title: Option<String>,
-    pub x: Spanned<String>,
-    pub y: OneOrMany,
+    pub x: Spanned<OneOrMany>,
+    pub y: Spanned<OneOrMany>,
     #[serde(default)]
     pub equal_aspect: bool,
 }

@@ -206,8 +206,8 @@ pub struct PlotDef {
     pub id: String,
     /// Title.
     pub title: String,
-    /// x column.
-    pub x: String,
+    /// x column: one for every curve, or one per curve.
+    pub x: Vec<String>,
     /// y columns.
     pub y: Vec<String>,
     /// Same scale on both axes.
@@ -792,10 +792,12 @@ impl Model {
             });
         }
 
+        // States first: of two equally close names, the state is the likelier meant
+        // (thetadot rather than the parameter thetadot0).
         let mut all_names: Vec<&str> = vec!["t"];
-        all_names.extend(params.iter().map(|p| p.name.as_str()));
         all_names.extend(states.iter().map(|s| s.name.as_str()));
         all_names.extend(outputs.iter().map(|o| o.name.as_str()));
+        all_names.extend(params.iter().map(|p| p.name.as_str()));
         for e in equations.iter().filter(|e| !e.implicit) {
             check_names(&l, &e.rhs, &e.lhs, &all_names, "")?;
         }
@@ -876,29 +878,52 @@ impl Model {
         let mut plots = Vec::new();
         for p in &raw.plots {
             let p = p.get_ref();
-            check_column(&l, &p.x, &columns)?;
-            let ys: Vec<&Spanned<String>> = match &p.y {
-                file::OneOrMany::One(y) => vec![y],
-                file::OneOrMany::Many(ys) => ys.iter().collect(),
+            // TOML's untagged one-or-many form loses the inner spans; find each name
+            // inside the value instead.
+            let names = |v: &Spanned<file::OneOrMany>| -> Vec<Spanned<String>> {
+                let span = v.span();
+                let list = match v.get_ref() {
+                    file::OneOrMany::One(y) => vec![y.clone()],
+                    file::OneOrMany::Many(ys) => ys.clone(),
+                };
+                list.into_iter()
+                    .map(|n| {
+                        let at = file::find_inside(text, span.clone(), &n)
+                            .map_or(span.clone(), |i| i..i + n.len());
+                        Spanned::new(at, n)
+                    })
+                    .collect()
             };
-            if ys.is_empty() {
+            let (xs, ys) = (names(&p.x), names(&p.y));
+            if ys.is_empty() || xs.is_empty() {
+                return Err(l.err_at(
+                    p.y.span(),
+                    "plots",
+                    "plots: x and y need at least one column each".into(),
+                ));
+            }
+            if xs.len() != 1 && xs.len() != ys.len() {
                 return Err(l.err_at(
                     p.x.span(),
                     "plots",
-                    "plots: y needs at least one column".into(),
+                    format!(
+                        "plots: x names {} columns and y {}; expected one x, or one x per y",
+                        xs.len(),
+                        ys.len()
+                    ),
                 ));
             }
-            for y in &ys {
-                check_column(&l, y, &columns)?;
+            for c in xs.iter().chain(&ys) {
+                check_column(&l, c, &columns)?;
             }
-            let x = p.x.get_ref().clone();
+            let x: Vec<String> = xs.iter().map(|s| s.get_ref().clone()).collect();
             let y: Vec<String> = ys.iter().map(|s| s.get_ref().clone()).collect();
             plots.push(PlotDef {
-                id: p.id.clone().unwrap_or_else(|| format!("{}_{x}", y[0])),
+                id: p.id.clone().unwrap_or_else(|| format!("{}_{}", y[0], x[0])),
                 title: p
                     .title
                     .clone()
-                    .unwrap_or_else(|| format!("{} against {x}", y.join(", "))),
+                    .unwrap_or_else(|| format!("{} against {}", y.join(", "), x[0])),
                 x,
                 y,
                 equal_aspect: p.equal_aspect,
@@ -909,7 +934,7 @@ impl Model {
                 plots.push(PlotDef {
                     id: format!("{}_t", s.name),
                     title: format!("{} against time", s.name),
-                    x: "t".into(),
+                    x: vec!["t".into()],
                     y: vec![s.name.clone()],
                     equal_aspect: false,
                 });

@@ -248,7 +248,10 @@ impl ModelActivity {
             .iter()
             .map(|p| {
                 let series: Vec<(&'static str, &'static str, &'static str)> =
-                    p.y.iter().map(|y| (leak(&p.x), leak(y), "")).collect();
+                    p.y.iter()
+                        .enumerate()
+                        .map(|(i, y)| (leak(p.x.get(i).unwrap_or(&p.x[0])), leak(y), ""))
+                        .collect();
                 PlotSpec {
                     id: leak(&p.id),
                     title: leak(&p.title),
