@@ -2,6 +2,7 @@
 //! parse arguments, call [`dynlab_activities`], print.
 
 mod output;
+mod solve;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -50,6 +51,9 @@ enum Command {
     Compare(study::CompareArgs),
     /// What if: run an activity over a grid of one or two parameters, and find the best.
     Sweep(study::SweepArgs),
+    /// Run your own model: a TOML file of parameters, states, equations, outputs, events,
+    /// plots and a scene (docs/models.md), with every option of `run`.
+    Solve(Box<solve::SolveArgs>),
 }
 
 #[derive(clap::Args)]
@@ -214,7 +218,11 @@ fn parse_numerics(
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
-    let a = activity(&args.activity)?;
+    run_activity(activity(&args.activity)?, args)
+}
+
+/// Everything `run` does, for any activity (`solve` passes a model file's).
+fn run_activity(a: &dyn Activity, args: &RunArgs) -> Result<(), Failure> {
     let numerics = numerics(args)?;
     numerics
         .check()
@@ -370,6 +378,7 @@ fn main() -> ExitCode {
         Command::Serve { addr } => serve(*addr),
         Command::Compare(args) => study::compare(args),
         Command::Sweep(args) => study::sweep(args),
+        Command::Solve(args) => solve::solve(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

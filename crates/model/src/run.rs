@@ -226,7 +226,12 @@ impl ModelActivity {
                 symbol: leak(&p.name),
                 kind: Kind::Quantity(p.dimension),
                 default: ParamDefault::Number(p.value),
-                min: p.range.map_or(Bound::None, |r| Bound::Inclusive(r[0])),
+                // t_end must be positive: say so, rather than "≥ 2.2e-308 s".
+                min: match p.range {
+                    _ if p.name == "t_end" => Bound::Exclusive(0.0),
+                    Some(r) if r[0].is_finite() => Bound::Inclusive(r[0]),
+                    _ => Bound::None,
+                },
                 max: p
                     .range
                     .filter(|r| r[1].is_finite())
@@ -258,7 +263,12 @@ impl ModelActivity {
                     source: Source::Table,
                     series: Box::leak(series.into_boxed_slice()),
                     x_name: "",
-                    y_name: "",
+                    // Several curves: the axis names them all ("T, V, E [J]").
+                    y_name: if p.y.len() > 1 {
+                        leak(&p.y.join(", "))
+                    } else {
+                        ""
+                    },
                     equal_aspect: p.equal_aspect,
                     style: Style::Line,
                 }

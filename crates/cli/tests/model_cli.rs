@@ -1,0 +1,231 @@
+//! `dynlab solve FILE` end to end: the real binary on the example models and on broken
+//! files written here.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dynlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dynlab"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn example(name: &str) -> String {
+    format!("{}/../../models/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dynlab-model-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_str(&stdout(o)).unwrap()
+}
+
+#[test]
+fn solve_gives_the_builtin_elastic_pendulum_answers() {
+    for sets in [
+        vec![],
+        vec![
+            "--set",
+            "k=12 N/m",
+            "--set",
+            "m=300g",
+            "--set",
+            "theta0=10deg",
+        ],
+    ] {
+        let mut typed = vec!["solve", &example("elastic-pendulum.toml")[..], "--json"]
+            .into_iter()
+            .map(String::from)
+            .collect::<Vec<_>>();
+        typed.extend(sets.iter().map(|s| s.to_string()));
+        let typed: Vec<&str> = typed.iter().map(String::as_str).collect();
+        let mut builtin = vec!["run", "elastic-pendulum", "--json"];
+        builtin.extend(&sets);
+        let (a, b) = (json(&dynlab(&typed)), json(&dynlab(&builtin)));
+        assert_eq!(a["activity"], "elastic-pendulum-typed");
+        for key in [
+            "max_speed",
+            "t_max_speed",
+            "max_R",
+            "t_max_R",
+            "slack_t",
+            "slack_theta",
+        ] {
+            let (x, y) = (
+                a["results"][key].as_f64().unwrap(),
+                b["results"][key].as_f64().unwrap(),
+            );
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs(),
+                "{key}: {x} vs {y} ({sets:?})"
+            );
+        }
+        assert_eq!(a["params"]["k"], b["params"]["k"]);
+    }
+}
+
+#[test]
+fn solve_writes_csv_plots_workbook_and_animation() {
+    let dir = scratch("outputs");
+    let csv = dir.join("dp.csv");
+    let gif = dir.join("dp.gif");
+    let xlsx = dir.join("dp.xlsx");
+    let plots = dir.join("plots");
+    let o = dynlab(&[
+        "solve",
+        &example("double-pendulum.toml"),
+        "--samples",
+        "120",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        plots.to_str().unwrap(),
+        "--xlsx",
+        xlsx.to_str().unwrap(),
+        "--animate",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // CSV: a header with units, 120 rows, and the energy column constant.
+    let mut r = csv::Reader::from_path(&csv).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(&header[..3], ["t [s]", "theta1 [rad]", "theta2 [rad]"]);
+    let e_col = header.iter().position(|h| h == "E [J]").unwrap();
+    let e: Vec<f64> = r
+        .records()
+        .map(|rec| rec.unwrap()[e_col].parse().unwrap())
+        .collect();
+    assert_eq!(e.len(), 120);
+    assert!(e.iter().all(|v| (v - e[0]).abs() < 1e-8), "energy drifts");
+    // Plots: every [[plots]] entry as SVG (parsed) and PNG (signature).
+    for id in ["trajectory", "angles", "energy"] {
+        let svg = std::fs::read_to_string(plots.join(format!("{id}.svg"))).unwrap();
+        roxmltree::Document::parse(&svg).unwrap();
+        let png = std::fs::read(plots.join(format!("{id}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    }
+    // The GIF decodes to frames of the scene.
+    let decoder = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    let frames = decoder.into_iter().count();
+    assert!(frames > 50, "{frames} frames");
+    // The workbook opens and names the model's results.
+    use calamine::{Reader, Xlsx, open_workbook};
+    let mut wb: Xlsx<_> = open_workbook(&xlsx).unwrap();
+    let names = wb.sheet_names();
+    let first = wb.worksheet_range(&names[0]).unwrap();
+    let cells: Vec<String> = first.cells().map(|(_, _, c)| c.to_string()).collect();
+    assert!(cells.iter().any(|c| c == "max_theta2dot"), "{cells:?}");
+}
+
+#[test]
+fn several_initial_conditions_are_several_runs() {
+    let o = dynlab(&[
+        "solve",
+        &example("damped-oscillator.toml"),
+        "--json",
+        "--ic",
+        "x0=0.1",
+        "--ic",
+        "x0=0.2",
+    ]);
+    let v = json(&o);
+    let runs = v.as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    // Linear: twice the release, twice the deepest point.
+    let m1 = runs[0]["results"]["min_x"].as_f64().unwrap();
+    let m2 = runs[1]["results"]["min_x"].as_f64().unwrap();
+    assert!((m2 - 2.0 * m1).abs() < 1e-12, "{m1} {m2}");
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_broken_file_is_refused_with_its_line_column_and_a_suggestion() {
+    let dir = scratch("broken");
+    let text = std::fs::read_to_string(example("elastic-pendulum.toml"))
+        .unwrap()
+        .replace("2*Rdot*thetadot)/R", "2*Rdot*thetadott)/R");
+    let path = write(&dir, "bad.toml", &text);
+    let o = dynlab(&["solve", &path]);
+    assert_eq!(o.status.code(), Some(2));
+    let line = text.lines().position(|l| l.contains("thetadott")).unwrap() + 1;
+    let column = text
+        .lines()
+        .nth(line - 1)
+        .unwrap()
+        .find("thetadott")
+        .unwrap()
+        + 1;
+    let err = stderr(&o);
+    assert!(err.contains(&format!("bad.toml:{line}:{column}:")), "{err}");
+    assert!(err.contains("did you mean thetadot?"), "{err}");
+    assert!(err.contains("^^^^^^^^^"), "{err}");
+
+    let o = dynlab(&["solve", &dir.join("missing.toml").to_string_lossy()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot read the model file"));
+
+    let o = dynlab(&["solve", &example("damped-oscillator.toml"), "--set", "kk=3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did you mean 'k'?"), "{}", stderr(&o));
+}
+
+#[test]
+fn division_by_zero_at_run_time_is_an_error_naming_t() {
+    let dir = scratch("divide");
+    let path = write(
+        &dir,
+        "divide.toml",
+        "[model]\nid = \"divide\"\n[state]\nx = \"1 m\"\ny = \"0 m\"\n[equations]\n\"x'\" = \"-1\"\n\"y'\" = \"1/x\"\n",
+    );
+    let o = dynlab(&[
+        "solve", &path, "--method", "euler", "--dt", "0.25", "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert!(stdout(&o).is_empty(), "no numbers printed: {}", stdout(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("y'") && err.contains("t = 1.000000 s"),
+        "{err}"
+    );
+    assert!(
+        err.contains("division by zero") && err.contains("line 8, column 9"),
+        "{err}"
+    );
+}
+
+#[test]
+fn show_prints_the_model() {
+    let o = dynlab(&["solve", &example("elastic-pendulum.toml"), "--show"]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    assert!(
+        s.contains("R'' = R*thetadot^2 + g*sin(theta) - k/m*(R - L0)"),
+        "{s}"
+    );
+    assert!(
+        s.contains("R0") && s.contains("0.75 m") && s.contains("slack_theta"),
+        "{s}"
+    );
+}
