@@ -47,6 +47,15 @@ enum Op {
     Sqrt(u32, u32),
     F1(Func, u32, u32),
     F2(Func, u32, u32, u32),
+    /// d = a*b + c (two roundings, as written: not a fused multiply-add)
+    MulAdd(u32, u32, u32, u32),
+    /// d = c - a*b
+    NegMulAdd(u32, u32, u32, u32),
+    /// d = a*b - c
+    MulSub(u32, u32, u32, u32),
+    /// d = sin a, e = cos a in one call (what a compiler does with sin and cos of one
+    /// angle, the usual case in mechanics).
+    SinCos(u32, u32, u32),
 }
 
 impl Op {
@@ -63,7 +72,11 @@ impl Op {
             | Op::Cos(d, _)
             | Op::Sqrt(d, _)
             | Op::F1(_, d, _)
-            | Op::F2(_, d, ..) => d,
+            | Op::F2(_, d, ..)
+            | Op::MulAdd(d, ..)
+            | Op::NegMulAdd(d, ..)
+            | Op::MulSub(d, ..)
+            | Op::SinCos(d, ..) => d,
         }
     }
 
@@ -81,24 +94,69 @@ impl Op {
             | Op::Cos(_, a)
             | Op::Sqrt(_, a)
             | Op::F1(_, _, a) => vec![a],
+            Op::MulAdd(_, a, b, c) | Op::NegMulAdd(_, a, b, c) | Op::MulSub(_, a, b, c) => {
+                vec![a, b, c]
+            }
+            Op::SinCos(_, _, a) => vec![a],
         }
     }
 
-    #[inline(always)]
-    fn exec(self, r: &mut [f64]) {
+    /// The same instruction with every register renamed by `f`.
+    fn map(self, f: impl Fn(u32) -> u32) -> Op {
         match self {
-            Op::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
-            Op::Sub(d, a, b) => r[d as usize] = r[a as usize] - r[b as usize],
-            Op::Mul(d, a, b) => r[d as usize] = r[a as usize] * r[b as usize],
-            Op::Div(d, a, b) => r[d as usize] = r[a as usize] / r[b as usize],
-            Op::Pow(d, a, b) => r[d as usize] = r[a as usize].powf(r[b as usize]),
-            Op::Powi(d, a, n) => r[d as usize] = r[a as usize].powi(n),
-            Op::Neg(d, a) => r[d as usize] = -r[a as usize],
-            Op::Sin(d, a) => r[d as usize] = r[a as usize].sin(),
-            Op::Cos(d, a) => r[d as usize] = r[a as usize].cos(),
-            Op::Sqrt(d, a) => r[d as usize] = r[a as usize].sqrt(),
-            Op::F1(f, d, a) => r[d as usize] = f.apply(r[a as usize], 0.0),
-            Op::F2(f, d, a, b) => r[d as usize] = f.apply(r[a as usize], r[b as usize]),
+            Op::Add(d, a, b) => Op::Add(f(d), f(a), f(b)),
+            Op::Sub(d, a, b) => Op::Sub(f(d), f(a), f(b)),
+            Op::Mul(d, a, b) => Op::Mul(f(d), f(a), f(b)),
+            Op::Div(d, a, b) => Op::Div(f(d), f(a), f(b)),
+            Op::Pow(d, a, b) => Op::Pow(f(d), f(a), f(b)),
+            Op::Powi(d, a, n) => Op::Powi(f(d), f(a), n),
+            Op::Neg(d, a) => Op::Neg(f(d), f(a)),
+            Op::Sin(d, a) => Op::Sin(f(d), f(a)),
+            Op::Cos(d, a) => Op::Cos(f(d), f(a)),
+            Op::Sqrt(d, a) => Op::Sqrt(f(d), f(a)),
+            Op::F1(g, d, a) => Op::F1(g, f(d), f(a)),
+            Op::F2(g, d, a, b) => Op::F2(g, f(d), f(a), f(b)),
+            Op::MulAdd(d, a, b, c) => Op::MulAdd(f(d), f(a), f(b), f(c)),
+            Op::NegMulAdd(d, a, b, c) => Op::NegMulAdd(f(d), f(a), f(b), f(c)),
+            Op::MulSub(d, a, b, c) => Op::MulSub(f(d), f(a), f(b), f(c)),
+            Op::SinCos(d, e, a) => Op::SinCos(f(d), f(e), f(a)),
+        }
+    }
+
+    /// Executes the instruction on the register file `r`.
+    ///
+    /// # Safety
+    /// Every register the instruction names must be `< r.len()`. [`Program::compile`]
+    /// numbers registers below `n_regs` and [`Program::eval`] checks the buffer's length
+    /// once, so the hot loop runs without a bounds check per operand.
+    #[inline(always)]
+    unsafe fn exec(self, r: &mut [f64]) {
+        // SAFETY: the caller guarantees every index is in bounds.
+        unsafe {
+            let g = |i: u32| *r.get_unchecked(i as usize);
+            let v = match self {
+                Op::Add(_, a, b) => g(a) + g(b),
+                Op::Sub(_, a, b) => g(a) - g(b),
+                Op::Mul(_, a, b) => g(a) * g(b),
+                Op::Div(_, a, b) => g(a) / g(b),
+                Op::Pow(_, a, b) => g(a).powf(g(b)),
+                Op::Powi(_, a, n) => g(a).powi(n),
+                Op::Neg(_, a) => -g(a),
+                Op::Sin(_, a) => g(a).sin(),
+                Op::Cos(_, a) => g(a).cos(),
+                Op::Sqrt(_, a) => g(a).sqrt(),
+                Op::F1(f, _, a) => f.apply(g(a), 0.0),
+                Op::F2(f, _, a, b) => f.apply(g(a), g(b)),
+                Op::MulAdd(_, a, b, c) => g(a) * g(b) + g(c),
+                Op::NegMulAdd(_, a, b, c) => g(c) - g(a) * g(b),
+                Op::MulSub(_, a, b, c) => g(a) * g(b) - g(c),
+                Op::SinCos(_, e, a) => {
+                    let (sin, cos) = g(a).sin_cos();
+                    *r.get_unchecked_mut(e as usize) = cos;
+                    sin
+                }
+            };
+            *r.get_unchecked_mut(self.dest() as usize) = v;
         }
     }
 }
@@ -311,31 +369,24 @@ impl Program {
         }
         let first_temp = (n_inputs + c.consts.len()) as u32;
         let fix = |r: u32| if r >= TEMP { r - TEMP + first_temp } else { r };
-        let ops = c
-            .ops
-            .iter()
-            .map(|op| match *op {
-                Op::Add(d, a, b) => Op::Add(fix(d), fix(a), fix(b)),
-                Op::Sub(d, a, b) => Op::Sub(fix(d), fix(a), fix(b)),
-                Op::Mul(d, a, b) => Op::Mul(fix(d), fix(a), fix(b)),
-                Op::Div(d, a, b) => Op::Div(fix(d), fix(a), fix(b)),
-                Op::Pow(d, a, b) => Op::Pow(fix(d), fix(a), fix(b)),
-                Op::Powi(d, a, n) => Op::Powi(fix(d), fix(a), n),
-                Op::Neg(d, a) => Op::Neg(fix(d), fix(a)),
-                Op::Sin(d, a) => Op::Sin(fix(d), fix(a)),
-                Op::Cos(d, a) => Op::Cos(fix(d), fix(a)),
-                Op::Sqrt(d, a) => Op::Sqrt(fix(d), fix(a)),
-                Op::F1(f, d, a) => Op::F1(f, fix(d), fix(a)),
-                Op::F2(f, d, a, b) => Op::F2(f, fix(d), fix(a), fix(b)),
-            })
-            .collect();
+        let ops: Vec<Op> = c.ops.iter().map(|op| op.map(fix)).collect();
+        let outputs: Vec<u32> = outputs.into_iter().map(fix).collect();
+        let (ops, origins) = fuse(ops, c.origins, &outputs);
+        let (ops, origins) = pair_sin_cos(ops, origins);
+        let n_regs = first_temp as usize + c.n_temps as usize;
+        debug_assert!(ops.iter().all(|op| {
+            op.inputs()
+                .iter()
+                .chain([&op.dest()])
+                .all(|&r| (r as usize) < n_regs)
+        }));
         Ok(Program {
             ops,
-            origins: c.origins,
+            origins,
             n_inputs,
-            n_regs: first_temp as usize + c.n_temps as usize,
+            n_regs,
             consts: c.consts,
-            outputs: outputs.into_iter().map(fix).collect(),
+            outputs,
         })
     }
 
@@ -360,10 +411,16 @@ impl Program {
     /// [`Program::registers`]) as working space.
     #[inline]
     pub fn eval(&self, t: f64, y: &[f64], regs: &mut [f64], out: &mut [f64]) {
+        assert!(regs.len() >= self.n_regs, "register buffer too small");
         regs[0] = t;
-        regs[1..self.n_inputs].copy_from_slice(y);
+        // An element loop, not copy_from_slice: for a handful of states a call to
+        // memcpy costs more than the copy.
+        for (r, v) in regs[1..self.n_inputs].iter_mut().zip(y) {
+            *r = *v;
+        }
         for op in &self.ops {
-            op.exec(regs);
+            // SAFETY: every register of every instruction is < n_regs <= regs.len().
+            unsafe { op.exec(regs) };
         }
         for (o, &r) in out.iter_mut().zip(&self.outputs) {
             *o = regs[r as usize];
@@ -378,7 +435,8 @@ impl Program {
         r[0] = t;
         r[1..self.n_inputs].copy_from_slice(y);
         for (op, origin) in self.ops.iter().zip(&self.origins) {
-            op.exec(&mut r);
+            // SAFETY: as in `eval`; `r` has n_regs registers.
+            unsafe { op.exec(&mut r) };
             let v = r[op.dest() as usize];
             let args: Vec<f64> = op.inputs().iter().map(|&i| r[i as usize]).collect();
             if v.is_finite() || args.iter().any(|a| !a.is_finite()) {
@@ -408,6 +466,113 @@ impl Program {
         }
         None
     }
+}
+
+/// Fuses a product used only once into the addition or subtraction that uses it
+/// (`a*b + c` as one instruction): fewer dispatches, the same two roundings.
+fn fuse(ops: Vec<Op>, origins: Vec<Origin>, outputs: &[u32]) -> (Vec<Op>, Vec<Origin>) {
+    let mut uses: HashMap<u32, usize> = HashMap::new();
+    for op in &ops {
+        for r in op.inputs() {
+            *uses.entry(r).or_default() += 1;
+        }
+    }
+    for &r in outputs {
+        *uses.entry(r).or_default() += 1;
+    }
+    let product: HashMap<u32, (u32, u32)> = ops
+        .iter()
+        .filter_map(|op| match *op {
+            Op::Mul(d, a, b) if uses.get(&d) == Some(&1) => Some((d, (a, b))),
+            _ => None,
+        })
+        .collect();
+    let mut fused_away = std::collections::HashSet::new();
+    let mut out: Vec<Op> = ops
+        .iter()
+        .map(|op| match *op {
+            Op::Add(d, x, y) => match (product.get(&y), product.get(&x)) {
+                (Some(&(a, b)), _) => {
+                    fused_away.insert(y);
+                    Op::MulAdd(d, a, b, x)
+                }
+                (None, Some(&(a, b))) => {
+                    fused_away.insert(x);
+                    Op::MulAdd(d, a, b, y)
+                }
+                _ => *op,
+            },
+            Op::Sub(d, x, y) => match (product.get(&y), product.get(&x)) {
+                (Some(&(a, b)), _) => {
+                    fused_away.insert(y);
+                    Op::NegMulAdd(d, a, b, x)
+                }
+                (None, Some(&(a, b))) => {
+                    fused_away.insert(x);
+                    Op::MulSub(d, a, b, y)
+                }
+                _ => *op,
+            },
+            other => other,
+        })
+        .collect();
+    // A product fused into its one user is no longer needed on its own. (A fused
+    // instruction's own result may be a product's operand; those stay.)
+    let keep: Vec<bool> = out
+        .iter()
+        .map(|op| !(matches!(op, Op::Mul(..)) && fused_away.contains(&op.dest())))
+        .collect();
+    let mut origins_out = Vec::with_capacity(out.len());
+    let mut k = 0;
+    out.retain(|_| {
+        let keep_it = keep[k];
+        if keep_it {
+            origins_out.push(origins[k]);
+        }
+        k += 1;
+        keep_it
+    });
+    (out, origins_out)
+}
+
+/// Computes sin a and cos a of one register with one call, at the place of the first.
+fn pair_sin_cos(ops: Vec<Op>, origins: Vec<Origin>) -> (Vec<Op>, Vec<Origin>) {
+    let sin_of: HashMap<u32, u32> = ops
+        .iter()
+        .filter_map(|op| match *op {
+            Op::Sin(d, a) => Some((a, d)),
+            _ => None,
+        })
+        .collect();
+    let cos_of: HashMap<u32, u32> = ops
+        .iter()
+        .filter_map(|op| match *op {
+            Op::Cos(d, a) => Some((a, d)),
+            _ => None,
+        })
+        .collect();
+    let mut out = Vec::with_capacity(ops.len());
+    let mut origins_out = Vec::with_capacity(ops.len());
+    let mut done = std::collections::HashSet::new();
+    for (op, origin) in ops.into_iter().zip(origins) {
+        let arg = match op {
+            Op::Sin(_, a) | Op::Cos(_, a) => Some(a),
+            _ => None,
+        };
+        match arg {
+            Some(a) if sin_of.contains_key(&a) && cos_of.contains_key(&a) => {
+                if done.insert(a) {
+                    out.push(Op::SinCos(sin_of[&a], cos_of[&a], a));
+                    origins_out.push(origin);
+                }
+            }
+            _ => {
+                out.push(op);
+                origins_out.push(origin);
+            }
+        }
+    }
+    (out, origins_out)
 }
 
 /// Evaluates one expression directly (initial conditions, tests): `lookup` gives each

@@ -32,6 +32,9 @@ pub struct CompiledSystem {
     regs: RefCell<Vec<f64>>,
     n: usize,
     second_order: bool,
+    /// Watch for non-finite derivatives (off for speed; a failed run is replayed with it
+    /// on to find where).
+    watch: bool,
     /// The last state at which the right-hand side was not finite: what the diagnosis
     /// replays when the core reports a non-finite solution.
     fault: RefCell<Option<(f64, Vec<f64>)>>,
@@ -52,7 +55,7 @@ impl System for CompiledSystem {
     #[inline]
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.program.eval(t, y, &mut self.regs.borrow_mut(), dy);
-        if dy.iter().any(|v| !v.is_finite()) {
+        if self.watch && dy.iter().any(|v| !v.is_finite()) {
             *self.fault.borrow_mut() = Some((t, y.to_vec()));
         }
     }
@@ -96,7 +99,17 @@ impl Model {
             program,
             n: self.states.len(),
             second_order: self.second_order,
+            watch: false,
             fault: RefCell::new(None),
+        }
+    }
+
+    /// [`Model::system`] that also records the last state where the right-hand side
+    /// was not finite (slower: for replaying a failed run).
+    fn watched_system(&self, values: &[f64]) -> CompiledSystem {
+        CompiledSystem {
+            watch: true,
+            ..self.system(values)
         }
     }
 
@@ -407,15 +420,14 @@ impl Activity for ModelActivity {
             events.push(Event::record(format!("{name} peak"), dir, g(peak_index[j])));
         }
 
-        let sol = match solve(
-            &sys,
-            (0.0, p.num("t_end")),
-            y0,
-            &numerics.options(),
-            &events,
-        ) {
+        let span = (0.0, p.num("t_end"));
+        let sol = match solve(&sys, span, y0.clone(), &numerics.options(), &events) {
             Ok(sol) => sol,
             Err(SolveError::NonFinite { t, component }) => {
+                // Replay the same (deterministic) run watching every evaluation, to find
+                // the state where the equations first stopped being finite.
+                let sys = m.watched_system(&values);
+                let _ = solve(&sys, span, y0, &numerics.options(), &events);
                 let labels: Vec<(String, &crate::model::Src)> = m
                     .equations
                     .iter()
