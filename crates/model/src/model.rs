@@ -551,9 +551,11 @@ impl Model {
         // States: the order of the state vector.
         let state_names: Vec<&str> = raw.state.keys().map(String::as_str).collect();
         let dot = |n: &str| format!("{n}dot");
-        let mut order: Vec<(String, usize)> = Vec::new(); // (state, equation index or MAX for q' = qdot)
+        // Each state and where its derivative comes from: the right side of equation i,
+        // or (None) the implicit q' = qdot of a second-order equation.
+        let mut order: Vec<(String, Option<usize>)> = Vec::new();
         let mut defined: HashMap<String, &str> = HashMap::new();
-        for (i, e) in eqs.iter().enumerate() {
+        for e in &eqs {
             let missing = |name: &str| {
                 let hint = closest(name, &state_names)
                     .map(|c| format!("did you mean {c}? "))
@@ -607,17 +609,16 @@ impl Model {
             if e.order == 2 {
                 claim(dot(&e.name))?;
             }
-            let _ = i;
         }
         let all_second = eqs.iter().all(|e| e.order == 2);
-        for (i, e) in eqs.iter().enumerate().filter(|(_, e)| e.order == 2) {
-            order.push((e.name.clone(), usize::MAX - i));
+        for e in eqs.iter().filter(|e| e.order == 2) {
+            order.push((e.name.clone(), None));
         }
         for (i, e) in eqs.iter().enumerate().filter(|(_, e)| e.order == 2) {
-            order.push((dot(&e.name), i));
+            order.push((dot(&e.name), Some(i)));
         }
         for (i, e) in eqs.iter().enumerate().filter(|(_, e)| e.order == 1) {
-            order.push((e.name.clone(), i));
+            order.push((e.name.clone(), Some(i)));
         }
         for (name, entry) in &raw.state {
             if !defined.contains_key(name) {
@@ -741,8 +742,8 @@ impl Model {
         let equations: Vec<Equation> = order
             .iter()
             .enumerate()
-            .map(|(k, (name, idx))| {
-                if *idx > usize::MAX / 2 {
+            .map(|(k, (name, idx))| match idx {
+                None => {
                     // q' = qdot, implicit in a second-order equation.
                     let v = dot(name);
                     Equation {
@@ -756,14 +757,13 @@ impl Model {
                         },
                         implicit: true,
                     }
-                } else {
-                    Equation {
-                        lhs: eqs[*idx].lhs.clone(),
-                        state: k,
-                        rhs: eqs[*idx].rhs.clone(),
-                        implicit: false,
-                    }
                 }
+                Some(i) => Equation {
+                    lhs: eqs[*i].lhs.clone(),
+                    state: k,
+                    rhs: eqs[*i].rhs.clone(),
+                    implicit: false,
+                },
             })
             .collect();
 
