@@ -149,6 +149,9 @@ pub struct RawPlot {
     pub title: Option<String>,
     pub x: Spanned<OneOrMany>,
     pub y: Spanned<OneOrMany>,
+    /// Legend entries, one per curve (default: the y column's name).
+    #[serde(default)]
+    pub labels: Vec<String>,
     #[serde(default)]
     pub equal_aspect: bool,
 }

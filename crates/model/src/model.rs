@@ -210,6 +210,8 @@ pub struct PlotDef {
     pub x: Vec<String>,
     /// y columns.
     pub y: Vec<String>,
+    /// Legend entries (empty: the y columns' names).
+    pub labels: Vec<String>,
     /// Same scale on both axes.
     pub equal_aspect: bool,
 }
@@ -918,7 +920,19 @@ impl Model {
             }
             let x: Vec<String> = xs.iter().map(|s| s.get_ref().clone()).collect();
             let y: Vec<String> = ys.iter().map(|s| s.get_ref().clone()).collect();
+            if !p.labels.is_empty() && p.labels.len() != y.len() {
+                return Err(l.err_at(
+                    p.y.span(),
+                    "plots",
+                    format!(
+                        "plots: {} labels for {} curves; expected one label per y",
+                        p.labels.len(),
+                        y.len()
+                    ),
+                ));
+            }
             plots.push(PlotDef {
+                labels: p.labels.clone(),
                 id: p.id.clone().unwrap_or_else(|| format!("{}_{}", y[0], x[0])),
                 title: p
                     .title
@@ -936,6 +950,7 @@ impl Model {
                     title: format!("{} against time", s.name),
                     x: vec!["t".into()],
                     y: vec![s.name.clone()],
+                    labels: Vec::new(),
                     equal_aspect: false,
                 });
             }

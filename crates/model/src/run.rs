@@ -268,14 +268,21 @@ impl ModelActivity {
                 let series: Vec<(&'static str, &'static str, &'static str)> =
                     p.y.iter()
                         .enumerate()
-                        .map(|(i, y)| (leak(p.x.get(i).unwrap_or(&p.x[0])), leak(y), ""))
+                        .map(|(i, y)| {
+                            let label = p.labels.get(i).map_or("", |l| leak(l));
+                            (leak(p.x.get(i).unwrap_or(&p.x[0])), leak(y), label)
+                        })
                         .collect();
                 PlotSpec {
                     id: leak(&p.id),
                     title: leak(&p.title),
                     source: Source::Table,
                     series: Box::leak(series.into_boxed_slice()),
-                    x_name: "",
+                    x_name: if p.x.len() > 1 {
+                        leak(&p.x.join(", "))
+                    } else {
+                        ""
+                    },
                     // Several curves: the axis names them all ("T, V, E [J]").
                     y_name: if p.y.len() > 1 {
                         leak(&p.y.join(", "))

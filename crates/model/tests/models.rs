@@ -170,3 +170,22 @@ fn spring_throw_without_drag_lands_where_the_builtin_does() {
     let d = with_drag.number(com).unwrap();
     assert!(d < out.number(com).unwrap(), "with drag {d}");
 }
+
+#[test]
+fn plot_labels_and_axes_come_from_the_file() {
+    let a = load("spring-throw-drag.toml");
+    let p = a.defaults();
+    let out = a.run(&p, &Numerics::default()).unwrap();
+    let plots = view::plots(a, &p, &out);
+    let t = plots.iter().find(|p| p.id == "trajectories").unwrap();
+    let labels: Vec<&str> = t.series.iter().map(|s| s.label.as_str()).collect();
+    assert_eq!(labels, ["mass 1", "mass 2", "centre of mass"]);
+    assert_eq!(t.x_label, "x1, x2, com_x [m]");
+    assert!(t.equal_aspect);
+    // The centre-of-mass curve is the mass-weighted mean of the two, point by point.
+    let (m1, m2) = (p.num("m1"), p.num("m2"));
+    for i in 0..t.series[0].x.len() {
+        let cx = (m1 * t.series[0].x[i] + m2 * t.series[1].x[i]) / (m1 + m2);
+        assert!((cx - t.series[2].x[i]).abs() < 1e-12);
+    }
+}
