@@ -3,6 +3,7 @@
 
 mod analyze;
 mod output;
+mod solve;
 mod study;
 
 use clap::{Parser, Subcommand};
@@ -55,6 +56,9 @@ enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Fit a line, a polynomial, a sinusoid or a damped sinusoid to two columns of a CSV file.
     Fit(analyze::FitArgs),
+    /// Run your own model: a TOML file of parameters, states, equations, outputs, events,
+    /// plots and a scene (docs/models.md), with every option of `run`.
+    Solve(Box<solve::SolveArgs>),
 }
 
 #[derive(clap::Args)]
@@ -220,7 +224,11 @@ fn parse_numerics(
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
-    let a = activity(&args.activity)?;
+    run_activity(activity(&args.activity)?, args)
+}
+
+/// Everything `run` does, for any activity (`solve` passes a model file's).
+fn run_activity(a: &dyn Activity, args: &RunArgs) -> Result<(), Failure> {
     let numerics = numerics(args)?;
     numerics
         .check()
@@ -391,6 +399,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => study::sweep(args),
         Command::Analyze(args) => analyze::analyze(args),
         Command::Fit(args) => analyze::fit_command(args),
+        Command::Solve(args) => solve::solve(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
