@@ -6,7 +6,9 @@ use dynlab_model::expr::Expr;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     let _ = Expr::parse(text);
     let _ = Model::parse(text);
 });

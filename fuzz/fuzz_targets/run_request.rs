@@ -6,7 +6,9 @@ use dynlab_web::RunRequest;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&pick, body)) = data.split_first() else { return };
+    let Some((&pick, body)) = data.split_first() else {
+        return;
+    };
     let activities = all();
     let a = activities[pick as usize % activities.len()];
     match RunRequest::parse(a, body) {

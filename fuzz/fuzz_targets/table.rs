@@ -6,8 +6,12 @@ use dynlab_analysis::table::Table;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
-    let Ok(table) = Table::parse(text) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(table) = Table::parse(text) else {
+        return;
+    };
     if let Ok(trials) = trials_from(&table)
         && trials.len() <= 16
         && let Ok(a) = pendulum(&trials)

@@ -6,8 +6,12 @@ use dynlab_activities::units::{Dimension, parse_quantity};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&pick, rest)) = data.split_first() else { return };
-    let Ok(text) = std::str::from_utf8(rest) else { return };
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let Ok(text) = std::str::from_utf8(rest) else {
+        return;
+    };
     let dim = Dimension::ALL[pick as usize % Dimension::ALL.len()];
     if let Ok(v) = parse_quantity(text, dim) {
         assert!(v.is_finite(), "{text:?} parsed to {v}");
