@@ -23,7 +23,7 @@ pub enum SolveError {
     },
     /// The run needed more steps than allowed.
     #[error(
-        "more than {max_steps} steps needed (stopped at t = {t:.6e} s): raise max_steps, loosen the tolerances or enlarge dt"
+        "the run needs more than its limit of {max_steps} steps (it got to t = {t:.6e} s): use a larger dt, looser tolerances or a shorter time span"
     )]
     MaxStepsExceeded {
         /// The limit.
