@@ -65,6 +65,13 @@ enum Command {
 struct RunArgs {
     /// Activity id (see `dynlab list`).
     activity: String,
+    #[command(flatten)]
+    opts: RunOptions,
+}
+
+/// What `run` and `solve` share: the parameters, numerics and outputs of a run.
+#[derive(clap::Args)]
+struct RunOptions {
     /// Set a parameter, with or without a unit: `--set k=12`, `--set omega0=3000rpm`.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
@@ -175,7 +182,7 @@ fn input(e: ParamError) -> Failure {
     Failure::Input(e.to_string())
 }
 
-fn numerics(args: &RunArgs) -> Result<Numerics, Failure> {
+fn numerics(args: &RunOptions) -> Result<Numerics, Failure> {
     let n = parse_numerics(&args.method, args.dt.as_deref(), args.rtol, args.atol)?;
     Ok(Numerics {
         samples: args.samples,
@@ -224,11 +231,11 @@ fn parse_numerics(
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
-    run_activity(activity(&args.activity)?, args)
+    run_activity(activity(&args.activity)?, &args.opts)
 }
 
 /// Everything `run` does, for any activity (`solve` passes a model file's).
-fn run_activity(a: &dyn Activity, args: &RunArgs) -> Result<(), Failure> {
+fn run_activity(a: &dyn Activity, args: &RunOptions) -> Result<(), Failure> {
     let numerics = numerics(args)?;
     numerics
         .check()
