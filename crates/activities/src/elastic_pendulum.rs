@@ -303,13 +303,7 @@ impl Activity for ElasticPendulum {
         match plot_id {
             // The slack boundary: inside the circle R = L0 the rod is compressed.
             "trajectory" => {
-                let points = circle([0.0, 0.0], l0, 180);
-                vec![Series {
-                    label: "R = L0".into(),
-                    x: points.iter().map(|q| q[0]).collect(),
-                    y: points.iter().map(|q| q[1]).collect(),
-                    style: Style::Dashed,
-                }]
+                vec![Series::reference("R = L0", &circle([0.0, 0.0], l0, 180))]
             }
             "R_theta" => {
                 let th = &outcome

@@ -84,6 +84,18 @@ pub struct Series {
     pub style: Style,
 }
 
+impl Series {
+    /// A dashed reference curve through `points` (a steady orbit, a slack boundary).
+    pub fn reference(label: &str, points: &[Point]) -> Series {
+        Series {
+            label: label.into(),
+            x: points.iter().map(|q| q[0]).collect(),
+            y: points.iter().map(|q| q[1]).collect(),
+            style: Style::Dashed,
+        }
+    }
+}
+
 /// A plot ready to draw: axes with units, and its series.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plot {

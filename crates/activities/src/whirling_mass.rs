@@ -314,13 +314,10 @@ impl Activity for WhirlingMass {
         };
         match plot_id {
             "trajectory" => {
-                let points = circle([0.0, 0.0], steady_r, 180);
-                vec![Series {
-                    label: "steady circle".into(),
-                    x: points.iter().map(|q| q[0]).collect(),
-                    y: points.iter().map(|q| q[1]).collect(),
-                    style: Style::Dashed,
-                }]
+                vec![Series::reference(
+                    "steady circle",
+                    &circle([0.0, 0.0], steady_r, 180),
+                )]
             }
             "R_t" => vec![level("steady R", steady_r)],
             "thetadot_t" => vec![level("steady θ̇", steady_omega)],
