@@ -16,6 +16,10 @@ pub(crate) struct SolveArgs {
     /// Print the model (its equations, parameters and results) instead of running it.
     #[arg(long)]
     show: bool,
+    /// Print the equations of motion as LaTeX (for a [lagrangian] model: the derived,
+    /// simplified equations) instead of running it.
+    #[arg(long)]
+    latex: bool,
     /// Parameters, numerics and outputs, as for `run`.
     #[command(flatten)]
     opts: RunOptions,
@@ -30,6 +34,12 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
         show(model);
         return Ok(());
     }
+    if args.latex {
+        for line in latex_equations(model.model()) {
+            println!("{line}");
+        }
+        return Ok(());
+    }
     if model.model().scene.is_empty()
         && let Some(path) = &args.opts.animate
     {
@@ -39,4 +49,25 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
         )));
     }
     run_activity(model, &args.opts)
+}
+
+/// The model's equations as LaTeX, one per line: derived ones for a Lagrangian model,
+/// the typed ones otherwise.
+fn latex_equations(m: &dynlab_model::Model) -> Vec<String> {
+    use dynlab_model::simplify::{latex, latex_name};
+    if m.lagrange.is_some() {
+        return m.derived_latex();
+    }
+    m.equations
+        .iter()
+        .filter(|e| !e.implicit)
+        .map(|e| {
+            // x'' is written as the acceleration of x, x' as its rate.
+            let lhs = match e.lhs.strip_suffix("''") {
+                Some(q) => latex_name(&format!("{q}''")),
+                None => format!(r"\dot{{{}}}", latex_name(e.lhs.trim_end_matches('\''))),
+            };
+            format!("{lhs} = {}", latex(&e.rhs.expr))
+        })
+        .collect()
 }

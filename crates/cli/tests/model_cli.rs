@@ -229,3 +229,28 @@ fn show_prints_the_model() {
         "{s}"
     );
 }
+
+#[test]
+fn a_lagrangian_model_shows_its_derived_equations_and_latex() {
+    let file = example("double-pendulum-lagrange.toml");
+    let o = dynlab(&["solve", &file, "--show"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("derived by Lagrange's equations"), "{text}");
+    assert!(
+        text.contains("L2^2*m2*theta2'' = L1*L2*m2*theta1dot^2*sin(theta1 - theta2)"),
+        "{text}"
+    );
+    let o = dynlab(&["solve", &file, "--latex"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tex = stdout(&o);
+    assert_eq!(tex.lines().count(), 2, "{tex}");
+    assert!(tex.contains(r"L_{2}^{2} m_{2} \ddot{\theta}_{2}"), "{tex}");
+    // Typed models print their own equations.
+    let o = dynlab(&["solve", &example("elastic-pendulum.toml"), "--latex"]);
+    assert!(
+        stdout(&o).contains(r"\ddot{R} = R \dot{\theta}^{2}"),
+        "{}",
+        stdout(&o)
+    );
+}

@@ -30,6 +30,21 @@ pub enum Leaf {
     Const(f64),
     /// An input: 0 is t, 1 + i is state component i.
     Input(usize),
+    /// The acceleration of generalized coordinate i of a Lagrangian model: component i of
+    /// the solution of M q̈ = f (see [`Accelerations`]).
+    Accel(usize),
+}
+
+/// A Lagrangian model's equations of motion M(t, y) q̈ = f(t, y): the mass matrix (row
+/// major, n × n) and the right side, as expressions of t and the state. A program that
+/// uses an acceleration computes M and f and solves for q̈ by Gaussian elimination with
+/// partial pivoting at every evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct Accelerations<'a> {
+    /// M, n² entries, row major.
+    pub mass: &'a [Expr],
+    /// f, n entries.
+    pub force: &'a [Expr],
 }
 
 /// One instruction: destination register first.
@@ -56,6 +71,12 @@ enum Op {
     /// d = sin a, e = cos a in one call (what a compiler does with sin and cos of one
     /// angle, the usual case in mechanics).
     SinCos(u32, u32, u32),
+    /// d = a (gathers M and f into one block for `Solve`)
+    Mov(u32, u32),
+    /// Solves the n × n system whose matrix (row major) and right side are the n² + n
+    /// registers from the first operand on; the solution replaces the right side. A
+    /// singular matrix gives NaN.
+    Solve(u32, u32),
 }
 
 impl Op {
@@ -76,7 +97,10 @@ impl Op {
             | Op::MulAdd(d, ..)
             | Op::NegMulAdd(d, ..)
             | Op::MulSub(d, ..)
-            | Op::SinCos(d, ..) => d,
+            | Op::SinCos(d, ..)
+            | Op::Mov(d, _) => d,
+            // The first unknown (the solution occupies the last n registers of the block).
+            Op::Solve(b, n) => b + n * n,
         }
     }
 
@@ -97,7 +121,8 @@ impl Op {
             Op::MulAdd(_, a, b, c) | Op::NegMulAdd(_, a, b, c) | Op::MulSub(_, a, b, c) => {
                 vec![a, b, c]
             }
-            Op::SinCos(_, _, a) => vec![a],
+            Op::SinCos(_, _, a) | Op::Mov(_, a) => vec![a],
+            Op::Solve(b, n) => (b..b + n * n + n).collect(),
         }
     }
 
@@ -120,6 +145,9 @@ impl Op {
             Op::NegMulAdd(d, a, b, c) => Op::NegMulAdd(f(d), f(a), f(b), f(c)),
             Op::MulSub(d, a, b, c) => Op::MulSub(f(d), f(a), f(b), f(c)),
             Op::SinCos(d, e, a) => Op::SinCos(f(d), f(e), f(a)),
+            Op::Mov(d, a) => Op::Mov(f(d), f(a)),
+            // The block's registers are consecutive temporaries and stay so.
+            Op::Solve(b, n) => Op::Solve(f(b), n),
         }
     }
 
@@ -155,9 +183,59 @@ impl Op {
                     *r.get_unchecked_mut(e as usize) = cos;
                     sin
                 }
+                Op::Mov(_, a) => g(a),
+                Op::Solve(b, n) => {
+                    let (b, n) = (b as usize, n as usize);
+                    solve_in_place(r.get_unchecked_mut(b..b + n * n + n), n);
+                    return;
+                }
             };
             *r.get_unchecked_mut(self.dest() as usize) = v;
         }
+    }
+}
+
+/// Solves `a x = f` for the n × n matrix `a` (row major) and right side `f` stored
+/// together in `block` (n² + n values) by Gaussian elimination with partial pivoting; `x`
+/// replaces `f`, and the matrix is destroyed. A pivot below n·ε times the largest entry
+/// means the matrix is singular (to working precision): then `x` is NaN, which the
+/// diagnosis reports as a singular mass matrix.
+fn solve_in_place(block: &mut [f64], n: usize) {
+    let (a, f) = block.split_at_mut(n * n);
+    let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let tiny = scale * f64::EPSILON * 16.0 * n as f64;
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
+            .unwrap_or(k);
+        let pivot = a[p * n + k];
+        // NaN pivots (a non-finite entry) count as singular too.
+        if pivot.abs() <= tiny || pivot.is_nan() {
+            f.fill(f64::NAN);
+            return;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(p * n + j, k * n + j);
+            }
+            f.swap(p, k);
+        }
+        for i in k + 1..n {
+            let m = a[i * n + k] / pivot;
+            if m != 0.0 {
+                for j in k + 1..n {
+                    a[i * n + j] -= m * a[k * n + j];
+                }
+                f[i] -= m * f[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = f[k];
+        for j in k + 1..n {
+            s -= a[k * n + j] * f[j];
+        }
+        f[k] = s / a[k * n + k];
     }
 }
 
@@ -200,6 +278,9 @@ enum Val {
 
 struct Compiler<'a> {
     leaf: &'a dyn Fn(&str) -> Option<Leaf>,
+    accelerations: Option<Accelerations<'a>>,
+    /// Where the solved accelerations are, once a program has asked for one.
+    accel_regs: Option<Vec<u32>>,
     ops: Vec<Op>,
     origins: Vec<Origin>,
     n_inputs: usize,
@@ -254,6 +335,7 @@ impl Compiler<'_> {
             ExprKind::Var(name) => match (self.leaf)(name) {
                 Some(Leaf::Const(c)) => Val::Const(c),
                 Some(Leaf::Input(i)) => Val::Reg(i as u32),
+                Some(Leaf::Accel(i)) => Val::Reg(self.acceleration(i, name)?),
                 None if name == "pi" => Val::Const(std::f64::consts::PI),
                 None => return Err(name.clone()),
             },
@@ -290,6 +372,39 @@ impl Compiler<'_> {
                 }
             }
         })
+    }
+
+    /// The register of acceleration `i`, emitting M, f and the solve the first time.
+    fn acceleration(&mut self, i: usize, name: &str) -> Result<u32, String> {
+        if self.accel_regs.is_none() {
+            let acc = self.accelerations.ok_or_else(|| name.to_string())?;
+            let n = acc.force.len();
+            let mut vals = Vec::with_capacity(n * n + n);
+            for e in acc.mass.iter().chain(acc.force) {
+                vals.push(self.value(e)?);
+            }
+            let block = TEMP + self.n_temps;
+            self.n_temps += (n * n + n) as u32;
+            for (k, v) in vals.into_iter().enumerate() {
+                let r = self.reg(v);
+                self.ops.push(Op::Mov(block + k as u32, r));
+                self.origins.push(Origin {
+                    output: self.output,
+                    span: Span::default(),
+                });
+            }
+            self.ops.push(Op::Solve(block, n as u32));
+            self.origins.push(Origin {
+                output: self.output,
+                span: Span::default(),
+            });
+            let first = block + (n * n) as u32;
+            self.accel_regs = Some((0..n as u32).map(|k| first + k).collect());
+        }
+        self.accel_regs
+            .as_ref()
+            .and_then(|r| r.get(i).copied())
+            .ok_or_else(|| name.to_string())
     }
 
     fn binary(&mut self, op: BinOp, va: Val, vb: Val, span: Span) -> Val {
@@ -347,9 +462,22 @@ impl Program {
         n_states: usize,
         leaf: &dyn Fn(&str) -> Option<Leaf>,
     ) -> Result<Program, String> {
+        Self::compile_with(exprs, n_states, leaf, None)
+    }
+
+    /// [`Program::compile`] for a model whose names may include accelerations
+    /// ([`Leaf::Accel`]) defined by `accelerations`.
+    pub fn compile_with(
+        exprs: &[&Expr],
+        n_states: usize,
+        leaf: &dyn Fn(&str) -> Option<Leaf>,
+        accelerations: Option<Accelerations<'_>>,
+    ) -> Result<Program, String> {
         let n_inputs = 1 + n_states;
         let mut c = Compiler {
             leaf,
+            accelerations,
+            accel_regs: None,
             ops: Vec::new(),
             origins: Vec::new(),
             n_inputs,
@@ -435,10 +563,21 @@ impl Program {
         r[0] = t;
         r[1..self.n_inputs].copy_from_slice(y);
         for (op, origin) in self.ops.iter().zip(&self.origins) {
+            let args: Vec<f64> = op.inputs().iter().map(|&i| r[i as usize]).collect();
             // SAFETY: as in `eval`; `r` has n_regs registers.
             unsafe { op.exec(&mut r) };
+            if let Op::Solve(b, n) = *op {
+                let x = &r[(b + n * n) as usize..(b + n * n + n) as usize];
+                if x.iter().any(|v| !v.is_finite()) && args.iter().all(|a| a.is_finite()) {
+                    return Some(Fault {
+                        output: origin.output,
+                        span: origin.span,
+                        what: "the mass matrix ∂²L/∂q̇∂q̇ is singular here, so the accelerations are not determined".into(),
+                    });
+                }
+                continue;
+            }
             let v = r[op.dest() as usize];
-            let args: Vec<f64> = op.inputs().iter().map(|&i| r[i as usize]).collect();
             if v.is_finite() || args.iter().any(|a| !a.is_finite()) {
                 continue;
             }

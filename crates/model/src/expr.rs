@@ -382,7 +382,7 @@ fn as_num(e: &Expr) -> Option<f64> {
     }
 }
 
-fn neg(a: Expr) -> Expr {
+pub(crate) fn neg(a: Expr) -> Expr {
     match as_num(&a) {
         Some(v) => Expr::num(-v),
         None => Expr::new(ExprKind::Neg(Box::new(a)), Span::default()),
@@ -393,7 +393,7 @@ fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
     Expr::new(ExprKind::Bin(op, Box::new(a), Box::new(b)), Span::default())
 }
 
-fn add(a: Expr, b: Expr) -> Expr {
+pub(crate) fn add(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(x), Some(y)) => Expr::num(x + y),
         (Some(0.0), _) => b,
@@ -402,7 +402,7 @@ fn add(a: Expr, b: Expr) -> Expr {
     }
 }
 
-fn sub(a: Expr, b: Expr) -> Expr {
+pub(crate) fn sub(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(x), Some(y)) => Expr::num(x - y),
         (Some(0.0), _) => neg(b),
@@ -411,7 +411,7 @@ fn sub(a: Expr, b: Expr) -> Expr {
     }
 }
 
-fn mul(a: Expr, b: Expr) -> Expr {
+pub(crate) fn mul(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(x), Some(y)) => Expr::num(x * y),
         (Some(0.0), _) | (_, Some(0.0)) => Expr::num(0.0),
@@ -421,7 +421,7 @@ fn mul(a: Expr, b: Expr) -> Expr {
     }
 }
 
-fn div(a: Expr, b: Expr) -> Expr {
+pub(crate) fn div(a: Expr, b: Expr) -> Expr {
     match (as_num(&a), as_num(&b)) {
         (Some(0.0), _) => Expr::num(0.0),
         (_, Some(1.0)) => a,
@@ -429,7 +429,7 @@ fn div(a: Expr, b: Expr) -> Expr {
     }
 }
 
-fn pow(a: Expr, b: Expr) -> Expr {
+pub(crate) fn pow(a: Expr, b: Expr) -> Expr {
     match as_num(&b) {
         Some(1.0) => a,
         Some(0.0) => Expr::num(1.0),
@@ -437,7 +437,7 @@ fn pow(a: Expr, b: Expr) -> Expr {
     }
 }
 
-fn call(f: Func, args: Vec<Expr>) -> Expr {
+pub(crate) fn call(f: Func, args: Vec<Expr>) -> Expr {
     Expr::new(ExprKind::Call(f, args), Span::default())
 }
 

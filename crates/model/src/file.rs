@@ -37,6 +37,8 @@ pub struct RawFile {
     #[serde(default)]
     pub equations: IndexMap<Spanned<String>, Spanned<String>>,
     #[serde(default)]
+    pub lagrangian: Option<Spanned<RawLagrangian>>,
+    #[serde(default)]
     pub outputs: IndexMap<String, Spanned<RawOutput>>,
     #[serde(default)]
     pub events: Vec<Spanned<RawEvent>>,
@@ -75,6 +77,23 @@ pub struct RawParamFull {
     pub unit: Option<String>,
     pub meaning: Option<String>,
     pub range: Option<[f64; 2]>,
+}
+
+/// `[lagrangian]`: the equations of motion derived from energies instead of typed.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLagrangian {
+    /// The generalized coordinates q (each with its velocity `<q>dot`).
+    pub coordinates: Spanned<Vec<String>>,
+    /// Kinetic energy T(q, q̇, t).
+    #[serde(rename = "T")]
+    pub kinetic: Spanned<String>,
+    /// Potential energy V(q, t) (none: zero).
+    #[serde(rename = "V")]
+    pub potential: Option<Spanned<String>>,
+    /// Generalized forces Q_q not in V (dampers, applied moments), by coordinate.
+    #[serde(default)]
+    pub forces: IndexMap<Spanned<String>, Spanned<String>>,
 }
 
 /// A row of `[state]`: `R = "0.75 m"`, `R = "L0 + 0.25"` or `R = { initial = "L0 + 0.25",

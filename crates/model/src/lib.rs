@@ -48,6 +48,7 @@ pub mod expr;
 pub mod file;
 pub mod model;
 pub mod run;
+pub mod simplify;
 
 pub use model::{Model, ModelError};
 pub use run::{CompiledSystem, ModelActivity};

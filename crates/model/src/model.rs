@@ -1,7 +1,7 @@
 //! A model file read and checked: every name resolved, every equation matched to its
 //! state, every error located at a line and column of the file.
 
-use crate::expr::{Expr, FUNCTIONS, Span};
+use crate::expr::{Expr, ExprKind, FUNCTIONS, Span};
 use crate::file::{self, NumOrText, RawFile, RawOutput, RawParam, RawShape, RawState};
 use dynlab_activities::param::closest;
 use dynlab_activities::units::{Dimension, parse_quantity};
@@ -278,8 +278,47 @@ pub struct Model {
     pub scene: Vec<ShapeDef>,
     /// Every equation is second order: the state is `[q, q']` (Verlet can run it).
     pub second_order: bool,
+    /// For a model given by `[lagrangian]`: the energies and the equations derived from
+    /// them. Its coordinates are the first n states, their velocities the next n, and
+    /// the right side of each velocity's equation is the acceleration `q''`.
+    pub lagrange: Option<Lagrange>,
     /// The file, for locating run-time errors.
     pub source: Source,
+}
+
+/// A model given by its energies: `[lagrangian]` with T, V and generalized forces Q, and
+/// the Euler–Lagrange equations derived from them,
+///
+/// d/dt ∂L/∂q̇ᵢ − ∂L/∂qᵢ = Qᵢ,  L = T − V,
+///
+/// written as M(t, q, q̇) q̈ = f(t, q, q̇) with
+/// Mᵢⱼ = ∂²L/∂q̇ᵢ∂q̇ⱼ and fᵢ = Qᵢ + ∂L/∂qᵢ − Σⱼ ∂²L/∂q̇ᵢ∂qⱼ q̇ⱼ − ∂²L/∂q̇ᵢ∂t.
+/// M is solved numerically at every evaluation ([`crate::compile::Accelerations`]).
+#[derive(Debug, Clone)]
+pub struct Lagrange {
+    /// Kinetic energy as written.
+    pub kinetic: Src,
+    /// Potential energy as written (None: zero).
+    pub potential: Option<Src>,
+    /// Generalized force on each coordinate as written (None: zero).
+    pub forces: Vec<Option<Src>>,
+    /// M, n × n row major, outputs inlined.
+    pub mass: Vec<Expr>,
+    /// f, outputs inlined.
+    pub force: Vec<Expr>,
+}
+
+impl Lagrange {
+    /// Number of coordinates.
+    pub fn n(&self) -> usize {
+        self.force.len()
+    }
+}
+
+/// The name that stands for coordinate q's acceleration inside a Lagrangian model's
+/// equations (`theta''`: no typed expression can contain it).
+pub fn acceleration_name(q: &str) -> String {
+    format!("{q}''")
 }
 
 const RESERVED: &[&str] = &["t", "pi"];
@@ -303,15 +342,76 @@ pub enum Sym {
     State(usize),
     /// Output i.
     Output(usize),
+    /// The acceleration of coordinate i of a Lagrangian model.
+    Accel(usize),
 }
 
 impl fmt::Display for Model {
-    /// The model's equations, as the statement shows them.
+    /// The model's equations, as the statement shows them: typed ones as written; for a
+    /// Lagrangian model the energies as written and the equations derived from them,
+    /// simplified.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for e in self.equations.iter().filter(|e| !e.implicit) {
-            writeln!(f, "  {} = {}", e.lhs, e.rhs.text.trim())?;
+        let Some(lag) = &self.lagrange else {
+            for e in self.equations.iter().filter(|e| !e.implicit) {
+                writeln!(f, "  {} = {}", e.lhs, e.rhs.text.trim())?;
+            }
+            return Ok(());
+        };
+        writeln!(f, "  T = {}", lag.kinetic.text.trim())?;
+        if let Some(v) = &lag.potential {
+            writeln!(f, "  V = {}", v.text.trim())?;
+        }
+        for (s, q) in self.states.iter().zip(&lag.forces) {
+            if let Some(q) = q {
+                writeln!(f, "  Q_{} = {}", s.name, q.text.trim())?;
+            }
+        }
+        writeln!(
+            f,
+            "derived by Lagrange's equations, d/dt ∂L/∂q̇ − ∂L/∂q = Q, L = T − V:"
+        )?;
+        for (lhs, rhs) in self.derived_equations() {
+            writeln!(f, "  {lhs} = {rhs}")?;
         }
         Ok(())
+    }
+}
+
+impl Model {
+    /// A Lagrangian model's equations of motion, simplified for reading: for each
+    /// coordinate, Σⱼ Mᵢⱼ q̈ⱼ on the left and fᵢ on the right (empty for typed models).
+    pub fn derived_equations(&self) -> Vec<(Expr, Expr)> {
+        use crate::simplify::simplify;
+        let Some(lag) = &self.lagrange else {
+            return Vec::new();
+        };
+        let n = lag.n();
+        (0..n)
+            .map(|i| {
+                let mut lhs = Expr::num(0.0);
+                for j in 0..n {
+                    let m = simplify(&lag.mass[i * n + j]);
+                    if matches!(m.kind, ExprKind::Num(v) if v == 0.0) {
+                        continue;
+                    }
+                    let acc = Expr {
+                        kind: ExprKind::Var(acceleration_name(&self.states[j].name)),
+                        span: Span::default(),
+                    };
+                    lhs = crate::expr::add(lhs, crate::expr::mul(m, acc));
+                }
+                (lhs, simplify(&lag.force[i]))
+            })
+            .collect()
+    }
+
+    /// [`Model::derived_equations`] as LaTeX, one `lhs = rhs` per coordinate.
+    pub fn derived_latex(&self) -> Vec<String> {
+        use crate::simplify::latex;
+        self.derived_equations()
+            .iter()
+            .map(|(l, r)| format!("{} = {}", latex(l), latex(r)))
+            .collect()
     }
 }
 
@@ -416,7 +516,7 @@ impl Model {
         let source = Source {
             text: text.to_string(),
         };
-        let raw: RawFile = toml::from_str(text).map_err(|e| toml_error(&source, text, &e))?;
+        let mut raw: RawFile = toml::from_str(text).map_err(|e| toml_error(&source, text, &e))?;
         let l = Loader { src: &source, text };
         let model_span = raw.model.span();
         let m = raw.model.into_inner();
@@ -541,6 +641,84 @@ impl Model {
                 lhs,
                 span: key_span,
             });
+        }
+        let lagrangian = raw.lagrangian.take();
+        if let Some(lag) = &lagrangian {
+            let lag_span = lag.span();
+            if let Some(first) = raw.equations.keys().next() {
+                return Err(l.err_at(
+                    first.span(),
+                    "equations",
+                    "this model has both [equations] and [lagrangian]; give the motion one way: typed equations, or T and V to derive them from".into(),
+                ));
+            }
+            let coords = &lag.get_ref().coordinates;
+            if coords.get_ref().is_empty() {
+                return Err(l.err_at(
+                    coords.span(),
+                    "lagrangian.coordinates",
+                    "lagrangian.coordinates is empty; name the generalized coordinates, e.g. coordinates = [\"theta\"]".into(),
+                ));
+            }
+            for (k, q) in coords.get_ref().iter().enumerate() {
+                let at = file::find_inside(text, coords.span(), q)
+                    .map_or(coords.span(), |i| i..i + q.len());
+                if !is_identifier(q) {
+                    return Err(l.err_at(
+                        at,
+                        "lagrangian.coordinates",
+                        format!("lagrangian.coordinates: '{q}' must be a name like theta or x1"),
+                    ));
+                }
+                if coords.get_ref()[..k].contains(q) {
+                    return Err(l.err_at(
+                        at,
+                        "lagrangian.coordinates",
+                        format!("lagrangian.coordinates: {q} is listed twice"),
+                    ));
+                }
+                if !raw.state.contains_key(q) {
+                    return Err(l.err_at(
+                        at,
+                        &format!("state.{q}"),
+                        format!("the coordinate {q} has no initial value; add it to [state], e.g. {q} = \"0.3 rad\" or \"0.1 m\""),
+                    ));
+                }
+                // Released from rest unless told otherwise.
+                let v = format!("{q}dot");
+                if !raw.state.contains_key(&v) {
+                    // In the coordinate's unit per second when it has one: 0 rad/s, 0 m/s.
+                    let position = match raw.state[q].get_ref() {
+                        RawState::Short(t) => t.text(),
+                        RawState::Full(f) => with_unit(&f.initial.text(), f.unit.as_deref()),
+                    };
+                    let rest = quantity(&position)
+                        .map(|(d, _)| format!("0 {}/s", d.si_unit()))
+                        .filter(|t| quantity(t).is_some())
+                        .map_or(NumOrText::Num(0.0), NumOrText::Text);
+                    raw.state
+                        .insert(v, Spanned::new(at.clone(), RawState::Short(rest)));
+                }
+                let acc = acceleration_name(q);
+                eqs.push(Eq {
+                    name: q.clone(),
+                    order: 2,
+                    rhs: Src {
+                        expr: Expr {
+                            kind: ExprKind::Var(acc.clone()),
+                            span: Span::default(),
+                        },
+                        text: acc.clone(),
+                        origin: at.start,
+                        exact: false,
+                    },
+                    lhs: acc,
+                    span: at,
+                });
+            }
+            if eqs.is_empty() {
+                return Err(l.err_at(lag_span, "lagrangian", "no coordinates".into()));
+            }
         }
         if eqs.is_empty() {
             return Err(l.err_at(
@@ -801,7 +979,9 @@ impl Model {
         all_names.extend(outputs.iter().map(|o| o.name.as_str()));
         all_names.extend(params.iter().map(|p| p.name.as_str()));
         for e in equations.iter().filter(|e| !e.implicit) {
-            check_names(&l, &e.rhs, &e.lhs, &all_names, "")?;
+            if lagrangian.is_none() {
+                check_names(&l, &e.rhs, &e.lhs, &all_names, "")?;
+            }
         }
         for o in &outputs {
             check_names(&l, &o.expr, &o.name, &all_names, "")?;
@@ -990,7 +1170,8 @@ impl Model {
         }
 
         let title = m.title.clone().unwrap_or_else(|| m.id.clone());
-        Ok(Model {
+        let known: Vec<String> = all_names.iter().map(|n| n.to_string()).collect();
+        let mut model = Model {
             id: m.id.clone(),
             summary: m.summary.clone().unwrap_or_else(|| title.clone()),
             title,
@@ -1004,14 +1185,26 @@ impl Model {
             plots,
             scene,
             second_order: all_second,
-            source,
-        })
+            lagrange: None,
+            source: source.clone(),
+        };
+        if let Some(lag) = lagrangian {
+            let known: Vec<&str> = known.iter().map(String::as_str).collect();
+            model.lagrange = Some(derive(&l, &model, lag.get_ref(), &known)?);
+        }
+        Ok(model)
     }
 
     /// What `name` refers to.
     pub fn sym(&self, name: &str) -> Option<Sym> {
         if name == "t" {
             return Some(Sym::T);
+        }
+        if let Some(lag) = &self.lagrange
+            && let Some(q) = name.strip_suffix("''")
+            && let Some(i) = self.states[..lag.n()].iter().position(|s| s.name == q)
+        {
+            return Some(Sym::Accel(i));
         }
         if let Some(i) = self.states.iter().position(|s| s.name == name) {
             return Some(Sym::State(i));
@@ -1102,6 +1295,92 @@ impl Model {
         let (line, column) = self.source.line_col(offset);
         format!("line {line}, column {column}")
     }
+}
+
+/// Checks a `[lagrangian]` section and derives its equations of motion.
+fn derive(
+    l: &Loader<'_>,
+    model: &Model,
+    lag: &file::RawLagrangian,
+    names: &[&str],
+) -> Result<Lagrange, ModelError> {
+    let n = lag.coordinates.get_ref().len();
+    let coords: Vec<&str> = model.states[..n].iter().map(|s| s.name.as_str()).collect();
+    let vels: Vec<&str> = model.states[n..2 * n]
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    let kinetic = l.expr_value(lag.kinetic.get_ref(), lag.kinetic.span(), "lagrangian.T")?;
+    check_names(l, &kinetic, "lagrangian.T", names, "")?;
+    let potential = match &lag.potential {
+        Some(v) => {
+            let src = l.expr_value(v.get_ref(), v.span(), "lagrangian.V")?;
+            check_names(l, &src, "lagrangian.V", names, "")?;
+            Some(src)
+        }
+        None => None,
+    };
+    let mut forces: Vec<Option<Src>> = vec![None; n];
+    for (key, value) in &lag.forces {
+        let q = key.get_ref().trim();
+        let Some(i) = coords.iter().position(|c| *c == q) else {
+            let hint = closest(q, &coords)
+                .map(|c| format!("did you mean {c}? "))
+                .unwrap_or_default();
+            return Err(l.err_at(
+                key.span(),
+                "lagrangian.forces",
+                format!(
+                    "lagrangian.forces: {q} is not a coordinate; {hint}the coordinates are {}",
+                    coords.join(", ")
+                ),
+            ));
+        };
+        let field = format!("lagrangian.forces.{q}");
+        let src = l.expr_value(value.get_ref(), value.span(), &field)?;
+        check_names(l, &src, &field, names, "")?;
+        forces[i] = Some(src);
+    }
+    let inlined = |s: &Src| model.inline(&s.expr);
+    let mut lagrangian = inlined(&kinetic);
+    if let Some(v) = &potential {
+        lagrangian = crate::expr::sub(lagrangian, inlined(v));
+    }
+    let mut mass = Vec::with_capacity(n * n);
+    let mut force = Vec::with_capacity(n);
+    for i in 0..n {
+        let p = lagrangian.derivative(vels[i]);
+        if crate::simplify::is_zero(&p) {
+            return Err(l.err_at(
+                lag.kinetic.span(),
+                "lagrangian.T",
+                format!(
+                    "lagrangian.T does not depend on {}: the coordinate {} has no inertia, so its equation cannot be solved for {}''",
+                    vels[i], coords[i], coords[i]
+                ),
+            ));
+        }
+        for v in &vels {
+            mass.push(p.derivative(v));
+        }
+        let mut f = lagrangian.derivative(coords[i]);
+        for (q, v) in coords.iter().zip(&vels) {
+            let term = crate::expr::mul(p.derivative(q), Expr::parse(v).unwrap_or(Expr::num(0.0)));
+            f = crate::expr::sub(f, term);
+        }
+        f = crate::expr::sub(f, p.derivative("t"));
+        if let Some(q) = &forces[i] {
+            f = crate::expr::add(inlined(q), f);
+        }
+        force.push(f);
+    }
+    Ok(Lagrange {
+        kinetic,
+        potential,
+        forces,
+        mass,
+        force,
+    })
 }
 
 fn with_unit(text: &str, unit: Option<&str>) -> String {

@@ -75,6 +75,7 @@ impl Model {
             Sym::T => Some(Leaf::Input(0)),
             Sym::State(i) => Some(Leaf::Input(1 + i)),
             Sym::Param(i) => Some(Leaf::Const(values[i])),
+            Sym::Accel(i) => Some(Leaf::Accel(i)),
             Sym::Output(_) => None,
         }
     }
@@ -85,7 +86,14 @@ impl Model {
         let inlined: Vec<Expr> = exprs.iter().map(|e| self.inline(e)).collect();
         let refs: Vec<&Expr> = inlined.iter().collect();
         // Every name was resolved when the file was loaded.
-        Program::compile(&refs, self.states.len(), &self.leaf(values))
+        let accelerations = self
+            .lagrange
+            .as_ref()
+            .map(|l| crate::compile::Accelerations {
+                mass: &l.mass,
+                force: &l.force,
+            });
+        Program::compile_with(&refs, self.states.len(), &self.leaf(values), accelerations)
             .unwrap_or_else(|e| panic!("model {}: {e} after checking", self.id))
     }
 

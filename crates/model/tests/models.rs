@@ -17,6 +17,7 @@ fn every_example_runs_and_draws() {
         "elastic-pendulum.toml",
         "spring-throw-drag.toml",
         "double-pendulum.toml",
+        "double-pendulum-lagrange.toml",
         "damped-oscillator.toml",
     ] {
         let a = load(name);
@@ -187,5 +188,28 @@ fn plot_labels_and_axes_come_from_the_file() {
     for i in 0..t.series[0].x.len() {
         let cx = (m1 * t.series[0].x[i] + m2 * t.series[1].x[i]) / (m1 + m2);
         assert!((cx - t.series[2].x[i]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn the_lagrangian_double_pendulum_is_the_typed_one() {
+    // Derived from Cartesian energies against the textbook equations typed in
+    // double-pendulum.toml: same parameters, same start.
+    let (a, b) = (
+        load("double-pendulum-lagrange.toml"),
+        load("double-pendulum.toml"),
+    );
+    let n = Numerics {
+        rtol: 1e-12,
+        atol: 1e-12,
+        ..Numerics::default()
+    };
+    let (oa, ob) = (
+        a.run(&a.defaults(), &n).unwrap(),
+        b.run(&b.defaults(), &n).unwrap(),
+    );
+    for key in ["max_theta2dot", "min_y2", "final_E"] {
+        let (x, y) = (oa.number(key).unwrap(), ob.number(key).unwrap());
+        assert!((x - y).abs() < 1e-8 * (1.0 + y.abs()), "{key}: {x} vs {y}");
     }
 }

@@ -1,0 +1,713 @@
+//! Algebraic simplification, for showing derived equations to a student, and LaTeX.
+//!
+//! Derivatives of a Lagrangian come out of [`Expr::derivative`] as big trees
+//! (`0.5*m*(2*l*thetadot*l)`); the integrator does not care, a reader does. [`simplify`]
+//! rewrites an expression as a sum of terms, each a coefficient times a product of
+//! powers of factors, with like terms collected and the identities a mechanics student
+//! uses applied:
+//!
+//! - sin²u + cos²u = 1,
+//! - cos a cos b ± sin a sin b = cos(a ∓ b),
+//! - sin a cos b ± cos a sin b = sin(a ± b).
+//!
+//! Products of sums are expanded (up to a size limit, beyond which the product is kept
+//! as a factor), so `(l*thetadot)^2` becomes `l^2*thetadot^2`. The result is equal to
+//! the input wherever the input is defined; the tests check that numerically.
+
+use crate::expr::{BinOp, Expr, ExprKind, Func, add, call, div, mul, neg, pow, sub};
+
+/// Beyond this many terms a product of sums is kept unexpanded.
+const MAX_TERMS: usize = 400;
+
+/// A factor of a term: `base^exp`.
+#[derive(Debug, Clone)]
+struct Factor {
+    /// Sorting and comparison key: the base as printed, with a class prefix so that
+    /// names come before functions.
+    key: String,
+    base: Expr,
+    exp: f64,
+}
+
+/// `coef * Π factors`, factors sorted by key, each key once.
+#[derive(Debug, Clone)]
+struct Term {
+    coef: f64,
+    factors: Vec<Factor>,
+}
+
+impl Term {
+    fn constant(c: f64) -> Self {
+        Term {
+            coef: c,
+            factors: Vec::new(),
+        }
+    }
+
+    /// The monomial's identity (without the coefficient).
+    fn mono(&self) -> String {
+        self.factors
+            .iter()
+            .map(|f| format!("{}^{}", f.key, f.exp))
+            .collect::<Vec<_>>()
+            .join("*")
+    }
+
+    fn times(&self, other: &Term) -> Term {
+        let mut factors = self.factors.clone();
+        for f in &other.factors {
+            match factors.iter_mut().find(|g| g.key == f.key) {
+                Some(g) => g.exp += f.exp,
+                None => factors.push(f.clone()),
+            }
+        }
+        factors.retain(|f| f.exp != 0.0);
+        factors.sort_by(|a, b| a.key.cmp(&b.key));
+        Term {
+            coef: self.coef * other.coef,
+            factors,
+        }
+    }
+
+    fn without(&self, drop: &[usize]) -> Vec<Factor> {
+        self.factors
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !drop.contains(i))
+            .map(|(_, f)| f.clone())
+            .collect()
+    }
+}
+
+type Poly = Vec<Term>;
+
+fn key_of(e: &Expr) -> String {
+    let class = match e.kind {
+        ExprKind::Var(_) => '0',
+        ExprKind::Call(..) => '1',
+        _ => '2',
+    };
+    format!("{class}{e}")
+}
+
+fn atom(e: Expr, exp: f64) -> Poly {
+    if let ExprKind::Num(v) = e.kind {
+        return constant(v.powf(exp));
+    }
+    vec![Term {
+        coef: 1.0,
+        factors: vec![Factor {
+            key: key_of(&e),
+            base: e,
+            exp,
+        }],
+    }]
+}
+
+fn constant(c: f64) -> Poly {
+    if c == 0.0 {
+        Vec::new()
+    } else {
+        vec![Term::constant(c)]
+    }
+}
+
+/// Merges like terms; drops those whose coefficients cancel (to rounding).
+fn collect(p: Poly) -> Poly {
+    let mut out: Vec<(String, Term, f64)> = Vec::new();
+    for t in p {
+        let m = t.mono();
+        match out.iter_mut().find(|(k, ..)| *k == m) {
+            Some((_, u, size)) => {
+                *size = size.max(t.coef.abs());
+                u.coef += t.coef;
+            }
+            None => {
+                let size = t.coef.abs();
+                out.push((m, t, size));
+            }
+        }
+    }
+    out.into_iter()
+        .filter(|(_, t, size)| t.coef.abs() > 1e-13 * size && t.coef != 0.0)
+        .map(|(_, t, _)| t)
+        .collect()
+}
+
+fn times(a: &Poly, b: &Poly) -> Poly {
+    if a.len() * b.len() > MAX_TERMS {
+        return atom(mul(rebuild(a), rebuild(b)), 1.0);
+    }
+    let mut out = Vec::with_capacity(a.len() * b.len());
+    for s in a {
+        for t in b {
+            out.push(s.times(t));
+        }
+    }
+    collect(out)
+}
+
+fn scaled(a: Poly, c: f64) -> Poly {
+    a.into_iter()
+        .map(|mut t| {
+            t.coef *= c;
+            t
+        })
+        .collect()
+}
+
+/// `p^k` for a number k.
+fn power(p: Poly, k: f64) -> Poly {
+    if k == 0.0 {
+        return constant(1.0);
+    }
+    if p.is_empty() {
+        return if k > 0.0 {
+            Vec::new()
+        } else {
+            atom(Expr::num(0.0), k)
+        };
+    }
+    let whole = k.fract() == 0.0;
+    if p.len() == 1 && (whole || (p[0].coef > 0.0 && p[0].factors.is_empty())) {
+        // (c x^a y^b)^k = c^k x^(ak) y^(bk): exact for whole k.
+        let t = &p[0];
+        return vec![Term {
+            coef: t.coef.powf(k),
+            factors: t
+                .factors
+                .iter()
+                .map(|f| Factor {
+                    exp: f.exp * k,
+                    ..f.clone()
+                })
+                .collect(),
+        }];
+    }
+    if whole && (2.0..=4.0).contains(&k) {
+        let mut out = p.clone();
+        for _ in 1..k as usize {
+            out = times(&out, &p);
+        }
+        return out;
+    }
+    atom(rebuild(&p), k)
+}
+
+fn poly(e: &Expr) -> Poly {
+    match &e.kind {
+        ExprKind::Num(v) => constant(*v),
+        ExprKind::Var(_) => atom(e.clone(), 1.0),
+        ExprKind::Neg(a) => scaled(poly(a), -1.0),
+        ExprKind::Bin(op, a, b) => {
+            let (pa, pb) = (poly(a), poly(b));
+            match op {
+                BinOp::Add => collect([pa, pb].concat()),
+                BinOp::Sub => collect([pa, scaled(pb, -1.0)].concat()),
+                BinOp::Mul => times(&pa, &pb),
+                BinOp::Div => times(&pa, &power(pb, -1.0)),
+                BinOp::Pow => match b.kind {
+                    ExprKind::Num(k) => power(pa, k),
+                    _ => match rebuild(&pb).kind {
+                        ExprKind::Num(k) => power(pa, k),
+                        _ => atom(pow(rebuild(&pa), rebuild(&pb)), 1.0),
+                    },
+                },
+            }
+        }
+        ExprKind::Call(f, args) => {
+            let args: Vec<Expr> = args.iter().map(simplify).collect();
+            if let Some(v) = args.first().and_then(as_num) {
+                let w = f.apply(v, args.get(1).and_then(as_num).unwrap_or(0.0));
+                if w.is_finite() && args.iter().all(|a| as_num(a).is_some()) {
+                    return constant(w);
+                }
+            }
+            match f {
+                Func::Sqrt => atom(args[0].clone(), 0.5).into_iter().collect(),
+                _ => atom(call(*f, args), 1.0),
+            }
+        }
+    }
+}
+
+fn as_num(e: &Expr) -> Option<f64> {
+    match e.kind {
+        ExprKind::Num(v) => Some(v),
+        _ => None,
+    }
+}
+
+/// The argument of `sin(u)` / `cos(u)` factors.
+fn trig_arg(f: &Factor, which: Func) -> Option<&Expr> {
+    match &f.base.kind {
+        ExprKind::Call(g, args) if *g == which => args.first(),
+        _ => None,
+    }
+}
+
+fn same_coef(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+}
+
+/// Builds the term `coef * rest * extra`.
+fn term_with(coef: f64, rest: Vec<Factor>, extra: Expr) -> Term {
+    Term {
+        coef,
+        factors: rest,
+    }
+    .times(&atom(extra, 1.0)[0])
+}
+
+/// One application of a trigonometric identity to a pair of terms, if any applies.
+fn apply_identity(p: &mut Poly) -> bool {
+    let n = p.len();
+    for i in 0..n {
+        for j in 0..n {
+            if i == j {
+                continue;
+            }
+            if let Some(t) = pair(&p[i], &p[j]) {
+                let (hi, lo) = (i.max(j), i.min(j));
+                p.remove(hi);
+                p.remove(lo);
+                p.extend(t);
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// The identity for terms `a` and `b`, replacing both.
+fn pair(a: &Term, b: &Term) -> Option<Poly> {
+    // sin²u·R·c + cos²u·R·c = R·c
+    for (ia, fa) in a.factors.iter().enumerate() {
+        if fa.exp != 2.0 {
+            continue;
+        }
+        let Some(u) = trig_arg(fa, Func::Sin) else {
+            continue;
+        };
+        let cos_u = key_of(&call(Func::Cos, vec![u.clone()]));
+        if let Some(ib) = b
+            .factors
+            .iter()
+            .position(|f| f.key == cos_u && f.exp == 2.0)
+            && same_coef(a.coef, b.coef)
+            && mono_of(&a.without(&[ia])) == mono_of(&b.without(&[ib]))
+        {
+            return Some(vec![Term {
+                coef: a.coef,
+                factors: a.without(&[ia]),
+            }]);
+        }
+    }
+    // Products of two first powers of sin/cos of different angles.
+    let trig: Vec<(usize, Func, &Expr)> = a
+        .factors
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.exp == 1.0)
+        .filter_map(|(i, f)| {
+            trig_arg(f, Func::Sin)
+                .map(|u| (i, Func::Sin, u))
+                .or_else(|| trig_arg(f, Func::Cos).map(|u| (i, Func::Cos, u)))
+        })
+        .collect();
+    for (x, &(i1, f1, u1)) in trig.iter().enumerate() {
+        for &(i2, f2, u2) in &trig[x + 1..] {
+            if key_of(u1) == key_of(u2) {
+                continue;
+            }
+            // The partner has the other functions of the same two angles.
+            let swap = |f: Func| if f == Func::Sin { Func::Cos } else { Func::Sin };
+            let (g1, g2) = match (f1, f2) {
+                (Func::Cos, Func::Cos) | (Func::Sin, Func::Sin) => (swap(f1), swap(f2)),
+                _ => (f2, f1),
+            };
+            let k1 = key_of(&call(g1, vec![u1.clone()]));
+            let k2 = key_of(&call(g2, vec![u2.clone()]));
+            let j1 = b.factors.iter().position(|f| f.key == k1 && f.exp == 1.0);
+            let j2 = b.factors.iter().position(|f| f.key == k2 && f.exp == 1.0);
+            let (Some(j1), Some(j2)) = (j1, j2) else {
+                continue;
+            };
+            let rest = a.without(&[i1, i2]);
+            if mono_of(&rest) != mono_of(&b.without(&[j1, j2])) {
+                continue;
+            }
+            let plus = same_coef(a.coef, b.coef);
+            let minus = same_coef(a.coef, -b.coef);
+            if !plus && !minus {
+                continue;
+            }
+            let diff = || simplify(&sub(u1.clone(), u2.clone()));
+            let sum = || simplify(&add(u1.clone(), u2.clone()));
+            let t = match (f1, f2) {
+                // cos u1 cos u2 + sin u1 sin u2 = cos(u1 − u2); with − : cos(u1 + u2)
+                (Func::Cos, Func::Cos) => term_with(
+                    a.coef,
+                    rest,
+                    call(Func::Cos, vec![if plus { diff() } else { sum() }]),
+                ),
+                // sin u1 sin u2 + cos u1 cos u2 is the case above seen from b.
+                (Func::Sin, Func::Sin) => continue,
+                // sin u1 cos u2 + cos u1 sin u2 = sin(u1 + u2); with − : sin(u1 − u2)
+                (Func::Sin, Func::Cos) => term_with(
+                    a.coef,
+                    rest,
+                    call(Func::Sin, vec![if plus { sum() } else { diff() }]),
+                ),
+                // cos u1 sin u2 ± sin u1 cos u2 = sin(u2 ± u1)
+                _ => term_with(
+                    a.coef,
+                    rest,
+                    call(
+                        Func::Sin,
+                        vec![if plus {
+                            sum()
+                        } else {
+                            simplify(&sub(u2.clone(), u1.clone()))
+                        }],
+                    ),
+                ),
+            };
+            return Some(normalise_trig(t));
+        }
+    }
+    None
+}
+
+/// sin(−x) = −sin x and cos(−x) = cos x, so that an angle and its negative are one
+/// factor: the argument is made to start without a minus sign.
+fn normalise_trig(t: Term) -> Poly {
+    let mut coef = t.coef;
+    let mut out = Term::constant(1.0);
+    for f in t.factors {
+        let flipped = match &f.base.kind {
+            ExprKind::Call(g @ (Func::Sin | Func::Cos), args) if starts_negative(&args[0]) => {
+                let arg = simplify(&neg(args[0].clone()));
+                if *g == Func::Sin && f.exp.fract() == 0.0 && (f.exp as i64) % 2 != 0 {
+                    coef = -coef;
+                }
+                Some(call(*g, vec![arg]))
+            }
+            _ => None,
+        };
+        let base = flipped.unwrap_or(f.base);
+        out = out.times(&atom(base, f.exp)[0]);
+    }
+    out.coef *= coef;
+    vec![out]
+}
+
+/// The orientation of an angle: negative when its first term (in the fixed order of
+/// monomials) has a negative coefficient, so θ2 − θ1 is the negative of θ1 − θ2.
+fn starts_negative(e: &Expr) -> bool {
+    poly(e)
+        .iter()
+        .min_by_key(|t| (t.factors.is_empty(), t.mono()))
+        .is_some_and(|t| t.coef < 0.0)
+}
+
+fn mono_of(factors: &[Factor]) -> String {
+    Term {
+        coef: 1.0,
+        factors: factors.to_vec(),
+    }
+    .mono()
+}
+
+/// The expression of a polynomial: positive terms first, then negative ones, each group
+/// in a fixed order, `a - b` rather than `a + -1*b`.
+fn rebuild(p: &Poly) -> Expr {
+    let mut terms: Vec<&Term> = p.iter().collect();
+    terms.sort_by_cached_key(|t| (t.coef < 0.0, t.factors.is_empty(), t.mono()));
+    let mut out: Option<Expr> = None;
+    for t in terms {
+        let magnitude = term_expr(t.coef.abs(), &t.factors);
+        out = Some(match out {
+            None if t.coef < 0.0 => term_expr(t.coef, &t.factors),
+            None => magnitude,
+            Some(sum) if t.coef < 0.0 => sub(sum, magnitude),
+            Some(sum) => add(sum, magnitude),
+        });
+    }
+    out.unwrap_or_else(|| Expr::num(0.0))
+}
+
+fn term_expr(coef: f64, factors: &[Factor]) -> Expr {
+    let power_of = |f: &Factor, e: f64| -> Expr {
+        if e == 1.0 {
+            f.base.clone()
+        } else if e == 0.5 {
+            call(Func::Sqrt, vec![f.base.clone()])
+        } else {
+            pow(f.base.clone(), Expr::num(e))
+        }
+    };
+    // −1 is written as a minus sign on the first factor: −g·l·sin θ, not −(g·l·sin θ).
+    let mut negate = coef == -1.0;
+    let mut num: Option<Expr> = (coef.abs() != 1.0).then(|| Expr::num(coef));
+    let mut den: Option<Expr> = None;
+    for f in factors {
+        if f.exp > 0.0 {
+            let mut x = power_of(f, f.exp);
+            if negate {
+                x = neg(x);
+                negate = false;
+            }
+            num = Some(match num {
+                None => x,
+                Some(n) => mul(n, x),
+            });
+        } else {
+            let x = power_of(f, -f.exp);
+            den = Some(match den {
+                None => x,
+                Some(d) => mul(d, x),
+            });
+        }
+    }
+    let num = num.unwrap_or_else(|| Expr::num(if negate { -1.0 } else { 1.0 }));
+    match den {
+        Some(d) => div(num, d),
+        None => num,
+    }
+}
+
+/// `e` simplified (see the module notes).
+///
+/// ```
+/// use dynlab_model::expr::Expr;
+/// use dynlab_model::simplify::simplify;
+/// let e = Expr::parse("0.5*m*(2*(l*thetadot)*l)").unwrap();
+/// assert_eq!(simplify(&e).to_string(), "l^2*m*thetadot");
+/// let e = Expr::parse("cos(a)*cos(b) + sin(a)*sin(b) + sin(c)^2 + cos(c)^2").unwrap();
+/// assert_eq!(simplify(&e).to_string(), "cos(a - b) + 1");
+/// ```
+pub fn simplify(e: &Expr) -> Expr {
+    let mut p = poly(e);
+    let mut rounds = 0;
+    while rounds < 64 && apply_identity(&mut p) {
+        p = collect(p);
+        rounds += 1;
+    }
+    rebuild(&p)
+}
+
+/// True when `e` simplifies to zero (a derivative that vanishes identically).
+pub fn is_zero(e: &Expr) -> bool {
+    matches!(simplify(e).kind, ExprKind::Num(v) if v == 0.0)
+}
+
+/// `e` as LaTeX: Greek names as letters, trailing digits as subscripts, `thetadot` as
+/// θ̇ and `theta''` as θ̈, fractions, roots and function names.
+///
+/// ```
+/// use dynlab_model::expr::Expr;
+/// use dynlab_model::simplify::latex;
+/// let e = Expr::parse("m1*l1^2*theta1dot - g/L0*sin(theta1)").unwrap();
+/// assert_eq!(
+///     latex(&e),
+///     r"m_{1} l_{1}^{2} \dot{\theta}_{1} - \frac{g}{L_{0}} \sin\left(\theta_{1}\right)"
+/// );
+/// ```
+pub fn latex(e: &Expr) -> String {
+    fn prec(e: &Expr) -> u8 {
+        match &e.kind {
+            ExprKind::Bin(BinOp::Add | BinOp::Sub, ..) => 1,
+            ExprKind::Bin(BinOp::Mul, ..) => 2,
+            ExprKind::Neg(_) => 2,
+            ExprKind::Num(v) if *v < 0.0 => 2,
+            _ => 5,
+        }
+    }
+    fn wrapped(e: &Expr, min: u8) -> String {
+        if prec(e) < min {
+            format!(r"\left({}\right)", latex(e))
+        } else {
+            latex(e)
+        }
+    }
+    match &e.kind {
+        ExprKind::Num(v) => format!("{v}"),
+        ExprKind::Var(n) => latex_name(n),
+        ExprKind::Neg(a) => format!("-{}", wrapped(a, 2)),
+        ExprKind::Bin(op, a, b) => match op {
+            BinOp::Add => format!("{} + {}", latex(a), latex(b)),
+            BinOp::Sub => format!("{} - {}", latex(a), wrapped(b, 2)),
+            BinOp::Mul => {
+                let right = wrapped(b, 2);
+                // A number on the right of a product needs a visible sign.
+                let sep = if right.starts_with(|c: char| c.is_ascii_digit() || c == '-') {
+                    r" \cdot "
+                } else {
+                    " "
+                };
+                format!("{}{sep}{right}", wrapped(a, 2))
+            }
+            BinOp::Div => format!(r"\frac{{{}}}{{{}}}", latex(a), latex(b)),
+            BinOp::Pow => format!("{}^{{{}}}", wrapped(a, 5), latex(b)),
+        },
+        ExprKind::Call(f, args) => {
+            let a: Vec<String> = args.iter().map(latex).collect();
+            match f {
+                Func::Sqrt => format!(r"\sqrt{{{}}}", a[0]),
+                Func::Abs => format!(r"\left|{}\right|", a[0]),
+                Func::Log10 => format!(r"\log_{{10}}\left({}\right)", a[0]),
+                _ => {
+                    let name = match f {
+                        Func::Sin => r"\sin",
+                        Func::Cos => r"\cos",
+                        Func::Tan => r"\tan",
+                        Func::Asin => r"\arcsin",
+                        Func::Acos => r"\arccos",
+                        Func::Atan => r"\arctan",
+                        Func::Sinh => r"\sinh",
+                        Func::Cosh => r"\cosh",
+                        Func::Tanh => r"\tanh",
+                        Func::Exp => r"\exp",
+                        Func::Ln => r"\ln",
+                        Func::Min => r"\min",
+                        Func::Max => r"\max",
+                        Func::Atan2 => r"\operatorname{atan2}",
+                        _ => r"\operatorname{sign}",
+                    };
+                    format!(r"{name}\left({}\right)", a.join(", "))
+                }
+            }
+        }
+    }
+}
+
+const GREEK: &[&str] = &[
+    "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
+    "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "phi", "chi", "psi", "omega", "Gamma",
+    "Delta", "Theta", "Lambda", "Xi", "Sigma", "Phi", "Psi", "Omega",
+];
+
+/// A name as LaTeX: `theta1` → `\theta_{1}`, `x_B` → `x_{B}`, `thetadot` → `\dot{\theta}`,
+/// `theta''` → `\ddot{\theta}`; other long names upright.
+pub fn latex_name(name: &str) -> String {
+    if let Some(q) = name.strip_suffix("''") {
+        return accent(r"\ddot", q);
+    }
+    if let Some(q) = name.strip_suffix("dot")
+        && !q.is_empty()
+        && !q.ends_with('_')
+    {
+        return accent(r"\dot", q);
+    }
+    symbol(name)
+}
+
+fn accent(cmd: &str, q: &str) -> String {
+    let (base, sub) = split_subscript(q);
+    let core = format!("{cmd}{{{}}}", letter(base));
+    match sub {
+        Some(s) => format!("{core}_{{{s}}}"),
+        None => core,
+    }
+}
+
+fn symbol(name: &str) -> String {
+    let (base, sub) = split_subscript(name);
+    let core = letter(base);
+    match sub {
+        Some(s) => format!("{core}_{{{s}}}"),
+        None => core,
+    }
+}
+
+/// `theta12` → ("theta", "12"), `x_B` → ("x", "B").
+fn split_subscript(name: &str) -> (&str, Option<&str>) {
+    if let Some((b, s)) = name.split_once('_')
+        && !b.is_empty()
+        && !s.is_empty()
+    {
+        return (b, Some(s));
+    }
+    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    if digits > 0 && digits < name.len() {
+        let (b, s) = name.split_at(name.len() - digits);
+        return (b, Some(s));
+    }
+    (name, None)
+}
+
+fn letter(base: &str) -> String {
+    if GREEK.contains(&base) {
+        format!(r"\{base}")
+    } else if base.chars().count() == 1 {
+        base.to_string()
+    } else {
+        format!(r"\mathrm{{{base}}}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compile::eval_once;
+
+    fn check_equal(a: &Expr, b: &Expr, names: &[&str]) {
+        // Equal at pseudo-random points (a fixed sequence: reproducible).
+        let mut seed = 0x2545F4914F6CDD1D_u64;
+        for _ in 0..50 {
+            let vals: Vec<f64> = names
+                .iter()
+                .map(|_| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    0.2 + 1.6 * (seed % 10_000) as f64 / 10_000.0
+                })
+                .collect();
+            let look = |n: &str| names.iter().position(|m| *m == n).map(|i| vals[i]);
+            let (x, y) = (eval_once(a, &look).unwrap(), eval_once(b, &look).unwrap());
+            assert!(
+                (x - y).abs() <= 1e-10 * (1.0 + x.abs()),
+                "{a} = {x} but {b} = {y} at {vals:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn simplified_forms_are_equal_to_the_originals() {
+        let names = ["a", "b", "c", "x", "y", "m", "l"];
+        for text in [
+            "0.5*m*(l*x)^2 + 0.5*m*(l*y*cos(a))^2 - m*9.81*l*cos(a)",
+            "(x + y)^3 - (x - y)^2/(x + 1)",
+            "sin(a)*cos(b) - cos(a)*sin(b) + cos(a)*cos(b) - sin(a)*sin(b)",
+            "m*l^2*(sin(a)^2 + cos(a)^2)*x + sqrt(x*y)^2",
+            "x/(y*x) - 1/y + exp(-x)*ln(y)",
+            "((x*y)^0.5)^2 + (x^2)^1.5 - a^b",
+        ] {
+            let e = Expr::parse(text).unwrap();
+            check_equal(&e, &simplify(&e), &names);
+        }
+    }
+
+    #[test]
+    fn identities_and_cancellations() {
+        let s = |t: &str| simplify(&Expr::parse(t).unwrap()).to_string();
+        assert_eq!(s("x - x + 0*y"), "0");
+        assert_eq!(s("x/(y*x)"), "1/y");
+        assert_eq!(s("sin(a)*cos(b) - cos(a)*sin(b)"), "sin(a - b)");
+        assert_eq!(s("cos(b)*sin(a) - sin(b)*cos(a)"), "sin(a - b)");
+        assert_eq!(s("cos(a)*sin(b) - sin(a)*cos(b)"), "-sin(a - b)");
+        assert_eq!(s("cos(a)*cos(b) - sin(a)*sin(b)"), "cos(a + b)");
+        assert_eq!(s("m*(l*sin(a)*x)^2 + m*(l*cos(a)*x)^2"), "l^2*m*x^2");
+    }
+
+    #[test]
+    fn latex_names() {
+        assert_eq!(latex_name("thetadot"), r"\dot{\theta}");
+        assert_eq!(latex_name("theta2''"), r"\ddot{\theta}_{2}");
+        assert_eq!(latex_name("x_B"), "x_{B}");
+        assert_eq!(latex_name("Rdot"), r"\dot{R}");
+        assert_eq!(latex_name("k"), "k");
+    }
+}
