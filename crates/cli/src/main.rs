@@ -59,6 +59,9 @@ enum Command {
     /// Run your own model: a TOML file of parameters, states, equations, outputs, events,
     /// plots and a scene (docs/models.md), with every option of `run`.
     Solve(Box<solve::SolveArgs>),
+    /// Check your equations of motion: compare them at many random states and parameters
+    /// with a reference (a Lagrangian model file, another model file, or an activity).
+    Check(solve::CheckArgs),
 }
 
 #[derive(clap::Args)]
@@ -407,6 +410,7 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::analyze(args),
         Command::Fit(args) => analyze::fit_command(args),
         Command::Solve(args) => solve::solve(args),
+        Command::Check(args) => solve::check(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

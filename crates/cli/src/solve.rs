@@ -71,3 +71,67 @@ fn latex_equations(m: &dynlab_model::Model) -> Vec<String> {
         })
         .collect()
 }
+
+/// The options of `dynlab check`.
+#[derive(clap::Args)]
+pub(crate) struct CheckArgs {
+    /// Your model file, with your typed [equations].
+    file: PathBuf,
+    /// What to check against: another model file (a [lagrangian] one derives the
+    /// equations from T and V), or a built-in activity id.
+    #[arg(long, value_name = "ACTIVITY|FILE")]
+    against: String,
+    /// Number of random points (states, times, parameters) to compare at.
+    #[arg(long, default_value_t = 1000)]
+    samples: usize,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn load_model(path: &std::path::Path) -> Result<dynlab_model::Model, Failure> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("cannot read the model file {name}: {e}")))?;
+    dynlab_model::Model::parse(&text).map_err(|e| Failure::Input(e.render(&name)))
+}
+
+/// The reference named by `--against`: a file when one exists there, else a built-in
+/// activity's model.
+fn reference(against: &str) -> Result<(String, dynlab_model::Model), Failure> {
+    let path = std::path::Path::new(against);
+    if path.exists() {
+        return Ok((against.to_string(), load_model(path)?));
+    }
+    Err(Failure::Input(format!(
+        "--against {against}: no such file; give a model file (e.g. one with a [lagrangian] section)"
+    )))
+}
+
+pub(crate) fn check(args: &CheckArgs) -> Result<(), Failure> {
+    let yours = load_model(&args.file)?;
+    let (name, reference) = reference(&args.against)?;
+    let opts = dynlab_model::check::CheckOptions {
+        samples: args.samples,
+        ..Default::default()
+    };
+    let report = dynlab_model::check::check(&yours, &reference, &opts)
+        .map_err(|e| Failure::Input(format!("--against {}: {e}", args.against)))?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.to_string()))?
+        );
+    } else {
+        println!("{} against {name}:", args.file.display());
+        print!("{report}");
+    }
+    if report.agree {
+        Ok(())
+    } else {
+        Err(Failure::Run(format!(
+            "{} disagrees with {name}",
+            args.file.display()
+        )))
+    }
+}

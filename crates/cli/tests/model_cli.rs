@@ -254,3 +254,54 @@ fn a_lagrangian_model_shows_its_derived_equations_and_latex() {
         stdout(&o)
     );
 }
+
+#[test]
+fn check_says_agree_or_names_the_wrong_equation() {
+    // The typed double pendulum against the one derived from its energies.
+    let o = dynlab(&[
+        "check",
+        &example("double-pendulum.toml"),
+        "--against",
+        &example("double-pendulum-lagrange.toml"),
+    ]);
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("agree: your equations are the reference's."));
+    // A student's slip: 2*m1 written as m1 in the denominator.
+    let dir = scratch("check");
+    let wrong = dir.join("wrong.toml");
+    let text = std::fs::read_to_string(example("double-pendulum.toml")).unwrap();
+    let slipped = text.replace("den = \"2*m1 + m2", "den = \"m1 + m2");
+    assert_ne!(slipped, text);
+    std::fs::write(&wrong, slipped).unwrap();
+    let o = dynlab(&[
+        "check",
+        wrong.to_str().unwrap(),
+        "--against",
+        &example("double-pendulum-lagrange.toml"),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(r["agree"], false);
+    let bad: Vec<&str> = r["equations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["agrees"] == false)
+        .map(|e| e["equation"].as_str().unwrap())
+        .collect();
+    assert_eq!(bad, ["theta1''", "theta2''"]);
+    // Bad input exits 2 and says what is wrong.
+    let o = dynlab(&[
+        "check",
+        wrong.to_str().unwrap(),
+        "--against",
+        "no-such-thing",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--against no-such-thing"),
+        "{}",
+        stderr(&o)
+    );
+}

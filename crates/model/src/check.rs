@@ -1,0 +1,434 @@
+//! "Check my equations": a student's typed equations of motion against a reference (a
+//! Lagrangian model, a built-in activity's model, or anyone's model file).
+//!
+//! Both right-hand sides are evaluated at many random states, times and parameter values,
+//! and every state's derivative is compared. Two sets of equations that are the same
+//! function of the state agree to rounding at every point however differently they are
+//! written; a wrong sign, factor or term shows at almost every random point. The points
+//! come from a fixed seed, so a check is reproducible.
+//!
+//! States and parameters are matched by name (the names of the activity or reference
+//! file). Parameters that only one side has are held at their defaults and listed.
+
+use crate::Model;
+use dynlab_core::System;
+use std::fmt;
+
+/// How many points and how far from the defaults.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckOptions {
+    /// Number of random points.
+    pub samples: usize,
+    /// Parameters are drawn from default × [1 − spread, 1 + spread].
+    pub spread: f64,
+    /// Two derivatives a and b agree when |a − b| ≤ tolerance · (|a| + |b| + s/1000),
+    /// s the reference's typical size for that equation (its root mean square over the
+    /// points).
+    pub tolerance: f64,
+    /// Seed of the point sequence.
+    pub seed: u64,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        CheckOptions {
+            samples: 1000,
+            spread: 0.5,
+            tolerance: 1e-9,
+            seed: 0x9E37_79B9_7F4A_7C15,
+        }
+    }
+}
+
+/// Why two models cannot be compared.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct CheckError(pub String);
+
+/// One equation's comparison.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EquationCheck {
+    /// The student's left side (`R''`, `x'`).
+    pub equation: String,
+    /// Largest relative difference over the points (see [`CheckOptions::tolerance`]; at
+    /// most 1, for values of opposite sign).
+    pub max_relative_difference: f64,
+    /// Within the tolerance everywhere.
+    pub agrees: bool,
+}
+
+/// The point where the student's equations are furthest from the reference's.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Worst {
+    /// The equation that differs most there.
+    pub equation: String,
+    /// Time, s.
+    pub t: f64,
+    /// The state, by name, with units.
+    pub state: Vec<(String, f64, String)>,
+    /// The parameter values used there (the varied ones), with units.
+    pub params: Vec<(String, f64, String)>,
+    /// The student's value of that derivative.
+    pub yours: f64,
+    /// The reference's.
+    pub reference: f64,
+    /// Its unit.
+    pub unit: String,
+}
+
+/// The verdict.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CheckReport {
+    /// Every equation agrees at every point.
+    pub agree: bool,
+    /// Points compared.
+    pub points: usize,
+    /// Points left out because the reference's equations are not finite there (a
+    /// singular configuration such as R = 0).
+    pub skipped: usize,
+    /// One per student equation, in state order.
+    pub equations: Vec<EquationCheck>,
+    /// Where they differ most (None when they agree).
+    pub worst: Option<Worst>,
+    /// Parameters varied at random.
+    pub varied: Vec<String>,
+    /// Parameters only the student's model has (held at their defaults).
+    pub only_yours: Vec<String>,
+    /// Parameters only the reference has (held at their defaults).
+    pub only_reference: Vec<String>,
+}
+
+/// A small, fast, reproducible generator (xorshift64*).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        (v >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn between(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// Is `name` one of the parameters a model makes for its run rather than its equations:
+/// `t_end`, or an initial value written as a number (`R0` for `R = "0.75 m"`)?
+fn is_run_parameter(m: &Model, name: &str) -> bool {
+    name == "t_end"
+        || m.states
+            .iter()
+            .any(|s| s.initial.text == name && format!("{}0", s.name) == name)
+}
+
+/// Checks `yours` against `reference`.
+pub fn check(
+    yours: &Model,
+    reference: &Model,
+    opts: &CheckOptions,
+) -> Result<CheckReport, CheckError> {
+    if opts.samples == 0 {
+        return Err(CheckError("samples must be at least 1".into()));
+    }
+    // States by name.
+    let names = |m: &Model| m.states.iter().map(|s| s.name.clone()).collect::<Vec<_>>();
+    let (mine, theirs) = (names(yours), names(reference));
+    let missing: Vec<&String> = theirs.iter().filter(|n| !mine.contains(n)).collect();
+    let extra: Vec<&String> = mine.iter().filter(|n| !theirs.contains(n)).collect();
+    if !missing.is_empty() || !extra.is_empty() {
+        let list = |v: &[&String]| v.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
+        let mut msg = format!(
+            "the two models do not have the same states: yours are {}, the reference's {} ({})",
+            mine.join(", "),
+            theirs.join(", "),
+            reference.id
+        );
+        if !extra.is_empty() {
+            msg += &format!("; the reference has no {}", list(&extra));
+        }
+        if !missing.is_empty() {
+            msg += &format!("; yours has no {}", list(&missing));
+        }
+        msg += ". Name the states as the reference does (the velocity of x is xdot, and x'' = ... makes both)";
+        return Err(CheckError(msg));
+    }
+    let order: Vec<usize> = theirs
+        .iter()
+        .map(|n| mine.iter().position(|m| m == n).unwrap_or(0))
+        .collect();
+
+    // Parameters: those the equations use, shared ones varied.
+    let params = |m: &Model| -> Vec<String> {
+        m.params
+            .iter()
+            .map(|p| p.name.clone())
+            .filter(|n| !is_run_parameter(m, n))
+            .collect()
+    };
+    let (pm, pr) = (params(yours), params(reference));
+    let varied: Vec<String> = pm.iter().filter(|n| pr.contains(n)).cloned().collect();
+    let only_yours: Vec<String> = pm.iter().filter(|n| !pr.contains(n)).cloned().collect();
+    let only_reference: Vec<String> = pr.iter().filter(|n| !pm.contains(n)).cloned().collect();
+
+    let t_end = reference
+        .params
+        .iter()
+        .find(|p| p.name == "t_end")
+        .map_or(10.0, |p| p.value);
+    let initial_ref = reference
+        .initial_state(&reference.default_values())
+        .map_err(|e| CheckError(format!("the reference's initial state: {e}")))?;
+
+    let n = theirs.len();
+    let mut rng = Rng(opts.seed.max(1));
+    let mut samples: Vec<(f64, Vec<f64>, Vec<(String, f64)>, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut skipped = 0;
+    let attempts = opts.samples * 4;
+    for _ in 0..attempts {
+        if samples.len() == opts.samples {
+            break;
+        }
+        // Parameters.
+        let mut chosen: Vec<(String, f64)> = Vec::new();
+        for name in &varied {
+            let default = reference
+                .params
+                .iter()
+                .find(|p| &p.name == name)
+                .map_or(1.0, |p| p.value);
+            let v = if default == 0.0 {
+                rng.between(-1.0, 1.0)
+            } else {
+                default * rng.between(1.0 - opts.spread, 1.0 + opts.spread)
+            };
+            chosen.push((name.clone(), v));
+        }
+        let values = |m: &Model| -> Vec<f64> {
+            m.params
+                .iter()
+                .map(|p| {
+                    chosen
+                        .iter()
+                        .find(|(n, _)| *n == p.name)
+                        .map_or(p.value, |(_, v)| *v)
+                })
+                .collect()
+        };
+        // A state around the reference's initial one: angles anywhere in a turn, other
+        // quantities between 0.1 and 1.9 times it (±1 SI unit when it is zero).
+        let y: Vec<f64> = reference
+            .states
+            .iter()
+            .zip(&initial_ref)
+            .map(|(s, &y0)| {
+                if s.unit == "rad" {
+                    rng.between(-std::f64::consts::PI, std::f64::consts::PI)
+                } else if y0 != 0.0 {
+                    // Same sign as the initial value (a length stays a length).
+                    y0 * rng.between(0.1, 1.9)
+                } else {
+                    rng.between(-1.0, 1.0)
+                }
+            })
+            .collect();
+        let t = rng.between(0.0, t_end);
+        let mut dr = vec![0.0; n];
+        reference.system(&values(reference)).rhs(t, &y, &mut dr);
+        if dr.iter().any(|v| !v.is_finite()) {
+            skipped += 1;
+            continue;
+        }
+        let y_mine: Vec<f64> = (0..n)
+            .map(|k| y[theirs.iter().position(|t| *t == mine[k]).unwrap_or(0)])
+            .collect();
+        let mut dm_own = vec![0.0; n];
+        yours.system(&values(yours)).rhs(t, &y_mine, &mut dm_own);
+        // In the reference's order.
+        let dm: Vec<f64> = order.iter().map(|&k| dm_own[k]).collect();
+        samples.push((t, y, chosen, dm, dr));
+    }
+    if samples.is_empty() {
+        return Err(CheckError(format!(
+            "the reference's equations were not finite at any of {attempts} random points"
+        )));
+    }
+
+    // Typical size of each reference derivative: its root mean square.
+    let rms: Vec<f64> = (0..n)
+        .map(|i| {
+            let s: f64 = samples.iter().map(|p| p.4[i] * p.4[i]).sum();
+            (s / samples.len() as f64).sqrt().max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let mut max_rel = vec![0.0_f64; n];
+    let mut worst: Option<(usize, usize, f64)> = None;
+    for (k, p) in samples.iter().enumerate() {
+        for i in 0..n {
+            // Relative to the two values, with a floor of a thousandth of the typical
+            // size where both are near zero (rounding there is relative to the terms,
+            // which are of the typical size).
+            let (a, b) = (p.3[i], p.4[i]);
+            let d = (a - b).abs() / (a.abs() + b.abs() + 1e-3 * rms[i]);
+            // A non-finite value of yours where the reference's is finite is a
+            // disagreement as large as any.
+            let d = if d.is_nan() { f64::INFINITY } else { d };
+            max_rel[i] = max_rel[i].max(d);
+            if worst.is_none_or(|w| d > w.2) {
+                worst = Some((k, i, d));
+            }
+        }
+    }
+    let lhs = |i: usize| {
+        let k = order[i];
+        yours.equations[k].lhs.clone()
+    };
+    let equations: Vec<EquationCheck> = (0..n)
+        .map(|i| EquationCheck {
+            equation: lhs(i),
+            max_relative_difference: max_rel[i],
+            agrees: max_rel[i] <= opts.tolerance,
+        })
+        .collect();
+    let agree = equations.iter().all(|e| e.agrees);
+    let unit_of = |name: &str| -> String {
+        reference
+            .params
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| p.dimension.si_unit().to_string())
+            .unwrap_or_default()
+    };
+    let worst = match worst {
+        Some((k, i, _)) if !agree => {
+            let p = &samples[k];
+            let unit = rate_unit(&reference.states[i].unit);
+            Some(Worst {
+                equation: lhs(i),
+                t: p.0,
+                state: reference
+                    .states
+                    .iter()
+                    .zip(&p.1)
+                    .map(|(s, v)| (s.name.clone(), *v, s.unit.clone()))
+                    .collect(),
+                params: p
+                    .2
+                    .iter()
+                    .map(|(n, v)| (n.clone(), *v, unit_of(n)))
+                    .collect(),
+                yours: p.3[i],
+                reference: p.4[i],
+                unit,
+            })
+        }
+        _ => None,
+    };
+    Ok(CheckReport {
+        agree,
+        points: samples.len(),
+        skipped,
+        equations,
+        worst,
+        varied,
+        only_yours,
+        only_reference,
+    })
+}
+
+/// The unit of a quantity's rate: m → m/s, m/s → m/s², rad/s → rad/s².
+fn rate_unit(unit: &str) -> String {
+    match unit {
+        "" => String::new(),
+        u => match u.strip_suffix("/s") {
+            Some(base) => format!("{base}/s²"),
+            None => format!("{u}/s"),
+        },
+    }
+}
+
+fn with_unit(v: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.6} {unit}")
+    }
+}
+
+impl fmt::Display for CheckReport {
+    /// The report as the command line prints it.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{} random points (t, the state and the parameters {} varied ±50 %){}",
+            self.points,
+            if self.varied.is_empty() {
+                "(none)".to_string()
+            } else {
+                self.varied.join(", ")
+            },
+            if self.skipped > 0 {
+                format!(
+                    "; {} points where the reference is not finite left out",
+                    self.skipped
+                )
+            } else {
+                String::new()
+            }
+        )?;
+        for e in &self.equations {
+            writeln!(
+                f,
+                "  {:<12} {:<9} largest relative difference {:.1e}",
+                e.equation,
+                if e.agrees { "agrees" } else { "DISAGREES" },
+                e.max_relative_difference
+            )?;
+        }
+        if !self.only_yours.is_empty() {
+            writeln!(
+                f,
+                "  only in yours (held at their defaults): {}",
+                self.only_yours.join(", ")
+            )?;
+        }
+        if !self.only_reference.is_empty() {
+            writeln!(
+                f,
+                "  only in the reference (held at their defaults): {}",
+                self.only_reference.join(", ")
+            )?;
+        }
+        match &self.worst {
+            None => writeln!(f, "agree: your equations are the reference's.")?,
+            Some(w) => {
+                writeln!(f, "disagree: {} is off. Where it differs most:", w.equation)?;
+                let state: Vec<String> = w
+                    .state
+                    .iter()
+                    .map(|(n, v, u)| format!("{n} = {}", with_unit(*v, u)))
+                    .collect();
+                writeln!(f, "  t = {:.6} s, {}", w.t, state.join(", "))?;
+                if !w.params.is_empty() {
+                    let params: Vec<String> = w
+                        .params
+                        .iter()
+                        .map(|(n, v, u)| format!("{n} = {}", with_unit(*v, u)))
+                        .collect();
+                    writeln!(f, "  {}", params.join(", "))?;
+                }
+                writeln!(
+                    f,
+                    "  yours: {} = {}\n  reference: {} = {}",
+                    w.equation,
+                    with_unit(w.yours, &w.unit),
+                    w.equation,
+                    with_unit(w.reference, &w.unit)
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
