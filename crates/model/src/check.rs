@@ -98,6 +98,15 @@ pub struct CheckReport {
     pub only_reference: Vec<String>,
 }
 
+/// One compared point: where, and both sides' derivatives (in the reference's order).
+struct Point {
+    t: f64,
+    y: Vec<f64>,
+    params: Vec<(String, f64)>,
+    yours: Vec<f64>,
+    reference: Vec<f64>,
+}
+
 /// A small, fast, reproducible generator (xorshift64*).
 struct Rng(u64);
 
@@ -184,7 +193,7 @@ pub fn check(
 
     let n = theirs.len();
     let mut rng = Rng(opts.seed.max(1));
-    let mut samples: Vec<(f64, Vec<f64>, Vec<(String, f64)>, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut samples: Vec<Point> = Vec::new();
     let mut skipped = 0;
     let attempts = opts.samples * 4;
     for _ in 0..attempts {
@@ -248,7 +257,13 @@ pub fn check(
         yours.system(&values(yours)).rhs(t, &y_mine, &mut dm_own);
         // In the reference's order.
         let dm: Vec<f64> = order.iter().map(|&k| dm_own[k]).collect();
-        samples.push((t, y, chosen, dm, dr));
+        samples.push(Point {
+            t,
+            y,
+            params: chosen,
+            yours: dm,
+            reference: dr,
+        });
     }
     if samples.is_empty() {
         return Err(CheckError(format!(
@@ -259,7 +274,7 @@ pub fn check(
     // Typical size of each reference derivative: its root mean square.
     let rms: Vec<f64> = (0..n)
         .map(|i| {
-            let s: f64 = samples.iter().map(|p| p.4[i] * p.4[i]).sum();
+            let s: f64 = samples.iter().map(|p| p.reference[i].powi(2)).sum();
             (s / samples.len() as f64).sqrt().max(f64::MIN_POSITIVE)
         })
         .collect();
@@ -270,7 +285,7 @@ pub fn check(
             // Relative to the two values, with a floor of a thousandth of the typical
             // size where both are near zero (rounding there is relative to the terms,
             // which are of the typical size).
-            let (a, b) = (p.3[i], p.4[i]);
+            let (a, b) = (p.yours[i], p.reference[i]);
             let d = (a - b).abs() / (a.abs() + b.abs() + 1e-3 * rms[i]);
             // A non-finite value of yours where the reference's is finite is a
             // disagreement as large as any.
@@ -307,20 +322,20 @@ pub fn check(
             let unit = rate_unit(&reference.states[i].unit);
             Some(Worst {
                 equation: lhs(i),
-                t: p.0,
+                t: p.t,
                 state: reference
                     .states
                     .iter()
-                    .zip(&p.1)
+                    .zip(&p.y)
                     .map(|(s, v)| (s.name.clone(), *v, s.unit.clone()))
                     .collect(),
                 params: p
-                    .2
+                    .params
                     .iter()
                     .map(|(n, v)| (n.clone(), *v, unit_of(n)))
                     .collect(),
-                yours: p.3[i],
-                reference: p.4[i],
+                yours: p.yours[i],
+                reference: p.reference[i],
                 unit,
             })
         }
