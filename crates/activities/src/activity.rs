@@ -263,7 +263,7 @@ pub trait Activity: Sync {
     /// One line.
     fn summary(&self) -> &'static str;
     /// The problem in a few lines: model, coordinates, equations.
-    fn statement(&self) -> &'static str;
+    fn statement(&self) -> &str;
     /// The parameter table.
     fn params(&self) -> &'static [ParamSpec];
     /// The results it answers.

@@ -236,6 +236,16 @@ impl Expr {
         }
     }
 
+    /// Number of nodes (the cost of differentiating or compiling it).
+    pub fn size(&self) -> usize {
+        match &self.kind {
+            ExprKind::Num(_) | ExprKind::Var(_) => 1,
+            ExprKind::Neg(a) => 1 + a.size(),
+            ExprKind::Bin(_, a, b) => 1 + a.size() + b.size(),
+            ExprKind::Call(_, args) => 1 + args.iter().map(Expr::size).sum::<usize>(),
+        }
+    }
+
     /// Calls `f` with every name in the expression and its span.
     pub fn visit_names<'a>(&'a self, f: &mut impl FnMut(&'a str, Span)) {
         match &self.kind {

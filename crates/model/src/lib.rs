@@ -46,6 +46,7 @@
 pub mod check;
 pub mod compile;
 pub mod expr;
+pub mod intern;
 pub mod file;
 pub mod model;
 pub mod run;

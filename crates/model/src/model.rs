@@ -1297,6 +1297,11 @@ impl Model {
     }
 }
 
+/// The largest T, V or Q (nodes, outputs substituted) a Lagrangian model may have.
+const MAX_ENERGY_SIZE: usize = 1_000;
+/// The largest generalized momentum ∂L/∂q̇ (nodes) that is differentiated again.
+const MAX_MOMENTUM_SIZE: usize = 2_000;
+
 /// Checks a `[lagrangian]` section and derives its equations of motion.
 fn derive(
     l: &Loader<'_>,
@@ -1341,15 +1346,47 @@ fn derive(
         check_names(l, &src, &field, names, "")?;
         forces[i] = Some(src);
     }
-    let inlined = |s: &Src| model.inline(&s.expr);
-    let mut lagrangian = inlined(&kinetic);
+    // Differentiation copies subexpressions, so sizes are bounded: far beyond any
+    // mechanism a course writes down, well within memory for a server.
+    let too_big = |what: &str, size: usize, limit: usize| {
+        l.err_at(
+            lag.kinetic.span(),
+            "lagrangian",
+            format!(
+                "lagrangian: {what} has {size} terms and operations (outputs substituted); dynlab differentiates at most {limit}: use fewer nested outputs or simpler coordinates"
+            ),
+        )
+    };
+    let inlined = |s: &Src, what: &str| {
+        let e = model.inline(&s.expr);
+        match e.size() {
+            n if n > MAX_ENERGY_SIZE => Err(too_big(what, n, MAX_ENERGY_SIZE)),
+            _ => Ok(e),
+        }
+    };
+    let mut lagrangian = inlined(&kinetic, "T")?;
     if let Some(v) = &potential {
-        lagrangian = crate::expr::sub(lagrangian, inlined(v));
+        lagrangian = crate::expr::sub(lagrangian, inlined(v, "V")?);
+    }
+    let forces: Vec<Option<Src>> = forces;
+    let mut q_inlined = Vec::with_capacity(n);
+    for q in &forces {
+        q_inlined.push(match q {
+            Some(q) => Some(inlined(q, "a generalized force")?),
+            None => None,
+        });
     }
     let mut mass = Vec::with_capacity(n * n);
     let mut force = Vec::with_capacity(n);
     for i in 0..n {
         let p = lagrangian.derivative(vels[i]);
+        if p.size() > MAX_MOMENTUM_SIZE {
+            return Err(too_big(
+                &format!("∂L/∂{}", vels[i]),
+                p.size(),
+                MAX_MOMENTUM_SIZE,
+            ));
+        }
         if crate::simplify::is_zero(&p) {
             return Err(l.err_at(
                 lag.kinetic.span(),
@@ -1369,8 +1406,8 @@ fn derive(
             f = crate::expr::sub(f, term);
         }
         f = crate::expr::sub(f, p.derivative("t"));
-        if let Some(q) = &forces[i] {
-            f = crate::expr::add(inlined(q), f);
+        if let Some(q) = &q_inlined[i] {
+            f = crate::expr::add(q.clone(), f);
         }
         force.push(f);
     }

@@ -1,15 +1,9 @@
 //! A model run as an activity: compiled for the run's parameters, integrated by the core,
 //! summarised into results, plots and a scene exactly as the built-in activities are.
 //!
-//! # Why `'static` tables are leaked
-//!
-//! [`Activity`] hands out `&'static` parameter, result and plot tables because the
-//! built-in activities are constants. A model read at run time has none, so
-//! [`ModelActivity::new`] leaks its tables once (`Box::leak`: a few kilobytes per loaded
-//! model, never freed). That is right for the command line, which loads one model per
-//! process. A long-running server that compiles a model per request (the web editor)
-//! must not leak per request: it will need a variant of the trait that borrows from the
-//! model (or an `Arc`), which is work for the web page's part of issue 6.
+//! The `'static` tables the [`Activity`] trait hands out are stored once per distinct
+//! content ([`crate::intern`]): a server can build a `ModelActivity` per request and
+//! drop it, and running the same (or an edited) model again stores nothing new.
 
 use crate::compile::{Leaf, Program};
 use crate::expr::Expr;
@@ -21,9 +15,7 @@ use dynlab_activities::{Activity, ActivityError, ParamError, Params, ResultValue
 use dynlab_core::{Direction, Event, SecondOrder, SolveError, System, solve};
 use std::cell::RefCell;
 
-fn leak(s: &str) -> &'static str {
-    Box::leak(s.to_string().into_boxed_str())
-}
+use crate::intern::{self, Full};
 
 /// A model's right-hand side compiled for one set of parameter values: a
 /// [`dynlab_core::System`].
@@ -227,7 +219,8 @@ pub struct ModelActivity {
     id: &'static str,
     title: &'static str,
     summary: &'static str,
-    statement: &'static str,
+    /// Owned: it holds the equations, so it is different for every edit.
+    statement: String,
     params: &'static [ParamSpec],
     results: &'static [ResultSpec],
     plots: &'static [PlotSpec],
@@ -237,14 +230,15 @@ pub struct ModelActivity {
 }
 
 impl ModelActivity {
-    /// Wraps a checked model, leaking its tables (see the module notes).
-    pub fn new(model: Model) -> Self {
-        let params: Vec<ParamSpec> = model
-            .params
-            .iter()
-            .map(|p| ParamSpec {
-                name: leak(&p.name),
-                symbol: leak(&p.name),
+    /// Wraps a checked model (its tables are stored once per distinct content: see the
+    /// module notes). Fails only when that store is full.
+    pub fn new(model: Model) -> Result<Self, Full> {
+        let name = intern::string;
+        let mut params = Vec::with_capacity(model.params.len());
+        for p in &model.params {
+            params.push(ParamSpec {
+                name: name(&p.name)?,
+                symbol: name(&p.name)?,
                 kind: Kind::Quantity(p.dimension),
                 default: ParamDefault::Number(p.value),
                 // t_end must be positive: say so, rather than "≥ 2.2e-308 s".
@@ -257,60 +251,56 @@ impl ModelActivity {
                     .range
                     .filter(|r| r[1].is_finite())
                     .map_or(Bound::None, |r| Bound::Inclusive(r[1])),
-                meaning: leak(&p.meaning),
-            })
-            .collect();
-        let results: Vec<ResultSpec> = model
-            .result_keys()
-            .into_iter()
-            .map(|(key, unit, meaning)| ResultSpec {
-                key: leak(&key),
-                unit: leak(&unit),
-                meaning: leak(&meaning),
-            })
-            .collect();
-        let plots: Vec<PlotSpec> = model
-            .plots
-            .iter()
-            .map(|p| {
-                let series: Vec<(&'static str, &'static str, &'static str)> =
-                    p.y.iter()
-                        .enumerate()
-                        .map(|(i, y)| {
-                            let label = p.labels.get(i).map_or("", |l| leak(l));
-                            (leak(p.x.get(i).unwrap_or(&p.x[0])), leak(y), label)
-                        })
-                        .collect();
-                PlotSpec {
-                    id: leak(&p.id),
-                    title: leak(&p.title),
-                    source: Source::Table,
-                    series: Box::leak(series.into_boxed_slice()),
-                    x_name: if p.x.len() > 1 {
-                        leak(&p.x.join(", "))
-                    } else {
-                        ""
-                    },
-                    // Several curves: the axis names them all ("T, V, E [J]").
-                    y_name: if p.y.len() > 1 {
-                        leak(&p.y.join(", "))
-                    } else {
-                        ""
-                    },
-                    equal_aspect: p.equal_aspect,
-                    style: Style::Line,
-                }
-            })
-            .collect();
+                meaning: name(&p.meaning)?,
+            });
+        }
+        let mut results = Vec::new();
+        for (key, unit, meaning) in model.result_keys() {
+            results.push(ResultSpec {
+                key: name(&key)?,
+                unit: name(&unit)?,
+                meaning: name(&meaning)?,
+            });
+        }
+        let mut plots = Vec::with_capacity(model.plots.len());
+        for p in &model.plots {
+            let mut series: Vec<(&'static str, &'static str, &'static str)> = Vec::new();
+            for (i, y) in p.y.iter().enumerate() {
+                let label = match p.labels.get(i) {
+                    Some(l) => name(l)?,
+                    None => "",
+                };
+                series.push((name(p.x.get(i).unwrap_or(&p.x[0]))?, name(y)?, label));
+            }
+            plots.push(PlotSpec {
+                id: name(&p.id)?,
+                title: name(&p.title)?,
+                source: Source::Table,
+                series: intern::table(series)?,
+                x_name: if p.x.len() > 1 {
+                    name(&p.x.join(", "))?
+                } else {
+                    ""
+                },
+                // Several curves: the axis names them all ("T, V, E [J]").
+                y_name: if p.y.len() > 1 {
+                    name(&p.y.join(", "))?
+                } else {
+                    ""
+                },
+                equal_aspect: p.equal_aspect,
+                style: Style::Line,
+            });
+        }
         let mut tone = 0;
         let mut trails = Vec::new();
         for s in &model.scene {
             if s.kind == ShapeKind::Mass {
                 if s.trail {
                     trails.push(TrailSpec {
-                        label: leak(if s.label.is_empty() { "mass" } else { &s.label }),
-                        x: leak(&s.exprs[0].text),
-                        y: leak(&s.exprs[1].text),
+                        label: name(if s.label.is_empty() { "mass" } else { &s.label })?,
+                        x: name(&s.exprs[0].text)?,
+                        y: name(&s.exprs[1].text)?,
                         tone,
                     });
                 }
@@ -318,8 +308,14 @@ impl ModelActivity {
             }
         }
         let mut columns = vec![("t", "s")];
-        columns.extend(model.states.iter().map(|s| (leak(&s.name), leak(&s.unit))));
-        columns.extend(model.outputs.iter().map(|o| (leak(&o.name), leak(&o.unit))));
+        for (n, u) in model
+            .states
+            .iter()
+            .map(|s| (&s.name, &s.unit))
+            .chain(model.outputs.iter().map(|o| (&o.name, &o.unit)))
+        {
+            columns.push((name(n)?, name(u)?));
+        }
         let statement = if model.statement.trim().is_empty() {
             format!("Equations of motion:\n{model}")
         } else {
@@ -328,25 +324,33 @@ impl ModelActivity {
                 model.statement.trim_end()
             )
         };
-        Self {
-            id: leak(&model.id),
-            title: leak(&model.title),
-            summary: leak(&model.summary),
-            statement: leak(statement.trim_end()),
-            params: Box::leak(params.into_boxed_slice()),
-            results: Box::leak(results.into_boxed_slice()),
-            plots: Box::leak(plots.into_boxed_slice()),
-            trails: Box::leak(trails.into_boxed_slice()),
+        Ok(Self {
+            id: name(&model.id)?,
+            title: name(&model.title)?,
+            summary: name(&model.summary)?,
+            statement: statement.trim_end().to_string(),
+            params: intern::table(params)?,
+            results: intern::table(results)?,
+            plots: intern::table(plots)?,
+            trails: intern::table(trails)?,
             columns,
             model,
-        }
+        })
     }
 
-    /// Reads a model file and wraps it, leaked for the life of the process, as the
+    /// Reads a model file and wraps it for the life of the process, as the
     /// `&'static dyn Activity` the command line's run path takes.
     pub fn load(text: &str) -> Result<&'static ModelActivity, crate::ModelError> {
         let model = Model::parse(text)?;
-        Ok(Box::leak(Box::new(ModelActivity::new(model))))
+        let activity = ModelActivity::new(model).map_err(|e| crate::ModelError {
+            line: 1,
+            column: 1,
+            field: "model".into(),
+            message: e.to_string(),
+            line_text: String::new(),
+            width: 0,
+        })?;
+        Ok(Box::leak(Box::new(activity)))
     }
 
     /// The model.
@@ -369,8 +373,8 @@ impl Activity for ModelActivity {
     fn summary(&self) -> &'static str {
         self.summary
     }
-    fn statement(&self) -> &'static str {
-        self.statement
+    fn statement(&self) -> &str {
+        &self.statement
     }
     fn params(&self) -> &'static [ParamSpec] {
         self.params

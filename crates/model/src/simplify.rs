@@ -19,6 +19,30 @@ use crate::expr::{BinOp, Expr, ExprKind, Func, add, call, div, mul, neg, pow, su
 /// Beyond this many terms a product of sums is kept unexpanded.
 const MAX_TERMS: usize = 400;
 
+/// Work (term comparisons) one [`simplify`] may do: a few milliseconds. Beyond it the
+/// remaining steps are skipped and the result, still equal to the input, is less
+/// simplified; so a pathological expression cannot hold a server's worker.
+const BUDGET: usize = 2_000_000;
+
+thread_local! {
+    /// (nesting depth of `simplify`, work left)
+    static WORK: std::cell::Cell<(usize, usize)> = const { std::cell::Cell::new((0, 0)) };
+}
+
+/// Takes `cost` from the budget; false when it is spent.
+fn spend(cost: usize) -> bool {
+    WORK.with(|w| {
+        let (depth, left) = w.get();
+        if left < cost {
+            w.set((depth, 0));
+            false
+        } else {
+            w.set((depth, left - cost));
+            true
+        }
+    })
+}
+
 /// A factor of a term: `base^exp`.
 #[derive(Debug, Clone)]
 struct Factor {
@@ -114,6 +138,9 @@ fn constant(c: f64) -> Poly {
 
 /// Merges like terms; drops those whose coefficients cancel (to rounding).
 fn collect(p: Poly) -> Poly {
+    if !spend(p.len() * p.len() / 2 + 1) {
+        return p;
+    }
     let mut out: Vec<(String, Term, f64)> = Vec::new();
     for t in p {
         let m = t.mono();
@@ -135,7 +162,7 @@ fn collect(p: Poly) -> Poly {
 }
 
 fn times(a: &Poly, b: &Poly) -> Poly {
-    if a.len() * b.len() > MAX_TERMS {
+    if a.len() * b.len() > MAX_TERMS || !spend(a.len() * b.len() * 4) {
         return atom(mul(rebuild(a), rebuild(b)), 1.0);
     }
     let mut out = Vec::with_capacity(a.len() * b.len());
@@ -262,6 +289,9 @@ fn term_with(coef: f64, rest: Vec<Factor>, extra: Expr) -> Term {
 /// One application of a trigonometric identity to a pair of terms, if any applies.
 fn apply_identity(p: &mut Poly) -> bool {
     let n = p.len();
+    if !spend(n * n * 4 + 1) {
+        return false;
+    }
     for i in 0..n {
         for j in 0..n {
             if i == j {
@@ -488,13 +518,24 @@ fn term_expr(coef: f64, factors: &[Factor]) -> Expr {
 /// assert_eq!(simplify(&e).to_string(), "cos(a - b) + 1");
 /// ```
 pub fn simplify(e: &Expr) -> Expr {
+    // The outermost call sets the budget; nested ones (arguments of functions, angle
+    // sums) share it.
+    WORK.with(|w| {
+        let (depth, left) = w.get();
+        w.set((depth + 1, if depth == 0 { BUDGET } else { left }));
+    });
     let mut p = poly(e);
     let mut rounds = 0;
     while rounds < 64 && apply_identity(&mut p) {
         p = collect(p);
         rounds += 1;
     }
-    rebuild(&p)
+    let out = rebuild(&p);
+    WORK.with(|w| {
+        let (depth, left) = w.get();
+        w.set((depth - 1, left));
+    });
+    out
 }
 
 /// True when `e` simplifies to zero (a derivative that vanishes identically).
@@ -700,6 +741,18 @@ mod tests {
         assert_eq!(s("cos(a)*sin(b) - sin(a)*cos(b)"), "-sin(a - b)");
         assert_eq!(s("cos(a)*cos(b) - sin(a)*sin(b)"), "cos(a + b)");
         assert_eq!(s("m*(l*sin(a)*x)^2 + m*(l*cos(a)*x)^2"), "l^2*m*x^2");
+    }
+
+    #[test]
+    fn a_huge_expression_is_left_partly_simplified_not_hung() {
+        // (x1 + … + x30)^4 would expand to ~46,000 terms; the work is bounded and the
+        // answer is still equal to the input.
+        let names: Vec<String> = (1..=30).map(|i| format!("x{i}")).collect();
+        let text = format!("({})^4 - ({})^4", names.join(" + "), names.join(" + "));
+        let e = Expr::parse(&text).unwrap();
+        let s = simplify(&e);
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        check_equal(&e, &s, &refs);
     }
 
     #[test]
