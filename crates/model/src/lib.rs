@@ -46,8 +46,8 @@
 pub mod check;
 pub mod compile;
 pub mod expr;
-pub mod intern;
 pub mod file;
+pub mod intern;
 pub mod model;
 pub mod run;
 pub mod simplify;

@@ -91,7 +91,11 @@ fn bound(b: Bound) -> Value {
 
 /// `GET /api/activities/{id}`: everything the page needs to build its form.
 pub async fn detail(Path(id): Path<String>) -> Result<Json<Value>, ApiError> {
-    let a = activity(&id)?;
+    Ok(Json(detail_json(activity(&id)?)))
+}
+
+/// The description of an activity (or a loaded model) its page is built from.
+pub(crate) fn detail_json(a: &dyn Activity) -> Value {
     let params: Vec<Value> = a
         .params()
         .iter()
@@ -143,7 +147,7 @@ pub async fn detail(Path(id): Path<String>) -> Result<Json<Value>, ApiError> {
     if XLSX {
         downloads.push("xlsx");
     }
-    Ok(Json(json!({
+    json!({
         "id": a.id(),
         "title": a.title(),
         "summary": a.summary(),
@@ -161,7 +165,7 @@ pub async fn detail(Path(id): Path<String>) -> Result<Json<Value>, ApiError> {
             "max_samples": MAX_SAMPLES,
         },
         "downloads": downloads,
-    })))
+    })
 }
 
 /// A run request, read and checked: the parameters (defaults filled in, units converted to
@@ -309,7 +313,7 @@ fn set_params(params: &mut Params, map: &Map<String, Value>) -> Result<(), ApiEr
     Ok(())
 }
 
-fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
+pub(crate) fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
     body.map_err(|r| ApiError {
         status: r.status(),
         message: if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
@@ -330,7 +334,7 @@ fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
 /// take turns on `workers` threads, and one that has not finished within `run_timeout`
 /// (queueing included) is answered with a 503. The abandoned computation still holds its
 /// worker until it ends, so overload cannot pile up work: `MAX_STEPS` bounds every run.
-async fn compute<T: Send + 'static>(
+pub(crate) async fn compute<T: Send + 'static>(
     limits: &Limits,
     f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ApiError> {

@@ -67,6 +67,12 @@ pub async fn activity_page(Path(id): Path<String>) -> Response {
     }
 }
 
+/// `GET /models`: the model editor (the model travels in the URL's fragment, which the
+/// server never sees).
+pub async fn model_page() -> Response {
+    file("model.html", StatusCode::OK)
+}
+
 /// `GET /assets/{path}`.
 pub async fn asset(Path(path): Path<String>) -> Response {
     file(&path, StatusCode::OK)

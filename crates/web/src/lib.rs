@@ -17,6 +17,9 @@
 //! - `POST /api/activities/{id}/csv` and `.../xlsx` — the same run as the CSV table and
 //!   the workbook the CLI writes (`--csv`, `--xlsx`).
 //!
+//! - `GET /models` — the model editor; `/api/models/...` — models typed in the browser,
+//!   described, run and checked (see the `models` module).
+//!
 //! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
 //!
 //! ```
@@ -33,6 +36,7 @@
 mod api;
 mod assets;
 mod error;
+mod models;
 
 pub use api::{
     DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, scene_json,
@@ -75,6 +79,12 @@ pub fn app_with(limits: Limits) -> Router {
         .route("/api/activities/{id}/run", post(api::run))
         .route("/api/activities/{id}/csv", post(api::csv))
         .route("/api/activities/{id}/xlsx", post(api::xlsx))
+        .route("/models", get(assets::model_page))
+        .route("/api/models/examples", get(models::examples))
+        .route("/api/models/detail", post(models::detail))
+        .route("/api/models/run", post(models::run))
+        .route("/api/models/csv", post(models::csv))
+        .route("/api/models/check", post(models::check))
         .fallback(api::fallback)
         .layer(axum::Extension(std::sync::Arc::new(limits)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))

@@ -1,0 +1,200 @@
+//! The model editor's API through the router: a model typed in the browser gives what
+//! `dynlab solve` gives (the library's own report, plots and scene for the same model),
+//! a Lagrangian model shows its derived equations, a check gives `dynlab check`'s report,
+//! and a broken model is refused at its line and column.
+
+use axum::body::Body;
+use axum::http::{Request, StatusCode, header};
+use dynlab_activities::{Activity, report};
+use dynlab_model::ModelActivity;
+use http_body_util::BodyExt;
+use serde_json::{Value, json};
+use tower::ServiceExt;
+
+/// Tests here run one at a time: one of them counts the bytes the model store holds,
+/// which any model loaded concurrently would change.
+static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
+async fn post(uri: &str, body: Value) -> (StatusCode, Value) {
+    let request = Request::builder()
+        .method("POST")
+        .uri(uri)
+        .header(header::CONTENT_TYPE, "application/json")
+        .body(Body::from(body.to_string()))
+        .unwrap();
+    let response = dynlab_web::app().oneshot(request).await.unwrap();
+    let status = response.status();
+    let bytes = response.into_body().collect().await.unwrap().to_bytes();
+    let v = serde_json::from_slice(&bytes)
+        .unwrap_or_else(|_| json!({"raw": String::from_utf8_lossy(&bytes)}));
+    (status, v)
+}
+
+fn example(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/../../models/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+#[tokio::test]
+async fn a_model_runs_as_the_library_runs_it() {
+    let _serial = SERIAL.lock().await;
+    let text = example("elastic-pendulum.toml");
+    let (status, v) = post(
+        "/api/models/run",
+        json!({"model": text, "params": {"k": "12 N/m"}, "samples": 50}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{v}");
+    // The same run by the library.
+    let a = ModelActivity::load(&text).unwrap();
+    let mut p = a.defaults();
+    p.set_text("k", "12 N/m").unwrap();
+    let n = dynlab_activities::Numerics {
+        samples: Some(50),
+        max_steps: Some(dynlab_web::MAX_STEPS),
+        ..Default::default()
+    };
+    let out = a.run(&p, &n).unwrap();
+    let expected = report::json(a, &p, &n, &out);
+    assert_eq!(v["results"], expected["results"]);
+    assert_eq!(v["params"]["k"], json!(12.0));
+    assert_eq!(v["scene"]["frames"].as_array().unwrap().len(), 50);
+    assert!(!v["plots"].as_array().unwrap().is_empty());
+}
+
+#[tokio::test]
+async fn a_lagrangian_model_describes_its_derived_equations() {
+    let _serial = SERIAL.lock().await;
+    let (status, v) = post(
+        "/api/models/detail",
+        json!({"model": example("double-pendulum-lagrange.toml")}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{v}");
+    assert_eq!(v["lagrangian"], true);
+    assert_eq!(v["id"], "double-pendulum-lagrange");
+    let derived = v["derived"].as_array().unwrap();
+    assert_eq!(derived.len(), 2);
+    assert!(
+        derived[1]["text"]
+            .as_str()
+            .unwrap()
+            .starts_with("L1*L2*m2*cos(theta1 - theta2)*theta1'' + L2^2*m2*theta2''"),
+        "{}",
+        derived[1]
+    );
+    assert!(
+        derived[1]["latex"]
+            .as_str()
+            .unwrap()
+            .contains(r"\ddot{\theta}_{2}")
+    );
+    assert!(
+        v["params"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["name"] == "theta10")
+    );
+    assert!(v["statement"].as_str().unwrap().contains("T = KE"));
+}
+
+#[tokio::test]
+async fn a_broken_model_is_refused_at_its_line_and_column() {
+    let _serial = SERIAL.lock().await;
+    let text = example("elastic-pendulum.toml").replace("- k/m*(R - L0)", "- kk/m*(R - L0)");
+    let (status, v) = post("/api/models/run", json!({"model": text})).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["field"], "model");
+    // The line of the R'' equation, at the unknown name.
+    let line = text.lines().position(|l| l.contains("kk/m")).unwrap() + 1;
+    assert_eq!(v["line"], json!(line));
+    let col = text.lines().nth(line - 1).unwrap().find("kk").unwrap() + 1;
+    assert_eq!(v["column"], json!(col));
+    assert!(
+        v["error"].as_str().unwrap().contains("did you mean k?"),
+        "{v}"
+    );
+    // A parameter the model does not have, and a missing model.
+    let (status, v) = post(
+        "/api/models/run",
+        json!({"model": example("elastic-pendulum.toml"), "params": {"kk": 3}}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["field"], "kk");
+    let (status, v) = post("/api/models/run", json!({"params": {}})).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    assert_eq!(v["field"], "model");
+}
+
+#[tokio::test]
+async fn check_gives_the_command_lines_verdict() {
+    let _serial = SERIAL.lock().await;
+    let typed = example("double-pendulum.toml");
+    let reference = example("double-pendulum-lagrange.toml");
+    let (status, v) = post(
+        "/api/models/check",
+        json!({"model": typed, "against": reference}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{v}");
+    assert_eq!(v["agree"], true);
+    assert_eq!(v["points"], 1000);
+    let wrong = typed.replace(
+        "- m2*g*sin(theta1 - 2*theta2)",
+        "+ m2*g*sin(theta1 - 2*theta2)",
+    );
+    assert_ne!(wrong, typed);
+    let (_, v) = post(
+        "/api/models/check",
+        json!({"model": wrong, "against": reference}),
+    )
+    .await;
+    assert_eq!(v["agree"], false);
+    assert_eq!(v["worst"]["equation"], "theta1''");
+    assert!(
+        v["text"]
+            .as_str()
+            .unwrap()
+            .contains("disagree: theta1'' is off")
+    );
+}
+
+#[tokio::test]
+async fn running_the_same_model_again_stores_nothing_new() {
+    let _serial = SERIAL.lock().await;
+    let text = example("damped-oscillator.toml");
+    let (status, _) = post("/api/models/run", json!({"model": text})).await;
+    assert_eq!(status, StatusCode::OK);
+    let before = dynlab_model::intern::bytes();
+    for k in 0..5 {
+        // An edit of a number changes no name or table.
+        let edited = text.replacen("t_end", &format!("# edit {k}\nt_end"), 1);
+        let (status, v) = post("/api/models/run", json!({"model": edited})).await;
+        assert_eq!(status, StatusCode::OK, "{v}");
+    }
+    assert_eq!(dynlab_model::intern::bytes(), before);
+}
+
+#[tokio::test]
+async fn the_examples_are_offered_and_load() {
+    let _serial = SERIAL.lock().await;
+    let request = Request::builder()
+        .uri("/api/models/examples")
+        .body(Body::empty())
+        .unwrap();
+    let response = dynlab_web::app().oneshot(request).await.unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    let bytes = response.into_body().collect().await.unwrap().to_bytes();
+    let v: Value = serde_json::from_slice(&bytes).unwrap();
+    let list = v.as_array().unwrap();
+    assert!(list.len() >= 5);
+    for e in list {
+        let (status, d) = post("/api/models/detail", json!({"model": e["text"]})).await;
+        assert_eq!(status, StatusCode::OK, "{}: {d}", e["name"]);
+    }
+}
