@@ -77,6 +77,8 @@ where
     if st.bytes + size > CAPACITY {
         return Err(Full);
     }
+    // Stored as a `Box<[T]>` (sized, so it can be a `dyn Any`) behind a leaked box.
+    #[allow(clippy::borrowed_box)]
     let boxed: &'static Box<[T]> = Box::leak(Box::new(items.into_boxed_slice()));
     st.bytes += size;
     st.tables.insert(key, boxed);
