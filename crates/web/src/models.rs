@@ -133,14 +133,13 @@ async fn with_model<T: Send + 'static>(
     text: String,
     f: impl FnOnce(ModelActivity) -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ModelFailure> {
-    let outcome = compute(limits, move || {
+    compute(limits, move || {
         Ok(match load(&text) {
             Ok(a) => f(a).map_err(ModelFailure::Api),
             Err(e) => Err(e),
         })
     })
-    .await?;
-    outcome
+    .await?
 }
 
 /// `GET /api/models/examples`.
