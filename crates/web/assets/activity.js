@@ -1,10 +1,24 @@
 // The activity page: a form built from the API's parameter table, runs on every change
 // (debounced, stale requests aborted), results, charts, the animation, overlays,
 // downloads, and a URL that reproduces the run.
+//
+// What it runs comes from a source: an activity of the API by default, or whatever a
+// page script set as `window.dynSource` before this one ran (the model editor: a model
+// typed in the page). The page can rebuild itself for a new source description through
+// `window.dynPage.reload()`.
 'use strict';
 
 (function () {
   const id = decodeURIComponent(location.pathname.split('/').filter(Boolean).pop() || '');
+  const source = window.dynSource || {
+    name: () => id,
+    detail: () => dyn.fetchJson(`/api/activities/${encodeURIComponent(id)}`),
+    url: (kind) => `/api/activities/${encodeURIComponent(id)}/${kind}`,
+    body: (b) => b,
+    syncUrl: (qs) => history.replaceState(null, '', location.pathname + (qs ? '?' + qs : '')),
+    onDetail: () => {},
+    onError: () => false,
+  };
   const NUMERIC_FIELDS = ['method', 'dt', 'rtol', 'atol', 'samples'];
   const $ = (sel) => document.querySelector(sel);
   const state = {
@@ -110,7 +124,7 @@
       const row = dyn.el('div', { class: 'field', 'data-param': p.name },
         label,
         dyn.el('div', { class: 'input-line' }, input, unit),
-        dyn.el('p', { class: 'hint', id: 'hint-' + p.name, text: `${p.meaning}; ${p.range === 'any' ? 'any value' : p.range}; default ${p.default}` }),
+        dyn.el('p', { class: 'hint', id: 'hint-' + p.name, text: [p.meaning, p.range === 'any' ? 'any value' : p.range, `default ${p.default}`].filter(Boolean).join('; ') }),
         dyn.el('p', { class: 'field-error', id: 'err-' + p.name, role: 'alert' }));
       if (p.kind === 'quantity' && typeof p.default_si === 'number' && Number.isFinite(p.default_si)) {
         const r = sliderRange(p);
@@ -148,11 +162,14 @@
       const el = $('#in-' + k);
       el.dataset.initial = v;
       el.value = query.get(k) || v;
-      el.addEventListener('input', () => schedule(500));
-      el.addEventListener('change', () => schedule(0));
+      if (!state.numericsWired) {
+        el.addEventListener('input', () => schedule(500));
+        el.addEventListener('change', () => schedule(0));
+      }
     }
     $('#in-samples').max = n.max_samples;
-    method.addEventListener('change', () => { showNumerics(); schedule(0); });
+    if (!state.numericsWired) method.addEventListener('change', () => { showNumerics(); schedule(0); });
+    state.numericsWired = true;
     showNumerics();
   }
 
@@ -209,18 +226,17 @@
 
   async function run() {
     const { body, query } = request();
-    const qs = query.toString();
-    history.replaceState(null, '', location.pathname + (qs ? '?' + qs : ''));
+    source.syncUrl(query.toString());
     if (state.controller) state.controller.abort();
     const controller = new AbortController();
     state.controller = controller;
     setState('loading', 'Running…');
     const t0 = performance.now();
     try {
-      const answer = await dyn.fetchJson(`/api/activities/${encodeURIComponent(id)}/run`, {
+      const answer = await dyn.fetchJson(source.url('run'), {
         method: 'POST',
         headers: { 'Content-Type': 'application/json' },
-        body: JSON.stringify(body),
+        body: JSON.stringify(source.body(body)),
         signal: controller.signal,
       }, (r) => { state.serverTiming = r.headers.get('server-timing'); });
       if (controller !== state.controller) return;
@@ -243,7 +259,7 @@
       if (e.name === 'AbortError') return;
       if (controller !== state.controller) return;
       clearErrors();
-      const placed = e.field && fieldError(e.field, e.message);
+      const placed = (e.field && fieldError(e.field, e.message)) || source.onError(e);
       if (!placed) {
         $('#run-error').textContent = e.field ? `${e.field}: ${e.message}` : e.message;
         $('#run-error').hidden = false;
@@ -304,7 +320,7 @@
       const entry = { plot, u: dyn.charts.draw(chartBox, plot, state.ghosts, readout), box: chartBox, readout };
       pngButton.addEventListener('click', async () => {
         const blob = await dyn.charts.png(entry.u, plot.title);
-        if (blob) dyn.download(blob, `${id}-${plot.id}.png`);
+        if (blob) dyn.download(blob, `${source.name()}-${plot.id}.png`);
       });
       state.charts.push(entry);
     }
@@ -439,15 +455,15 @@
     });
     $('#dl-json').addEventListener('click', () => {
       if (!state.last) return;
-      dyn.download(new Blob([JSON.stringify(state.last, null, 1)], { type: 'application/json' }), `${id}.json`);
+      dyn.download(new Blob([JSON.stringify(state.last, null, 1)], { type: 'application/json' }), `${source.name()}.json`);
     });
     const fileDownload = async (kind, type) => {
       try {
-        const r = await fetch(`/api/activities/${encodeURIComponent(id)}/${kind}`, {
-          method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(state.lastBody || {}),
+        const r = await fetch(source.url(kind), {
+          method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(source.body(state.lastBody || {})),
         });
         if (!r.ok) throw new Error((await r.json()).error);
-        dyn.download(new Blob([await r.arrayBuffer()], { type }), `${id}.${kind}`);
+        dyn.download(new Blob([await r.arrayBuffer()], { type }), `${source.name()}.${kind}`);
       } catch (e) {
         $('#run-error').textContent = `${kind.toUpperCase()} download failed: ${e.message}`;
         $('#run-error').hidden = false;
@@ -462,27 +478,67 @@
 
   // ---- start -----------------------------------------------------------------------------
 
-  async function start() {
-    setState('loading', 'Loading…');
-    let detail;
-    try {
-      detail = await dyn.fetchJson(`/api/activities/${encodeURIComponent(id)}`);
-    } catch (e) {
-      setState('error', e.message);
-      $('#title').textContent = 'Activity not found';
-      return;
-    }
+  function showDetail(detail) {
     state.detail = detail;
     document.title = `${detail.title} — dynlab`;
     $('#title').textContent = detail.title;
     $('#crumb-title').textContent = detail.title;
     $('#summary').textContent = detail.summary;
     $('#statement').textContent = detail.statement;
+    source.onDetail(detail);
+  }
+
+  async function start() {
+    setState('loading', 'Loading…');
+    let detail;
+    try {
+      detail = await source.detail();
+    } catch (e) {
+      setState('error', e.message);
+      if (!source.onError(e)) $('#title').textContent = 'Activity not found';
+      return;
+    }
+    showDetail(detail);
     buildForm(detail, new URLSearchParams(location.search));
-    state.player = player();
+    if (!state.player) state.player = player();
     wireButtons();
     await run();
   }
 
+  /** Rebuilds the page for the source's new description (an edited model), keeping
+   * the values typed for parameters it still has and the numerics. */
+  async function reload() {
+    if (!state.detail) return start();
+    setState('loading', 'Loading…');
+    let detail;
+    try {
+      detail = await source.detail();
+    } catch (e) {
+      clearErrors();
+      if (!source.onError(e)) {
+        $('#run-error').textContent = e.message;
+        $('#run-error').hidden = false;
+      }
+      document.body.classList.add('stale');
+      setState('error', 'Not run: ' + e.message);
+      return;
+    }
+    const { query } = request();
+    const keep = new URLSearchParams();
+    for (const [k, v] of query) {
+      if (NUMERIC_FIELDS.includes(k) || detail.params.some((p) => p.name === k)) keep.set(k, v);
+    }
+    document.querySelectorAll('#params .field').forEach((f) => f.remove());
+    $('#in-method').textContent = '';
+    state.unknownQuery = {};
+    state.ghosts = [];
+    $('#clear-overlay').disabled = true;
+    clearErrors();
+    showDetail(detail);
+    buildForm(detail, keep);
+    await run();
+  }
+
+  window.dynPage = { reload };
   start();
 })();

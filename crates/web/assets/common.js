@@ -85,6 +85,7 @@ dyn.fetchJson = async function fetchJson(url, options, onResponse) {
     const e = new Error(body.error || `HTTP ${r.status}`);
     e.field = body.field || null;
     e.status = r.status;
+    e.body = body;
     throw e;
   }
   return body;
