@@ -136,7 +136,18 @@ pub(crate) enum Failure {
     Run(String),
 }
 
+/// The activity named on the command line: a built-in id, or a model file (a path
+/// ending in `.toml`, or any existing file), so `compare`, `sweep` and `run` take a
+/// user's model as they take an activity.
 fn activity(id: &str) -> Result<&'static dyn Activity, Failure> {
+    let path = std::path::Path::new(id);
+    if find(id).is_none() && (id.ends_with(".toml") || path.is_file()) {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Failure::Input(format!("cannot read the model file {id}: {e}")))?;
+        let model =
+            dynlab_model::ModelActivity::load(&text).map_err(|e| Failure::Input(e.render(id)))?;
+        return Ok(model);
+    }
     find(id).ok_or_else(|| {
         let ids: Vec<&str> = all().iter().map(|a| a.id()).collect();
         let hint = closest(id, &ids)

@@ -14,7 +14,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
-    /// Activity id (see `dynlab list`); one that integrates equations of motion.
+    /// Activity id (see `dynlab list`; one that integrates equations of motion) or a
+    /// model file (`models/double-pendulum.toml`).
     activity: String,
     /// Set a parameter, with or without a unit: `--set k=12`.
     #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -220,7 +221,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
 
 #[derive(clap::Args)]
 pub struct SweepArgs {
-    /// Activity id (see `dynlab list`).
+    /// Activity id (see `dynlab list`) or a model file (`mine.toml`).
     activity: String,
     /// Set a parameter that is not swept: `--set t_end=5`.
     #[arg(long = "set", value_name = "NAME=VALUE")]

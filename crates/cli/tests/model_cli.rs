@@ -305,3 +305,65 @@ fn check_says_agree_or_names_the_wrong_equation() {
         stderr(&o)
     );
 }
+
+#[test]
+fn compare_and_sweep_take_a_model_file() {
+    // compare: the observed orders on a typed model are the methods' own.
+    let o = dynlab(&[
+        "compare",
+        &example("damped-oscillator.toml"),
+        "--methods",
+        "euler,heun",
+        "--json",
+    ]);
+    let v = json(&o);
+    let orders = &v["orders"];
+    let euler = orders["euler"].as_f64().unwrap_or(f64::NAN);
+    let heun = orders["heun"].as_f64().unwrap_or(f64::NAN);
+    assert!((euler - 1.0).abs() < 0.15, "{orders}");
+    assert!((heun - 2.0).abs() < 0.15, "{orders}");
+    // sweep: a model parameter over a grid; the final energy of a pendulum released from
+    // rest at angle θ0 is that of its start, −m g L cos θ0 (energy is conserved).
+    let dir = scratch("sweep-model");
+    let csv = dir.join("sweep.csv");
+    let o = dynlab(&[
+        "sweep",
+        &example("double-pendulum-lagrange.toml"),
+        "--vary",
+        "theta20=0deg..30deg:4",
+        "--result",
+        "final_E",
+        "--set",
+        "t_end=1",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let e = header
+        .iter()
+        .position(|h| h.starts_with("final_E"))
+        .unwrap();
+    for r in &rows {
+        let theta2 = r[0];
+        let theta1 = 120f64.to_radians();
+        // m1 = m2 = 1 kg, L1 = L2 = 1 m: V = −g(2 cos θ1 + cos θ2).
+        let start = -9.81 * (2.0 * theta1.cos() + theta2.cos());
+        assert!(
+            (r[e] - start).abs() < 1e-8,
+            "θ2(0) = {theta2}: {} vs {start}",
+            r[e]
+        );
+    }
+}
