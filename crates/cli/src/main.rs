@@ -29,9 +29,15 @@ enum Command {
     /// List the activities.
     List,
     /// Show an activity: the problem, its parameters (symbol, unit, default, range), its results.
+    ///
+    /// With --model, print the activity as a model file instead, to edit and run with
+    /// `dynlab solve`: `dynlab show spring-throw --model > mine.toml`.
     Show {
         /// Activity id (see `dynlab list`).
         activity: String,
+        /// Print the activity's equations as a model file (docs/models.md).
+        #[arg(long)]
+        model: bool,
     },
     /// Run an activity and print its results; optionally write plots, a workbook, an animation.
     ///
@@ -175,6 +181,14 @@ fn show(a: &dyn Activity) {
     for r in a.results() {
         println!("  {:<24} {:<8} {}", r.key, r.unit, r.meaning);
     }
+}
+
+/// Prints the model file of a built-in activity (`dynlab show ID --model`).
+fn show_model(id: &str) -> Result<(), Failure> {
+    let text = dynlab_model::builtin::builtin_model(id)
+        .ok_or_else(|| Failure::Input(format!("activity '{id}' has no model file")))?;
+    print!("{text}");
+    Ok(())
 }
 
 /// A refused parameter is bad input.
@@ -399,7 +413,17 @@ fn main() -> ExitCode {
             list();
             Ok(())
         }
-        Command::Show { activity: id } => activity(id).map(show),
+        Command::Show {
+            activity: id,
+            model,
+        } => activity(id).and_then(|a| {
+            if *model {
+                show_model(a.id())
+            } else {
+                show(a);
+                Ok(())
+            }
+        }),
         Command::Run(args) => run(args),
         Command::Serve { addr } => serve(*addr),
         Command::Compare(args) => study::compare(args),

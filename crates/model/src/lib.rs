@@ -43,6 +43,7 @@
 //! assert!((x - 0.1 * (2.0_f64 * 2.0).cos()).abs() < 1e-10);
 //! ```
 
+pub mod builtin;
 pub mod compile;
 pub mod expr;
 pub mod file;
