@@ -49,6 +49,7 @@ pub mod expr;
 pub mod file;
 pub mod model;
 pub mod run;
+pub mod sheet;
 
 pub use model::{Model, ModelError};
 pub use run::{CompiledSystem, ModelActivity};
