@@ -113,6 +113,12 @@ struct RunOptions {
     /// Write a workbook: results, parameters, time series, a chart of the main plot.
     #[arg(long, value_name = "FILE.xlsx")]
     xlsx: Option<std::path::PathBuf>,
+    /// With --xlsx and --method euler or heun: add the sheets Inputs (one named cell per
+    /// parameter, p_<name>) and Integration (one row per step, every cell a live formula
+    /// of the row above), so that changing a parameter in the spreadsheet re-runs the
+    /// integration. `run` uses the activity's model file (`dynlab show ID --model`).
+    #[arg(long, requires = "xlsx")]
+    formulas: bool,
     /// Write the motion as an animated GIF (640×480, at most 600 frames: a long motion
     /// gets a lower frame rate at the same speed).
     #[arg(long, value_name = "FILE.gif")]
@@ -245,11 +251,35 @@ fn parse_numerics(
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
-    run_activity(activity(&args.activity)?, &args.opts)
+    let a = activity(&args.activity)?;
+    // --formulas writes the equations of the activity's model file.
+    let model = if args.opts.formulas {
+        let text = dynlab_model::builtin::builtin_model(a.id()).ok_or_else(|| {
+            Failure::Input(format!(
+                "--formulas: activity '{}' has no model file",
+                a.id()
+            ))
+        })?;
+        Some(dynlab_model::ModelActivity::load(text).map_err(|e| {
+            Failure::Run(format!(
+                "the model file of {}: {}",
+                a.id(),
+                e.render(a.id())
+            ))
+        })?)
+    } else {
+        None
+    };
+    run_activity(a, &args.opts, model)
 }
 
-/// Everything `run` does, for any activity (`solve` passes a model file's).
-fn run_activity(a: &dyn Activity, args: &RunOptions) -> Result<(), Failure> {
+/// Everything `run` does, for any activity (`solve` passes a model file's); `model` is
+/// the model whose equations `--formulas` writes.
+fn run_activity(
+    a: &dyn Activity,
+    args: &RunOptions,
+    model: Option<&dynlab_model::ModelActivity>,
+) -> Result<(), Failure> {
     let numerics = numerics(args)?;
     numerics
         .check()
@@ -291,8 +321,27 @@ fn run_activity(a: &dyn Activity, args: &RunOptions) -> Result<(), Failure> {
         ));
     }
     if let Some(path) = &args.xlsx {
-        output::write_xlsx(path, a, &numerics, &runs)?;
-        notes.push(format!("wrote {}", path.display()));
+        let live = match (args.formulas, model) {
+            (true, Some(m)) => Some(output::live_sheet(m, &args.set, &args.ic, &numerics)?),
+            (true, None) => {
+                return Err(Failure::Input(format!(
+                    "--formulas: '{}' has no model file to write as formulas",
+                    a.id()
+                )));
+            }
+            (false, _) => None,
+        };
+        output::write_xlsx(path, a, &numerics, &runs, live.as_ref())?;
+        notes.push(match &live {
+            Some(l) => format!(
+                "wrote {} (with the live sheets {} and {}: {} rows of formulas)",
+                path.display(),
+                l.inputs_sheet,
+                l.grid_sheet,
+                l.rows.len()
+            ),
+            None => format!("wrote {}", path.display()),
+        });
     }
     if let Some(path) = &args.animate {
         let (frames, speed) = output::write_gif(path, a, &numerics, &runs, args.speed, args.fps)?;

@@ -4,7 +4,11 @@
 
 use crate::Failure;
 use dynlab_activities::{Activity, Numerics, Outcome, Params, params_from_text, report, view};
+use dynlab_core::Method;
+use dynlab_model::ModelActivity;
+use dynlab_model::sheet::{self, Scheme};
 use dynlab_render::anim::{self, GifOptions};
+use dynlab_render::sheet_xlsx::{LiveCell, LiveInput, LiveSheet};
 use dynlab_render::{RenderError, plot, xlsx};
 use std::path::{Path, PathBuf};
 
@@ -184,12 +188,13 @@ pub fn write_plot(dir: &Path, p: &view::Plot) -> Result<(), Failure> {
     write_file("--plot", &dir.join(format!("{}.png", p.id)), &png)
 }
 
-/// `--xlsx FILE`: the workbook of every run.
+/// `--xlsx FILE`: the workbook of every run (and the live sheets of `--formulas`).
 pub fn write_xlsx(
     path: &Path,
     a: &dyn Activity,
     numerics: &Numerics,
     runs: &[Run],
+    live: Option<&LiveSheet>,
 ) -> Result<(), Failure> {
     let xruns: Vec<xlsx::Run> = runs
         .iter()
@@ -199,7 +204,8 @@ pub fn write_xlsx(
             outcome: &r.outcome,
         })
         .collect();
-    let bytes = xlsx::workbook(a, numerics, &xruns).map_err(|e| render_failure("--xlsx", e))?;
+    let bytes =
+        xlsx::workbook_with(a, numerics, &xruns, live).map_err(|e| render_failure("--xlsx", e))?;
     write_file("--xlsx", path, &bytes)
 }
 
@@ -275,4 +281,79 @@ mod tests {
         assert_eq!(csv_path(p, 0, 1), PathBuf::from("/tmp/out.csv"));
         assert_eq!(csv_path(p, 1, 3), PathBuf::from("/tmp/out-2.csv"));
     }
+}
+
+/// `--formulas`: the live sheets of `model` run with the parameters `--set` gives, by the
+/// run's Euler or Heun steps.
+pub fn live_sheet(
+    model: &ModelActivity,
+    set: &[String],
+    ics: &[String],
+    numerics: &Numerics,
+) -> Result<LiveSheet, Failure> {
+    let scheme = match numerics.method {
+        Method::Euler => Scheme::Euler,
+        Method::Heun => Scheme::Heun,
+        other => {
+            return Err(Failure::Input(format!(
+                "--formulas: the live sheet is written for the spreadsheet methods, --method euler or --method heun (fixed step), not {other}"
+            )));
+        }
+    };
+    if !ics.is_empty() {
+        return Err(Failure::Input(
+            "--formulas writes the sheet of one run: drop --ic (or write one workbook per initial condition)".into(),
+        ));
+    }
+    let dt = numerics
+        .dt
+        .ok_or_else(|| Failure::Input("--formulas: needs a step --dt".into()))?;
+    let (_, params) = run_params(model, set, &[])?
+        .into_iter()
+        .next()
+        .ok_or_else(|| Failure::Input("--formulas: no run".into()))?;
+    let m = model.model();
+    let values: Vec<f64> = m.params.iter().map(|p| params.num(&p.name)).collect();
+    let plan = sheet::plan(m, &values, scheme, dt)
+        .map_err(|e| Failure::Input(format!("--formulas: {e}")))?;
+    Ok(LiveSheet {
+        inputs_sheet: plan.inputs_sheet,
+        inputs: plan
+            .inputs
+            .into_iter()
+            .map(|i| LiveInput {
+                name: i.param,
+                defined_name: i.defined_name,
+                value: i.value,
+                unit: i.unit,
+                meaning: i.meaning,
+            })
+            .collect(),
+        grid_sheet: plan.grid_sheet,
+        notes: plan.notes,
+        header: plan
+            .columns
+            .iter()
+            .map(|c| {
+                if c.unit.is_empty() {
+                    c.name.clone()
+                } else {
+                    format!("{} [{}]", c.name, c.unit)
+                }
+            })
+            .collect(),
+        first_row: plan.first_row,
+        rows: plan
+            .rows
+            .into_iter()
+            .map(|r| {
+                r.into_iter()
+                    .map(|c| match c {
+                        sheet::Cell::Number(v) => LiveCell::Number(v),
+                        sheet::Cell::Formula(f) => LiveCell::Formula(f),
+                    })
+                    .collect()
+            })
+            .collect(),
+    })
 }

@@ -38,5 +38,5 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
             path.display()
         )));
     }
-    run_activity(model, &args.opts)
+    run_activity(model, &args.opts, Some(model))
 }

@@ -9,13 +9,14 @@
 //! - [`anim`]: the [`Scene`](dynlab_activities::view::Scene)s of one or more runs as an
 //!   animated GIF at a chosen playback speed, with a time stamp;
 //! - [`xlsx`]: a workbook with the results, the parameters, the time series and a native
-//!   chart of the main plot.
+//!   chart of the main plot; with [`sheet_xlsx`], also the integration as live formulas.
 //!
 //! No terminal, no HTTP, no system fonts: the one font (DejaVu Sans, licence in
 //! `assets/DejaVuSans-LICENSE.txt`) is compiled in, so output is the same on every machine.
 
 pub mod anim;
 pub mod plot;
+pub mod sheet_xlsx;
 pub mod xlsx;
 
 use std::sync::{Arc, OnceLock};

@@ -13,6 +13,9 @@
 //! - **Plot**: a native scatter chart of the activity's first plot, built from the cell
 //!   ranges of those sheets (so it follows edits to the data), one series per curve and run.
 //!
+//! - With [`workbook_with`] and a [`LiveSheet`](crate::sheet_xlsx::LiveSheet): the
+//!   **Inputs** and **Integration** sheets, the integration as live formulas.
+//!
 //! Values are in SI units, as everywhere in dynlab.
 
 use crate::RenderError;
@@ -56,6 +59,17 @@ pub fn workbook(
     numerics: &Numerics,
     runs: &[Run],
 ) -> Result<Vec<u8>, RenderError> {
+    workbook_with(activity, numerics, runs, None)
+}
+
+/// [`workbook`], plus the sheets of `live` (the integration as live formulas, see
+/// [`crate::sheet_xlsx`]) after the others.
+pub fn workbook_with(
+    activity: &dyn Activity,
+    numerics: &Numerics,
+    runs: &[Run],
+    live: Option<&crate::sheet_xlsx::LiveSheet>,
+) -> Result<Vec<u8>, RenderError> {
     if runs.is_empty() {
         return Err(RenderError::Empty(
             "a workbook needs at least one run".into(),
@@ -85,6 +99,9 @@ pub fn workbook(
         let ws = wb.add_worksheet();
         ws.set_name("Plot")?;
         ws.insert_chart(0, 0, &chart)?;
+    }
+    if let Some(live) = live {
+        crate::sheet_xlsx::add_live_sheets(&mut wb, live)?;
     }
     Ok(wb.save_to_buffer()?)
 }
