@@ -258,31 +258,6 @@ pub fn write_gif(
     Ok((n, speed))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ic_text_splits_at_assignments_not_inside_lists() {
-        assert_eq!(
-            ic_assignments("R0=0.3, thetadot0=5"),
-            vec!["R0=0.3", "thetadot0=5"]
-        );
-        assert_eq!(
-            ic_assignments("m=0.6,0.058,h=1"),
-            vec!["m=0.6,0.058", "h=1"]
-        );
-        assert!(ic_assignments(" , ").is_empty());
-    }
-
-    #[test]
-    fn csv_files_are_numbered_for_several_runs() {
-        let p = Path::new("/tmp/out.csv");
-        assert_eq!(csv_path(p, 0, 1), PathBuf::from("/tmp/out.csv"));
-        assert_eq!(csv_path(p, 1, 3), PathBuf::from("/tmp/out-2.csv"));
-    }
-}
-
 /// `--formulas`: the live sheets of `model` run with the parameters `--set` gives, by the
 /// run's Euler or Heun steps.
 pub fn live_sheet(
@@ -350,10 +325,35 @@ pub fn live_sheet(
                 r.into_iter()
                     .map(|c| match c {
                         sheet::Cell::Number(v) => LiveCell::Number(v),
-                        sheet::Cell::Formula(f) => LiveCell::Formula(f),
+                        sheet::Cell::Formula { text, value } => LiveCell::Formula { text, value },
                     })
                     .collect()
             })
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ic_text_splits_at_assignments_not_inside_lists() {
+        assert_eq!(
+            ic_assignments("R0=0.3, thetadot0=5"),
+            vec!["R0=0.3", "thetadot0=5"]
+        );
+        assert_eq!(
+            ic_assignments("m=0.6,0.058,h=1"),
+            vec!["m=0.6,0.058", "h=1"]
+        );
+        assert!(ic_assignments(" , ").is_empty());
+    }
+
+    #[test]
+    fn csv_files_are_numbered_for_several_runs() {
+        let p = Path::new("/tmp/out.csv");
+        assert_eq!(csv_path(p, 0, 1), PathBuf::from("/tmp/out.csv"));
+        assert_eq!(csv_path(p, 1, 3), PathBuf::from("/tmp/out-2.csv"));
+    }
 }

@@ -3,12 +3,12 @@
 //! with dynlab's own Euler and Heun numbers (`--csv` of the same run: the core's
 //! integration of the built-in activity's native equations, or of the model file).
 //!
-//! The formulas are written without computed values (0 is stored) and LibreOffice is told
-//! to recalculate on load (a fresh profile with "Recalculation on file load: always"), so
-//! every number it prints is its own computation; a second workbook with another
-//! parameter has the very same formulas and only another value in the parameter's named
-//! cell, and LibreOffice's numbers follow that parameter: changing the cell re-runs the
-//! integration.
+//! LibreOffice is told to recalculate on load (a fresh profile with "Recalculation on
+//! file load: always"). That it computes rather than shows the values stored with the
+//! formulas is proved by editing a parameter's cell inside a written file (its stored
+//! values are then those of the old value): LibreOffice's numbers are those of dynlab's
+//! run with the new value. A second workbook written with another parameter has the very
+//! same formulas and only another value in the parameter's named cell.
 
 use calamine::{Data, Reader, Xlsx};
 use std::path::{Path, PathBuf};
@@ -189,6 +189,55 @@ fn formulas_and_inputs(xlsx: &Path) -> (Vec<String>, Vec<(String, f64)>) {
     (formulas, values)
 }
 
+/// Copies `from` to `to` with the value of parameter `name` in the Inputs sheet
+/// replaced by `value`: what a student typing in the cell does, done inside the file.
+fn set_input(from: &Path, to: &Path, name: &str, value: f64) {
+    use std::io::{Read, Write};
+    let mut zin = zip::ZipArchive::new(std::fs::File::open(from).unwrap()).unwrap();
+    let read = |zin: &mut zip::ZipArchive<std::fs::File>, entry: &str| {
+        let mut text = String::new();
+        zin.by_name(entry)
+            .unwrap()
+            .read_to_string(&mut text)
+            .unwrap();
+        text
+    };
+    // The sheets are sheet1.xml, sheet2.xml, … in the order workbook.xml lists them.
+    let book = read(&mut zin, "xl/workbook.xml");
+    let index = book
+        .split("<sheet ")
+        .skip(1)
+        .position(|s| s.starts_with(r#"name="Inputs""#))
+        .expect("an Inputs sheet");
+    let sheet_path = format!("xl/worksheets/sheet{}.xml", index + 1);
+    // The parameter's row: its position in the Inputs sheet, which calamine reads.
+    let (_, inputs) = formulas_and_inputs(from);
+    let row = 2 + inputs
+        .iter()
+        .position(|(n, _)| n == name)
+        .expect("the parameter");
+    let xml = read(&mut zin, &sheet_path);
+    let cell = xml.find(&format!(r#"r="B{row}""#)).expect("the value cell");
+    let v_start = cell + xml[cell..].find("<v>").unwrap() + 3;
+    let v_end = v_start + xml[v_start..].find("</v>").unwrap();
+    let edited = format!("{}{value:?}{}", &xml[..v_start], &xml[v_end..]);
+    let mut zout = zip::ZipWriter::new(std::fs::File::create(to).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    for i in 0..zin.len() {
+        let mut entry = zin.by_index(i).unwrap();
+        let entry_name = entry.name().unwrap().to_string();
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        zout.start_file(&entry_name, options).unwrap();
+        if entry_name == sheet_path {
+            zout.write_all(edited.as_bytes()).unwrap();
+        } else {
+            zout.write_all(&bytes).unwrap();
+        }
+    }
+    zout.finish().unwrap();
+}
+
 macro_rules! need_soffice {
     () => {
         match soffice() {
@@ -304,6 +353,35 @@ fn a_user_model_in_a_spreadsheet_and_a_parameter_change_reruns_it() {
         .map(|(a, _)| a.0.as_str())
         .collect();
     assert_eq!(differing, ["R"], "only the parameter's cell differs");
+    // The workbook of R = 0.8 m with its cell p_R changed to 0.5 inside the file (its
+    // stored values still those of 0.8 m): LibreOffice recomputes the R = 0.5 m run.
+    let edited = dir.join("user-edited.xlsx");
+    set_input(&dir.join("user-heun.xlsx"), &edited, "R", 0.5);
+    assert_eq!(formulas_and_inputs(&edited).1[1], ("R".to_string(), 0.5));
+    let sheet = grid(&computed_sheet(s, &edited, "Integration"));
+    let want = table(&dir.join("user-R.csv"));
+    let before = table(&dir.join("user-heun.csv"));
+    let column =
+        |g: &[(String, Vec<f64>)], c: &str| g.iter().find(|(n, _)| n == c).unwrap().1.clone();
+    let (got, want, before) = (
+        column(&sheet, "theta"),
+        column(&want, "theta"),
+        column(&before, "theta"),
+    );
+    let last = want.len() - 1;
+    assert!(
+        (got[last] - want[last]).abs() <= 1e-9 * want[last].abs(),
+        "{} vs {}",
+        got[last],
+        want[last]
+    );
+    assert!(
+        (before[last] - want[last]).abs() > 1e-3,
+        "the two runs should differ"
+    );
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() <= 1e-9 * w.abs().max(1.0), "{g} vs {w}");
+    }
     // The parameters are read by their prefixed names, and atan2(x, -y) is written
     // with the spreadsheet's argument order (columns: k, t, theta, thetadot, x, y, …;
     // the grid's first row is sheet row 6).

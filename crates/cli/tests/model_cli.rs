@@ -229,3 +229,50 @@ fn show_prints_the_model() {
         "{s}"
     );
 }
+
+#[test]
+fn show_model_prints_each_activity_as_a_file_that_solves_like_the_activity() {
+    let dir = scratch("show-model");
+    for id in [
+        "elastic-pendulum",
+        "whirling-mass",
+        "spring-throw",
+        "pendulum-g",
+        "stacked-balls",
+        "ballistic-pendulum",
+        "slider-crank",
+    ] {
+        let o = dynlab(&["show", id, "--model"]);
+        assert!(o.status.success(), "{id}: {}", stderr(&o));
+        // What is printed is the file in the repository, byte for byte.
+        let file = std::fs::read_to_string(example(&format!("activities/{id}.toml"))).unwrap();
+        assert_eq!(stdout(&o), file, "{id}");
+        let path = dir.join(format!("{id}.toml"));
+        std::fs::write(&path, stdout(&o)).unwrap();
+        let o = dynlab(&["solve", path.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{id}: {}", stderr(&o));
+        let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(json["activity"], id, "{json}");
+    }
+    // The elastic pendulum's answers through the printed file are the activity's.
+    let typed: serde_json::Value = serde_json::from_slice(
+        &dynlab(&[
+            "solve",
+            dir.join("elastic-pendulum.toml").to_str().unwrap(),
+            "--json",
+        ])
+        .stdout,
+    )
+    .unwrap();
+    let builtin: serde_json::Value =
+        serde_json::from_slice(&dynlab(&["run", "elastic-pendulum", "--json"]).stdout).unwrap();
+    for key in ["max_speed", "t_max_R", "slack_theta"] {
+        let (a, b) = (
+            typed["results"][key].as_f64().unwrap(),
+            builtin["results"][key].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "{key}: {a} vs {b}");
+    }
+    let o = dynlab(&["show", "no-such", "--model"]);
+    assert_eq!(o.status.code(), Some(2));
+}

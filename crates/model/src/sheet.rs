@@ -66,8 +66,14 @@ pub struct Input {
 pub enum Cell {
     /// A constant (the step counter k).
     Number(f64),
-    /// A formula, with its leading `=`.
-    Formula(String),
+    /// A formula, with its leading `=`, and the value it gives (computed by dynlab with
+    /// the same arithmetic: what a spreadsheet shows before it recalculates).
+    Formula {
+        /// The formula text.
+        text: String,
+        /// Its value.
+        value: f64,
+    },
 }
 
 /// What a column of the grid holds.
@@ -199,7 +205,7 @@ fn strength(e: &Expr) -> u8 {
 /// use dynlab_model::{expr::Expr, sheet::formula};
 /// let e = Expr::parse("-x^2 + atan2(y, x)*pi").unwrap();
 /// let f = formula(&e, &|n| Some(format!("{n}_cell"))).unwrap();
-/// assert_eq!(f, "-(x_cell^2)+ATAN2(x_cell,y_cell)*PI()");
+/// assert_eq!(f, "(-(x_cell^2))+ATAN2(x_cell,y_cell)*PI()");
 /// ```
 pub fn formula(e: &Expr, cell: &dyn Fn(&str) -> Option<String>) -> Result<String, String> {
     let wrap = |s: String, bracket: bool| if bracket { format!("({s})") } else { s };
@@ -464,18 +470,19 @@ pub fn plan(
             .map_err(|m| err(field, m))
     };
 
+    // The values every formula gives, computed here by the same arithmetic in the same
+    // order (the compiled model), stored with the formulas so that a spreadsheet that
+    // shows stored values before recalculating (LibreOffice's default for xlsx) shows
+    // the right numbers from the start.
+    let values_grid = simulate(model, values, scheme, dt, t_end, n_steps, &needed)?;
     let mut rows = Vec::with_capacity(n_steps + 1);
-    for k in 0..=n_steps {
-        let mut row: Vec<Cell> = Vec::with_capacity(columns.len());
-        row.push(Cell::Number(k as f64));
+    for (k, cached) in values_grid.into_iter().enumerate() {
+        let mut row: Vec<String> = Vec::with_capacity(columns.len());
         // t_k = k dt, the last row on t_end (as the core takes fixed steps); rows past
         // t_end (a larger step typed in the sheet) stay at t_end.
-        row.push(Cell::Formula(format!(
-            "=MIN({k}*{STEP_NAME},{})",
-            names[t_end_index]
-        )));
+        row.push(format!("=MIN({k}*{STEP_NAME},{})", names[t_end_index]));
         for (i, s) in model.states.iter().enumerate() {
-            row.push(Cell::Formula(if k == 0 {
+            row.push(if k == 0 {
                 formula(&s.initial.expr, &param_name)
                     .map(|f| format!("={f}"))
                     .map_err(|m| err(format!("state.{}", s.name), m))?
@@ -493,33 +500,39 @@ pub fn plan(
                         at(col_pred_slope + i, k - 1)
                     ),
                 }
-            }));
+            });
         }
         for o in &model.outputs {
-            row.push(Cell::Formula(translate(&o.expr.expr, &o.name, k, false)?));
+            row.push(translate(&o.expr.expr, &o.name, k, false)?);
         }
         for eq in &model.equations {
-            row.push(Cell::Formula(translate(&eq.rhs.expr, &eq.lhs, k, false)?));
+            row.push(translate(&eq.rhs.expr, &eq.lhs, k, false)?);
         }
         // Heun's predictor of the step from row k to k + 1 (the last row has none).
         if scheme == Scheme::Heun && k < n_steps {
             let h = format!("({}-{})", at(col_t, k + 1), at(col_t, k));
             for i in 0..n {
-                row.push(Cell::Formula(format!(
+                row.push(format!(
                     "={}+{h}*{}",
                     at(col_state + i, k),
                     at(col_slope + i, k)
-                )));
+                ));
             }
             for &j in &needed {
                 let o = &model.outputs[j];
-                row.push(Cell::Formula(translate(&o.expr.expr, &o.name, k, true)?));
+                row.push(translate(&o.expr.expr, &o.name, k, true)?);
             }
             for eq in &model.equations {
-                row.push(Cell::Formula(translate(&eq.rhs.expr, &eq.lhs, k, true)?));
+                row.push(translate(&eq.rhs.expr, &eq.lhs, k, true)?);
             }
         }
-        rows.push(row);
+        let mut cells = vec![Cell::Number(k as f64)];
+        cells.extend(
+            row.into_iter()
+                .zip(&cached[1..])
+                .map(|(text, &value)| Cell::Formula { text, value }),
+        );
+        rows.push(cells);
     }
 
     let mut notes = vec![
@@ -556,6 +569,67 @@ pub fn plan(
         rows,
         first_row,
     })
+}
+
+/// The value of every cell of the grid, row by row in column order (k, t, states,
+/// outputs, slopes, then Heun's predictor columns), by the sheet's own arithmetic.
+fn simulate(
+    model: &Model,
+    values: &[f64],
+    scheme: Scheme,
+    dt: f64,
+    t_end: f64,
+    n_steps: usize,
+    needed: &[usize],
+) -> Result<Vec<Vec<f64>>, SheetError> {
+    use dynlab_core::System;
+    let sys = model.system(values);
+    let out_exprs: Vec<Expr> = model.outputs.iter().map(|o| o.expr.expr.clone()).collect();
+    let outs = model.program(&out_exprs, values);
+    let mut regs = outs.registers();
+    let mut y = model
+        .initial_state(values)
+        .map_err(|e| err(e.field, e.message))?;
+    let (n, m) = (y.len(), model.outputs.len());
+    let (mut o, mut f, mut op, mut fp) = (vec![0.0; m], vec![0.0; n], vec![0.0; m], vec![0.0; n]);
+    let t_of = |k: usize| (k as f64 * dt).min(t_end);
+    let mut grid = Vec::with_capacity(n_steps + 1);
+    for k in 0..=n_steps {
+        let t = t_of(k);
+        outs.eval(t, &y, &mut regs, &mut o);
+        sys.rhs(t, &y, &mut f);
+        let mut row = Vec::with_capacity(2 + 3 * n + m + needed.len());
+        row.push(k as f64);
+        row.push(t);
+        row.extend_from_slice(&y);
+        row.extend_from_slice(&o);
+        row.extend_from_slice(&f);
+        if k == n_steps {
+            grid.push(row);
+            break;
+        }
+        let (t1, h) = (t_of(k + 1), t_of(k + 1) - t);
+        match scheme {
+            Scheme::Euler => {
+                for i in 0..n {
+                    y[i] += h * f[i];
+                }
+            }
+            Scheme::Heun => {
+                let yp: Vec<f64> = (0..n).map(|i| y[i] + h * f[i]).collect();
+                outs.eval(t1, &yp, &mut regs, &mut op);
+                sys.rhs(t1, &yp, &mut fp);
+                row.extend_from_slice(&yp);
+                row.extend(needed.iter().map(|&j| op[j]));
+                row.extend_from_slice(&fp);
+                for i in 0..n {
+                    y[i] += h * (f[i] + fp[i]) / 2.0;
+                }
+            }
+        }
+        grid.push(row);
+    }
+    Ok(grid)
 }
 
 /// Lines of notes above the grid.
@@ -914,5 +988,74 @@ mod tests {
                 "{} : model {} vs spreadsheet {} for '{}'", text, a, b, f(&text)
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod plan_tests {
+    use super::*;
+    use dynlab_activities::{Activity, Numerics};
+
+    /// The values stored with the formulas are those of dynlab's own fixed-step run (the
+    /// core's Runge–Kutta loop, an independent path), for both schemes.
+    #[test]
+    fn stored_values_are_the_runs_numbers() {
+        let text = crate::builtin::builtin_model("elastic-pendulum").unwrap();
+        let a = crate::ModelActivity::load(text).unwrap();
+        let mut p = a.defaults();
+        p.set_text("t_end", "0.5 s").unwrap();
+        let model = a.model();
+        let values: Vec<f64> = model.params.iter().map(|q| p.num(&q.name)).collect();
+        for (scheme, method) in [
+            (Scheme::Euler, dynlab_core::Method::Euler),
+            (Scheme::Heun, dynlab_core::Method::Heun),
+        ] {
+            let plan = plan(model, &values, scheme, 1e-3).unwrap();
+            let run = a
+                .run(
+                    &p,
+                    &Numerics {
+                        method,
+                        dt: Some(1e-3),
+                        ..Numerics::default()
+                    },
+                )
+                .unwrap();
+            assert_eq!(plan.rows.len(), run.table.rows());
+            for (c, column) in plan.columns.iter().enumerate() {
+                let Some(col) = run.table.column(&column.name) else {
+                    continue;
+                };
+                if !matches!(column.role, Role::Time | Role::State | Role::Output) {
+                    continue;
+                }
+                for (row, want) in plan.rows.iter().zip(&col.values) {
+                    let Cell::Formula { value, .. } = &row[c] else {
+                        panic!("{} is not a formula", column.name)
+                    };
+                    assert!(
+                        (value - want).abs() <= 1e-12 * want.abs().max(1.0),
+                        "{scheme:?} {}: {value} vs {want}",
+                        column.name
+                    );
+                }
+            }
+            // Heun has predictor columns except in its last row.
+            let widths: HashSet<usize> = plan.rows.iter().map(Vec::len).collect();
+            assert_eq!(widths.len(), if scheme == Scheme::Heun { 2 } else { 1 });
+        }
+    }
+
+    #[test]
+    fn refuses_a_bad_step_and_a_huge_grid() {
+        let text = crate::builtin::builtin_model("whirling-mass").unwrap();
+        let model = Model::parse(text).unwrap();
+        let values = model.default_values();
+        assert_eq!(
+            plan(&model, &values, Scheme::Euler, 0.0).unwrap_err().field,
+            "dt"
+        );
+        let e = plan(&model, &values, Scheme::Euler, 1e-6).unwrap_err();
+        assert!(e.message.contains("too large"), "{e}");
     }
 }

@@ -83,11 +83,8 @@ fn compare(case: &Case, numerics: &Numerics, tol: f64) -> (Outcome, Outcome) {
 /// step controller follows): there the final rows are compared.
 fn compare_tables(case: &Case, om: &Outcome, ob: &Outcome, tol: f64) {
     let (tm, tb) = (om.motion(), ob.motion());
-    if ob.solution.is_some() && !ob.solution.as_ref().is_some_and(|s| s.fixed_step) {
-        let (sm, sb) = (
-            om.solution.as_ref().expect("model solution"),
-            ob.solution.as_ref().unwrap(),
-        );
+    if let Some(sb) = ob.solution.as_ref().filter(|s| !s.fixed_step) {
+        let sm = om.solution.as_ref().expect("model solution");
         if tm.rows() != sm.len() || tb.rows() != sb.len() {
             // Sampled tables share the grid: compared below.
         } else {
@@ -362,7 +359,9 @@ fn spring_throw_without_gravity_never_hits() {
 }
 
 /// pendulum-g integrates over two exact periods; the model over t_end: set it to that.
-fn pendulum_case(sets: &[(&str, &str)]) -> (Vec<(String, String)>, Vec<(String, String)>) {
+type Sets = Vec<(String, String)>;
+
+fn pendulum_case(sets: &[(&str, &str)]) -> (Sets, Sets) {
     let b = builtin("pendulum-g");
     let ob = b.run(&params(b, sets), &Numerics::default()).unwrap();
     let span = 2.0 * number(&ob, "period_exact", "built-in");

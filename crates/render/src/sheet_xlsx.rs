@@ -10,10 +10,12 @@
 //! - the grid sheet (`Integration`): the notes, a header row `name [unit]`, then one row
 //!   per time step of formulas.
 //!
-//! The formulas are written without computed values (rust_xlsxwriter stores 0) and the
-//! workbook asks for a full calculation on load (`fullCalcOnLoad`), so what a
-//! spreadsheet shows is its own computation: that is the point of the sheet, and what
-//! the LibreOffice test in `crates/cli/tests` checks.
+//! Each formula is stored with the value dynlab computed for it, and the workbook asks
+//! for a full calculation on load (`fullCalcOnLoad`): Excel recalculates when it opens
+//! the file; LibreOffice by default shows the stored values of an xlsx until a cell they
+//! depend on changes (Data ▸ Calculate ▸ Recalculate Hard, or its option "Recalculation
+//! on file load", recomputes all). The LibreOffice test in `crates/cli/tests` edits a
+//! parameter's cell inside the file and checks the spreadsheet's own computation.
 
 use rust_xlsxwriter::{Format, Formula, Workbook, XlsxError};
 
@@ -37,8 +39,14 @@ pub struct LiveInput {
 pub enum LiveCell {
     /// A constant.
     Number(f64),
-    /// A formula, with its leading `=`.
-    Formula(String),
+    /// A formula, with its leading `=`, and its value: what a spreadsheet shows until
+    /// it recalculates (not written when not finite).
+    Formula {
+        /// The formula text.
+        text: String,
+        /// Its value.
+        value: f64,
+    },
 }
 
 /// Two sheets of live formulas.
@@ -115,8 +123,12 @@ pub fn add_live_sheets(wb: &mut Workbook, live: &LiveSheet) -> Result<(), XlsxEr
         for (c, cell) in row.iter().enumerate() {
             match cell {
                 LiveCell::Number(v) => ws.write_number(r, c as u16, *v)?,
-                LiveCell::Formula(f) => {
-                    ws.write_formula_with_format(r, c as u16, Formula::new(f), &digits)?
+                LiveCell::Formula { text, value } => {
+                    let mut f = Formula::new(text);
+                    if value.is_finite() {
+                        f = f.set_result(format!("{value:?}"));
+                    }
+                    ws.write_formula_with_format(r, c as u16, f, &digits)?
                 }
             };
         }
