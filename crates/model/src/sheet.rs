@@ -554,7 +554,7 @@ pub fn plan(
             "Names: each parameter is the defined name p_<name> (p_k, p_L0: a bare L0 or R would be a cell reference), the step is {STEP_NAME}. Columns NAME' are the derivatives f; columns ending in ~ are Heun's predictor."
         ),
         format!(
-            "The grid has {} rows, fixed when it was written: a smaller step or a larger t_end typed in '{INPUTS_SHEET}' ends it early; rows past t_end repeat the last state. Events and results are not in this sheet (see the Results sheet).",
+            "The grid has {} rows, fixed when it was written: a smaller step or a larger t_end typed in '{INPUTS_SHEET}' ends it early; rows past t_end repeat the last state. Events and results are not in this sheet (see the Results sheet). The values stored with the formulas are dynlab's; Excel recomputes them on opening, LibreOffice when an input changes (Data > Calculate > Recalculate Hard recomputes everything).",
             n_steps + 1
         ),
     ];
