@@ -264,7 +264,12 @@ fn whirling<'a>(sets: &'a [(&'a str, &'a str)]) -> Case<'a> {
         id: "whirling-mass",
         sets,
         model_sets: sets,
-        results: &[("final_R", "final_R"), ("final_omega", "final_omega")],
+        results: &[
+            ("final_R", "final_R"),
+            ("final_omega", "final_omega"),
+            ("final_steady_R", "steady_R"),
+            ("final_steady_omega", "steady_omega"),
+        ],
         columns: POLAR,
     }
 }
