@@ -48,7 +48,7 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
             path.display()
         )));
     }
-    run_activity(model, &args.opts)
+    run_activity(model, &args.opts, Some(model))
 }
 
 /// The model's equations as LaTeX, one per line: derived ones for a Lagrangian model,

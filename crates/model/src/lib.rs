@@ -43,6 +43,7 @@
 //! assert!((x - 0.1 * (2.0_f64 * 2.0).cos()).abs() < 1e-10);
 //! ```
 
+pub mod builtin;
 pub mod check;
 pub mod compile;
 pub mod expr;
@@ -50,6 +51,7 @@ pub mod file;
 pub mod intern;
 pub mod model;
 pub mod run;
+pub mod sheet;
 pub mod simplify;
 
 pub use model::{Model, ModelError};
