@@ -477,6 +477,10 @@
     $('#title').textContent = detail.title;
     $('#crumb-title').textContent = detail.title;
     $('#summary').textContent = detail.summary;
+    // The experiments measured from a video: point the student at the video page.
+    if (id === 'pendulum-g' || id === 'ballistic-pendulum') {
+      $('#summary').append(' ', dyn.el('a', { id: 'video-link', href: '/video', text: 'Measure it from a video of your own →' }));
+    }
     $('#statement').textContent = detail.statement;
     buildForm(detail, new URLSearchParams(location.search));
     state.player = player();

@@ -309,7 +309,7 @@ fn set_params(params: &mut Params, map: &Map<String, Value>) -> Result<(), ApiEr
     Ok(())
 }
 
-fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
+pub(crate) fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
     body.map_err(|r| ApiError {
         status: r.status(),
         message: if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
@@ -330,7 +330,7 @@ fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
 /// take turns on `workers` threads, and one that has not finished within `run_timeout`
 /// (queueing included) is answered with a 503. The abandoned computation still holds its
 /// worker until it ends, so overload cannot pile up work: `MAX_STEPS` bounds every run.
-async fn compute<T: Send + 'static>(
+pub(crate) async fn compute<T: Send + 'static>(
     limits: &Limits,
     f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ApiError> {

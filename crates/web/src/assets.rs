@@ -67,6 +67,11 @@ pub async fn activity_page(Path(id): Path<String>) -> Response {
     }
 }
 
+/// `GET /video`: the video-analysis page (everything runs in the browser).
+pub async fn video_page() -> Response {
+    file("video.html", StatusCode::OK)
+}
+
 /// `GET /assets/{path}`.
 pub async fn asset(Path(path): Path<String>) -> Response {
     file(&path, StatusCode::OK)

@@ -8,6 +8,8 @@
 //! Routes:
 //! - `GET /` — the index of the activities; `GET /activities/{id}` — one activity's page;
 //!   `GET /assets/...` — the embedded scripts, styles and vendored libraries.
+//! - `GET /video` — the video-analysis page: a clip opened, calibrated and tracked in the
+//!   browser (the video is never uploaded).
 //! - `GET /api/activities` — id, title, summary of each.
 //! - `GET /api/activities/{id}` — the statement, parameter table, results and plots.
 //! - `POST /api/activities/{id}/run` — `{"params": {NAME: number | "unit string"},
@@ -16,6 +18,10 @@
 //!   the animation, shapes common to every frame sent once: [`scene_json`]).
 //! - `POST /api/activities/{id}/csv` and `.../xlsx` — the same run as the CSV table and
 //!   the workbook the CLI writes (`--csv`, `--xlsx`).
+//!
+//! - `POST /api/fit` — `{"columns": [{"name", "unit", "values"}], "x", "y", "model"}`
+//!   (model `line`, `poly2` … `poly9`, `sine`, `damped-sine`): the parameters ± σ with
+//!   their units, the residuals and the fitted curve (`dynlab-analysis`, as `dynlab fit`).
 //!
 //! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
 //!
@@ -33,6 +39,7 @@
 mod api;
 mod assets;
 mod error;
+mod fit;
 
 pub use api::{
     DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, scene_json,
@@ -53,9 +60,10 @@ pub const BODY_LIMIT: usize = 64 * 1024;
 
 /// Scripts and styles only from our own files (no inline script, no eval, no inline
 /// style attributes: the chart library sets its styles through the CSSOM, which the policy
-/// allows), everything else from us too; images may be `data:`/`blob:` URLs (plot PNGs).
+/// allows), everything else from us too; images may be `data:`/`blob:` URLs (plot PNGs),
+/// and media `blob:` URLs (the video page plays a local file through one, never uploaded).
 const CSP: &str = "default-src 'self'; script-src 'self'; style-src 'self'; \
-     img-src 'self' data: blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; \
+     img-src 'self' data: blob:; media-src 'self' blob:; connect-src 'self'; object-src 'none'; base-uri 'none'; \
      form-action 'self'; frame-ancestors 'none'";
 
 /// The whole service: pages, assets and API, with the default [`Limits`]. Tests drive it
@@ -69,12 +77,14 @@ pub fn app_with(limits: Limits) -> Router {
     Router::new()
         .route("/", get(assets::index_page))
         .route("/activities/{id}", get(assets::activity_page))
+        .route("/video", get(assets::video_page))
         .route("/assets/{*path}", get(assets::asset))
         .route("/api/activities", get(api::list))
         .route("/api/activities/{id}", get(api::detail))
         .route("/api/activities/{id}/run", post(api::run))
         .route("/api/activities/{id}/csv", post(api::csv))
         .route("/api/activities/{id}/xlsx", post(api::xlsx))
+        .route("/api/fit", post(fit::fit))
         .fallback(api::fallback)
         .layer(axum::Extension(std::sync::Arc::new(limits)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))

@@ -8,122 +8,12 @@
 
 use dynlab_activities::{Activity, Numerics, all, find, params_from_text, report};
 use dynlab_core::Method;
-use serde_json::{Value, json};
-use std::net::TcpListener as StdListener;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use serde_json::json;
 use std::time::{Duration, Instant};
 use thirtyfour::prelude::*;
 
-const CHROMIUM: &str = "/usr/bin/chromium";
-const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
-
-/// Kills chromedriver (which ends its browser) and removes the profile, however the
-/// test ends.
-struct Driver {
-    child: Child,
-    profile: PathBuf,
-}
-
-impl Drop for Driver {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-        let _ = std::fs::remove_dir_all(&self.profile);
-    }
-}
-
-fn free_port() -> u16 {
-    StdListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .expect("a free port")
-        .port()
-}
-
-fn screenshots() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/screenshots");
-    std::fs::create_dir_all(&dir).expect("screenshot dir");
-    dir
-}
-
-async fn start_driver() -> (Driver, WebDriver) {
-    for (path, package) in [(CHROMIUM, "chromium"), (CHROMEDRIVER, "chromium-driver")] {
-        assert!(
-            Path::new(path).exists(),
-            "{path} is missing: install Debian's {package} (apt-get install -y chromium \
-             chromium-driver; .ci/run does it). The browser tests cannot run without it."
-        );
-    }
-    let port = free_port();
-    let child = Command::new(CHROMEDRIVER)
-        .arg(format!("--port={port}"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn chromedriver");
-    let profile =
-        std::env::temp_dir().join(format!("dynlab-chromium-{}-{}", std::process::id(), port));
-    let guard = Driver { child, profile };
-    // Wait for chromedriver to listen.
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(10),
-            "chromedriver did not listen"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    let mut caps = DesiredCapabilities::chrome();
-    caps.set_binary(CHROMIUM).expect("binary");
-    for arg in [
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-dev-shm-usage",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
-        "--window-size=1280,800",
-        "--force-device-scale-factor=1",
-        &format!("--user-data-dir={}", guard.profile.display()),
-    ] {
-        caps.add_arg(arg).expect("arg");
-    }
-    let driver = WebDriver::new(format!("http://127.0.0.1:{port}"), caps)
-        .await
-        .expect("a Chromium session");
-    (guard, driver)
-}
-
-async fn js(driver: &WebDriver, script: &str, args: Vec<Value>) -> Value {
-    driver
-        .execute(script, args)
-        .await
-        .unwrap_or_else(|e| panic!("script failed: {e}\n{script}"))
-        .json()
-        .clone()
-}
-
-/// Waits until the JS expression is true.
-async fn wait_for(driver: &WebDriver, expr: &str, what: &str) {
-    let t0 = Instant::now();
-    loop {
-        if js(driver, &format!("return Boolean({expr});"), vec![]).await == json!(true) {
-            return;
-        }
-        if t0.elapsed() > Duration::from_secs(15) {
-            let state = js(
-                driver,
-                "return [document.body.dataset.state, document.getElementById('status') && document.getElementById('status').textContent, window.__errors];",
-                vec![],
-            )
-            .await;
-            panic!("timed out waiting for {what} ({expr}); page state {state}");
-        }
-        tokio::time::sleep(Duration::from_millis(40)).await;
-    }
-}
+mod common;
+use common::*;
 
 async fn runs(driver: &WebDriver) -> u64 {
     js(
@@ -144,16 +34,6 @@ async fn wait_run(driver: &WebDriver, before: u64) {
         "a new run",
     )
     .await;
-}
-
-async fn no_errors(driver: &WebDriver, page: &str) {
-    let errors = js(
-        driver,
-        "return window.__errors || ['no error hook'];",
-        vec![],
-    )
-    .await;
-    assert_eq!(errors, json!([]), "console errors on {page}");
 }
 
 /// The results table as the page shows it: key → text.
@@ -203,43 +83,6 @@ async fn inked(driver: &WebDriver, selector: &str) -> f64 {
     .await
     .as_f64()
     .expect("fraction")
-}
-
-async fn full_screenshot(driver: &WebDriver, name: &str) {
-    let h = js(
-        driver,
-        "return document.documentElement.scrollHeight;",
-        vec![],
-    )
-    .await
-    .as_u64()
-    .unwrap_or(800)
-    .clamp(800, 4000);
-    driver
-        .set_window_rect(0, 0, 1280, h as u32)
-        .await
-        .expect("resize");
-    tokio::time::sleep(Duration::from_millis(150)).await;
-    driver
-        .screenshot(&screenshots().join(format!("{name}.png")))
-        .await
-        .expect("screenshot");
-    driver
-        .set_window_rect(0, 0, 1280, 800)
-        .await
-        .expect("resize");
-}
-
-async fn set_field(driver: &WebDriver, id: &str, text: &str) {
-    // Set and announce the change the way typing and leaving the field does.
-    js(
-        driver,
-        "const e = document.getElementById(arguments[0]); e.value = arguments[1];
-         e.dispatchEvent(new Event('input', {bubbles: true}));
-         e.dispatchEvent(new Event('change', {bubbles: true}));",
-        vec![json!(id), json!(text)],
-    )
-    .await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -1,0 +1,730 @@
+//! Ground truth for the video page: motions known exactly (a pendulum integrated to 1e-10,
+//! a falling ball) are drawn here, anti-aliased at sub-pixel positions, encoded by the
+//! `ffmpeg` command line to real video files, and analysed by the page in headless
+//! Chromium the way a student would: open the clip, type the rate, click the stick's ends
+//! and type its length, click the origin, the pivot and the ball, step back with ←,
+//! auto-track, read the table. The tracked positions are compared with the positions the
+//! frames were drawn from; g comes back through the page's period and its pendulum-g link
+//! (run by the library), and through a fit of the exported CSV (`dynlab-analysis`).
+//!
+//! Skips (and says why) without `ffmpeg`; `.ci/run` installs it. Needs chromium and
+//! chromium-driver like tests/browser.rs.
+
+mod common;
+use common::*;
+
+use dynlab_activities::{find, params_from_text};
+use dynlab_analysis::fit::{Model, fit};
+use dynlab_analysis::table::Table;
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use thirtyfour::prelude::*;
+use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
+
+const W: u32 = 640;
+const H: u32 = 480;
+/// The scale the frames are drawn at: the stick is 400 px long and stands for 2 m.
+const PX_PER_M: f64 = 200.0;
+const G: f64 = 9.81;
+const STICK: [(f64, f64); 2] = [(120.0, 450.0), (520.0, 450.0)];
+const BALL_RADIUS: f32 = 10.0;
+
+/// A clip to draw: the ball's centre in every frame (image pixels, y down).
+struct Clip {
+    name: &'static str,
+    fps: f64,
+    ball: Vec<(f64, f64)>,
+    pivot: Option<(f64, f64)>,
+    origin: (f64, f64),
+    stick_text: &'static str,
+}
+
+/// θ'' = −(g/L) sin θ by classical RK4 at h = 1e-4 s (error ~1e-14 rad over seconds),
+/// sampled at k/fps.
+fn pendulum_angles(l: f64, theta0: f64, fps: f64, n: usize) -> Vec<f64> {
+    let f = |th: f64, om: f64| (om, -(G / l) * th.sin());
+    let h: f64 = 1e-4;
+    let (mut th, mut om, mut t) = (theta0, 0.0, 0.0);
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let tk = k as f64 / fps;
+        while t < tk - 1e-12 {
+            let step = h.min(tk - t);
+            let (a1, b1) = f(th, om);
+            let (a2, b2) = f(th + 0.5 * step * a1, om + 0.5 * step * b1);
+            let (a3, b3) = f(th + 0.5 * step * a2, om + 0.5 * step * b2);
+            let (a4, b4) = f(th + step * a3, om + step * b3);
+            th += step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+            om += step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            t += step;
+        }
+        out.push(th);
+    }
+    out
+}
+
+/// A pendulum of L = 156 px = 0.78 m released at the 5-12-13 angle (22.62°), so its first
+/// position is a whole pixel (the student's click lands on it exactly), 30 fps, 4 s.
+fn pendulum_clip() -> Clip {
+    let pivot = (320.0, 40.0);
+    let (dx, dy) = (60.0, 144.0);
+    let l_px: f64 = 156.0;
+    let theta0 = f64::atan2(dx, dy);
+    let fps = 30.0;
+    let ball = pendulum_angles(l_px / PX_PER_M, theta0, fps, 120)
+        .into_iter()
+        .map(|th| (pivot.0 + l_px * th.sin(), pivot.1 + l_px * th.cos()))
+        .collect();
+    Clip {
+        name: "pendulum",
+        fps,
+        ball,
+        pivot: Some(pivot),
+        origin: pivot,
+        stick_text: "200 cm",
+    }
+}
+
+/// A ball dropped from rest at (320, 40), 60 fps, 0.6 s (353 px of fall).
+fn fall_clip() -> Clip {
+    let fps = 60.0;
+    let ball = (0..37)
+        .map(|k| {
+            let t = k as f64 / fps;
+            (320.0, 40.0 + 0.5 * G * t * t * PX_PER_M)
+        })
+        .collect();
+    Clip {
+        name: "fall",
+        fps,
+        ball,
+        pivot: None,
+        origin: (320.0, 40.0),
+        stick_text: "2 m",
+    }
+}
+
+fn paint(r: u8, g: u8, b: u8) -> Paint<'static> {
+    let mut p = Paint::default();
+    p.set_color(Color::from_rgba8(r, g, b, 255));
+    p.anti_alias = true;
+    p
+}
+
+/// Every frame as RGBA bytes: a light background, the stick with end ticks, the pivot and
+/// string (pendulum), the dark ball at its exact sub-pixel centre.
+fn render(clip: &Clip) -> Vec<u8> {
+    let mut out = Vec::new();
+    for &(bx, by) in &clip.ball {
+        let mut pm = Pixmap::new(W, H).expect("pixmap");
+        pm.fill(Color::from_rgba8(236, 234, 228, 255));
+        let stroke = |w: f32| Stroke {
+            width: w,
+            ..Stroke::default()
+        };
+        let mut pb = PathBuilder::new();
+        pb.move_to(STICK[0].0 as f32, STICK[0].1 as f32);
+        pb.line_to(STICK[1].0 as f32, STICK[1].1 as f32);
+        for (x, y) in STICK {
+            pb.move_to(x as f32, y as f32 - 10.0);
+            pb.line_to(x as f32, y as f32 + 10.0);
+        }
+        let stick = pb.finish().expect("stick");
+        pm.stroke_path(
+            &stick,
+            &paint(120, 70, 30),
+            &stroke(3.0),
+            Transform::identity(),
+            None,
+        );
+        if let Some((px, py)) = clip.pivot {
+            let mut pb = PathBuilder::new();
+            pb.move_to(px as f32, py as f32);
+            pb.line_to(bx as f32, by as f32);
+            let string = pb.finish().expect("string");
+            pm.stroke_path(
+                &string,
+                &paint(150, 150, 150),
+                &stroke(1.0),
+                Transform::identity(),
+                None,
+            );
+            let pivot = PathBuilder::from_circle(px as f32, py as f32, 3.0).expect("pivot");
+            pm.fill_path(
+                &pivot,
+                &paint(60, 60, 60),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
+        }
+        let ball = PathBuilder::from_circle(bx as f32, by as f32, BALL_RADIUS).expect("ball");
+        pm.fill_path(
+            &ball,
+            &paint(35, 40, 60),
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
+        out.extend_from_slice(pm.data());
+    }
+    out
+}
+
+/// Encodes the frames with ffmpeg; Err(reason) when ffmpeg or the encoder is missing.
+fn encode(clip: &Clip, frames: &[u8], dir: &Path, ext: &str) -> Result<PathBuf, String> {
+    let out = dir.join(format!("{}.{ext}", clip.name));
+    let codec: &[&str] = match ext {
+        "webm" => &[
+            "-c:v",
+            "libvpx-vp9",
+            "-crf",
+            "12",
+            "-b:v",
+            "0",
+            "-deadline",
+            "good",
+            "-cpu-used",
+            "5",
+        ],
+        _ => &["-c:v", "libx264", "-crf", "12", "-preset", "fast"],
+    };
+    let mut child = Command::new("ffmpeg")
+        .args([
+            "-y",
+            "-loglevel",
+            "error",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgba",
+        ])
+        .args([
+            "-s",
+            &format!("{W}x{H}"),
+            "-r",
+            &clip.fps.to_string(),
+            "-i",
+            "-",
+        ])
+        .args(codec)
+        .args(["-pix_fmt", "yuv420p"])
+        .arg(&out)
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("ffmpeg cannot run ({e})"))?;
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(frames)
+        .map_err(|e| format!("ffmpeg stopped reading: {e}"))?;
+    let done = child.wait_with_output().map_err(|e| e.to_string())?;
+    if !done.status.success() {
+        return Err(format!(
+            "ffmpeg failed: {}",
+            String::from_utf8_lossy(&done.stderr)
+        ));
+    }
+    Ok(out)
+}
+
+/// Waits up to `secs` until the JS expression is true.
+async fn wait_long(driver: &WebDriver, expr: &str, what: &str, secs: u64) {
+    let t0 = Instant::now();
+    loop {
+        if js(driver, &format!("return Boolean({expr});"), vec![]).await == json!(true) {
+            return;
+        }
+        if t0.elapsed() > Duration::from_secs(secs) {
+            let state = js(
+                driver,
+                "return [document.body.dataset.state, document.body.dataset.frame, document.getElementById('status').textContent, window.__errors];",
+                vec![],
+            )
+            .await;
+            panic!("timed out waiting for {what} ({expr}); page state {state}");
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+/// Clicks the frame at image pixel p (whole pixels) with the real (WebDriver) mouse.
+async fn click_frame(driver: &WebDriver, p: (f64, f64)) {
+    js(
+        driver,
+        "document.getElementById('frame').scrollIntoView({block: 'center'});",
+        vec![],
+    )
+    .await;
+    // The page puts the canvas back on whole pixels after a scroll (next frame).
+    tokio::time::sleep(Duration::from_millis(120)).await;
+    let r = js(
+        driver,
+        "const c = document.getElementById('frame');
+         const r = c.getBoundingClientRect(); return [r.left, r.top, r.width, c.width];",
+        vec![],
+    )
+    .await;
+    let r: Vec<f64> = serde_json::from_value(r).expect("rect");
+    assert_eq!(r[2], r[3], "the frame is shown at 1 CSS px per image px");
+    assert!(
+        (r[0] - r[0].round()).abs() < 0.01 && (r[1] - r[1].round()).abs() < 0.01,
+        "the frame sits on whole pixels: {r:?}"
+    );
+    let (x, y) = ((r[0] + p.0).round() as i64, (r[1] + p.1).round() as i64);
+    driver
+        .action_chain()
+        .move_to(x, y)
+        .click()
+        .perform()
+        .await
+        .expect("click");
+}
+
+async fn click(driver: &WebDriver, id: &str) {
+    driver
+        .find(By::Id(id))
+        .await
+        .unwrap_or_else(|_| panic!("#{id}"))
+        .click()
+        .await
+        .expect("click");
+}
+
+fn point(v: &Value) -> (f64, f64) {
+    (v["x"].as_f64().expect("x"), v["y"].as_f64().expect("y"))
+}
+
+/// The table as the page shows it: (frame index, x, y, θ) from the cells' values.
+async fn table(driver: &WebDriver) -> Vec<(usize, f64, f64, Option<f64>)> {
+    let v = js(
+        driver,
+        "return [...document.querySelectorAll('#table tbody tr')].map(r => {
+           const c = (k) => { const td = r.querySelector(`td[data-col=${k}]`); return td && td.dataset.value !== '' ? Number(td.dataset.value) : null; };
+           return [Number(r.dataset.frame), c('x'), c('y'), c('theta')]; });",
+        vec![],
+    )
+    .await;
+    serde_json::from_value(v).expect("rows")
+}
+
+async fn result(driver: &WebDriver, key: &str) -> f64 {
+    js(
+        driver,
+        "const r = document.querySelector(`#results tr[data-key=${arguments[0]}] td.value`); return r ? Number(r.dataset.value) : null;",
+        vec![json!(key)],
+    )
+    .await
+    .as_f64()
+    .unwrap_or_else(|| panic!("no result '{key}'"))
+}
+
+/// Replaces the page's download by a recorder of the files' text.
+async fn capture_downloads(driver: &WebDriver) {
+    js(
+        driver,
+        "window.__downloads = {};
+         dyn.download = (blob, name) => blob.text().then(t => { window.__downloads[name] = t; });",
+        vec![],
+    )
+    .await;
+}
+
+async fn downloaded(driver: &WebDriver, name: &str) -> String {
+    wait_long(
+        driver,
+        &format!("window.__downloads && window.__downloads[{name:?}] !== undefined"),
+        name,
+        10,
+    )
+    .await;
+    js(
+        driver,
+        "return window.__downloads[arguments[0]];",
+        vec![json!(name)],
+    )
+    .await
+    .as_str()
+    .expect("text")
+    .to_string()
+}
+
+/// Opens a clip on a fresh page and waits for its first frame.
+async fn open(driver: &WebDriver, base: &str, path: &Path) {
+    driver.goto(format!("{base}/video")).await.expect("page");
+    wait_long(
+        driver,
+        "document.body.dataset.state === 'empty'",
+        "the page",
+        10,
+    )
+    .await;
+    let input = driver.find(By::Id("in-video")).await.expect("input");
+    input
+        .send_keys(path.to_str().expect("utf-8 path"))
+        .await
+        .expect("file");
+    wait_long(
+        driver,
+        "document.body.dataset.state === 'ready' && document.body.dataset.frame === '0'",
+        "the first frame",
+        20,
+    )
+    .await;
+}
+
+/// What the page measured from one clip.
+struct Measured {
+    rows: Vec<(usize, f64, f64, Option<f64>)>,
+    csv: String,
+    project: String,
+    track_fps: f64,
+}
+
+/// The whole student workflow on one clip; asserts the positions against the truth.
+async fn analyse(driver: &WebDriver, base: &str, path: &Path, clip: &Clip) -> Measured {
+    open(driver, base, path).await;
+    let label = format!("{} ({})", clip.name, path.display());
+    let measured: f64 = js(
+        driver,
+        "return document.getElementById('in-fps').value;",
+        vec![],
+    )
+    .await
+    .as_str()
+    .and_then(|s| s.parse().ok())
+    .unwrap_or(f64::NAN);
+    println!(
+        "{label}: frame rate measured by the page {measured} fps (drawn at {})",
+        clip.fps
+    );
+    assert!(
+        (measured - clip.fps).abs() < 0.01 * clip.fps,
+        "{label}: measured {measured} fps"
+    );
+    // Typed anyway, as the brief's student does for a slow-motion clip.
+    set_field(driver, "in-fps", &clip.fps.to_string()).await;
+    let frames = js(driver, "return window.__video.state.frames;", vec![]).await;
+    assert_eq!(frames, json!(clip.ball.len()), "{label}: frame count");
+
+    // Calibration: the stick's two ends, its length with a unit, the origin.
+    click(driver, "mode-stick").await;
+    click_frame(driver, STICK[0]).await;
+    click_frame(driver, STICK[1]).await;
+    set_field(driver, "in-length", clip.stick_text).await;
+    let stick = js(driver, "return window.__video.state.stick;", vec![]).await;
+    for (i, end) in STICK.iter().enumerate() {
+        let got = point(&stick[i]);
+        assert!(
+            (got.0 - end.0).abs() < 0.01 && (got.1 - end.1).abs() < 0.01,
+            "{label}: stick end {i} landed at {got:?}, clicked {end:?}"
+        );
+    }
+    let scale = result(driver, "scale").await;
+    assert!(
+        (scale / PX_PER_M - 1.0).abs() < 0.005,
+        "{label}: scale {scale} px/m"
+    );
+    click(driver, "mode-origin").await;
+    click_frame(driver, clip.origin).await;
+    if let Some(p) = clip.pivot {
+        click(driver, "mode-pivot").await;
+        click_frame(driver, p).await;
+    }
+    // Mark the ball (auto-advance goes to frame 2), step back with ←, auto-track.
+    click_frame(driver, clip.ball[0]).await;
+    wait_long(
+        driver,
+        "document.body.dataset.frame === '1'",
+        "auto-advance",
+        10,
+    )
+    .await;
+    driver
+        .action_chain()
+        .send_keys(Key::Left)
+        .perform()
+        .await
+        .expect("←");
+    wait_long(driver, "document.body.dataset.frame === '0'", "←", 10).await;
+    let t0 = Instant::now();
+    click(driver, "auto").await;
+    wait_long(
+        driver,
+        "document.body.dataset.state !== 'tracking' && document.getElementById('status').textContent.includes('frames tracked')",
+        "auto-tracking",
+        120,
+    )
+    .await;
+    let status = js(
+        driver,
+        "return document.getElementById('status').textContent;",
+        vec![],
+    )
+    .await;
+    let secs = t0.elapsed().as_secs_f64();
+    let track_fps = (clip.ball.len() - 1) as f64 / secs;
+    println!(
+        "{label}: {status} ({secs:.1} s from the click, {track_fps:.0} frames/s with seeking)"
+    );
+    assert!(
+        status
+            .as_str()
+            .is_some_and(|s| s.starts_with("Tracked to the last frame")),
+        "{label}: {status}"
+    );
+
+    // The table against the truth, in pixels through the true scale.
+    let rows = table(driver).await;
+    assert_eq!(rows.len(), clip.ball.len(), "{label}: one row per frame");
+    let (mut worst, mut sum2) = (0.0f64, 0.0);
+    for &(f, x, y, _) in &rows {
+        let px = clip.origin.0 + x * PX_PER_M;
+        let py = clip.origin.1 - y * PX_PER_M;
+        let (tx, ty) = clip.ball[f];
+        let e = (px - tx).hypot(py - ty);
+        worst = worst.max(e);
+        sum2 += e * e;
+        assert!(
+            e < 1.0,
+            "{label}: frame {f}: tracked ({px:.2}, {py:.2}), drawn at ({tx:.2}, {ty:.2})"
+        );
+    }
+    println!(
+        "{label}: tracking error max {worst:.3} px, rms {:.3} px over {} frames",
+        (sum2 / rows.len() as f64).sqrt(),
+        rows.len()
+    );
+    capture_downloads(driver).await;
+    click(driver, "dl-csv").await;
+    click(driver, "dl-project").await;
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .expect("stem")
+        .to_string();
+    let csv = downloaded(driver, &format!("{stem}-A.csv")).await;
+    let project = downloaded(driver, &format!("{stem}.dynlab-video.json")).await;
+    no_errors(driver, &label).await;
+    Measured {
+        rows,
+        csv,
+        project,
+        track_fps,
+    }
+}
+
+/// g from the pendulum: the page's period, L and amplitude, through its own g and through
+/// its pendulum-g link run by the library.
+async fn check_pendulum(driver: &WebDriver, base: &str, m: &Measured) {
+    let l = result(driver, "L").await;
+    println!("pendulum: L = {l} m (drawn 0.78 m)");
+    assert!((l / 0.78 - 1.0).abs() < 0.005, "calibrated L = {l} m");
+    let t = result(driver, "period").await;
+    let g = result(driver, "g").await;
+    let amp = result(driver, "amplitude").await;
+    println!("pendulum: T = {t} s, amplitude {amp}°, g = {g} m/s² (page)");
+    assert!((g / G - 1.0).abs() < 0.01, "g from the page {g}");
+    assert!(
+        (amp - 60f64.atan2(144.0).to_degrees()).abs() < 0.2,
+        "amplitude {amp}°"
+    );
+    // θ in the table against the drawn angle (degrees by default).
+    let clip = pendulum_clip();
+    for &(f, _, _, th) in &m.rows {
+        let th = th.expect("θ column");
+        let (bx, by) = clip.ball[f];
+        let truth = (bx - 320.0).atan2(by - 40.0).to_degrees();
+        // 1 px at 156 px from the pivot is 0.37°.
+        assert!((th - truth).abs() < 0.37, "frame {f}: θ {th}° vs {truth}°");
+    }
+    let href = js(
+        driver,
+        "return document.getElementById('to-pendulum-g').getAttribute('href');",
+        vec![],
+    )
+    .await;
+    let href = href.as_str().expect("link").to_string();
+    let query = href.split_once('?').map(|(_, q)| q).expect("a query");
+    let set: Vec<String> = query
+        .split('&')
+        .map(|kv| {
+            kv.replace('+', " ")
+                .replace("%C2%B0", "°")
+                .replace("%2F", "/")
+        })
+        .collect();
+    let act = find("pendulum-g").expect("pendulum-g");
+    let params =
+        params_from_text(act, set.iter().map(String::as_str)).expect("the link's parameters");
+    let outcome = act
+        .run(&params, &dynlab_activities::Numerics::default())
+        .expect("run");
+    let g_lib = outcome.number("g_corrected").expect("g_corrected");
+    println!("pendulum: g_corrected = {g_lib} m/s² (pendulum-g run with {set:?})");
+    assert!((g_lib / G - 1.0).abs() < 0.01, "g_corrected {g_lib}");
+    // The link opens the activity page with those values.
+    driver
+        .goto(format!("{base}{href}"))
+        .await
+        .expect("pendulum-g page");
+    wait_long(
+        driver,
+        "document.body.dataset.state === 'ready'",
+        "pendulum-g",
+        20,
+    )
+    .await;
+    let shown = js(
+        driver,
+        "const r = document.querySelector('#results tr[data-key=g_corrected] td.value'); return r && r.textContent;",
+        vec![],
+    )
+    .await;
+    let shown: f64 = shown
+        .as_str()
+        .and_then(|s| s.parse().ok())
+        .expect("g_corrected on the page");
+    assert!(
+        (shown / g_lib - 1.0).abs() < 1e-6,
+        "page {shown} vs {g_lib}"
+    );
+    full_screenshot(driver, "video-pendulum-g-link").await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn video_page_recovers_drawn_motion() {
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        println!(
+            "SKIPPED: ffmpeg is not on PATH (apt-get install -y --no-install-recommends ffmpeg; .ci/run does it)"
+        );
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("dynlab-video-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let pendulum = pendulum_clip();
+    let fall = fall_clip();
+    let t0 = Instant::now();
+    let pendulum_webm = encode(&pendulum, &render(&pendulum), &dir, "webm").expect("VP9 encode");
+    let fall_frames = render(&fall);
+    let fall_webm = encode(&fall, &fall_frames, &dir, "webm").expect("VP9 encode");
+    let fall_mp4 = encode(&fall, &fall_frames, &dir, "mp4");
+    println!(
+        "frames drawn and encoded in {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
+    let base = format!("http://{}", listener.local_addr().expect("addr"));
+    tokio::spawn(dynlab_web::serve_on(listener));
+    let (_guard, driver) = start_driver().await;
+
+    // The pendulum (VP9): positions, θ, L, the period, g.
+    let m = analyse(&driver, &base, &pendulum_webm, &pendulum).await;
+    full_screenshot(&driver, "video-pendulum").await;
+    // Project round trip: reopen the clip, open the saved project, the same table.
+    let project_path = dir.join("pendulum.dynlab-video.json");
+    std::fs::write(&project_path, &m.project).expect("write project");
+    let pj: Value = serde_json::from_str(&m.project).expect("the project is JSON");
+    assert_eq!(pj["file"], "pendulum.webm");
+    assert_eq!(pj["calibration"]["length"], "200 cm");
+    assert_eq!(
+        pj["tracks"][0]["points"].as_array().map(Vec::len),
+        Some(120)
+    );
+    open(&driver, &base, &pendulum_webm).await;
+    driver
+        .find(By::Id("in-project"))
+        .await
+        .expect("project input")
+        .send_keys(project_path.to_str().expect("path"))
+        .await
+        .expect("open project");
+    wait_long(
+        &driver,
+        "document.querySelectorAll('#table tbody tr').length === 120",
+        "the reopened project",
+        10,
+    )
+    .await;
+    assert_eq!(
+        table(&driver).await,
+        m.rows,
+        "the project reopens to the same table"
+    );
+    check_pendulum(&driver, &base, &m).await;
+
+    // The falling ball (VP9): positions, and g from a quadratic fit.
+    let m = analyse(&driver, &base, &fall_webm, &fall).await;
+    // The page's fit (POST /api/fit) of y(t).
+    js(
+        &driver,
+        "document.getElementById('fit-col').value = 'y'; document.getElementById('fit-model').value = 'poly2';",
+        vec![],
+    )
+    .await;
+    click(&driver, "fit").await;
+    wait_long(&driver, "document.body.dataset.fit === '1'", "the fit", 10).await;
+    let c2 = js(
+        &driver,
+        "const r = document.querySelector('#fit-params tr[data-key=c2]'); return [Number(r.querySelector('.value').dataset.value), Number(r.querySelector('.sigma').dataset.value)];",
+        vec![],
+    )
+    .await;
+    let (c2, sigma) = (c2[0].as_f64().expect("c2"), c2[1].as_f64().expect("σ"));
+    let g_fit = -2.0 * c2;
+    println!(
+        "fall: g = {g_fit} ± {} m/s² (page's fit of y(t))",
+        2.0 * sigma
+    );
+    assert!((g_fit / G - 1.0).abs() < 0.01, "g from the fit {g_fit}");
+    // The exported CSV read by dynlab-analysis, as `dynlab fit` reads it: the same fit.
+    let t = Table::parse(&m.csv).expect("the CSV parses");
+    let col = |n: &str| -> Vec<f64> {
+        t.column(n)
+            .unwrap_or_else(|| panic!("column {n}"))
+            .cells
+            .iter()
+            .map(|c| c.parse().expect("a number"))
+            .collect()
+    };
+    assert_eq!(t.column("y").map(|c| c.unit.as_str()), Some("m"));
+    let f = fit(Model::Poly(2), &col("t"), &col("y")).expect("fit");
+    let c2_csv = f.value("c2").expect("c2");
+    assert!(
+        (c2_csv / c2 - 1.0).abs() < 1e-6,
+        "CSV fit {c2_csv} vs page fit {c2}"
+    );
+    // The drop measured with the calibration: first to last frame.
+    let drop = m.rows[0].2 - m.rows[m.rows.len() - 1].2;
+    let truth = 0.5 * G * 0.6f64.powi(2);
+    println!("fall: drop {drop} m (drawn {truth} m)");
+    assert!((drop / truth - 1.0).abs() < 0.005, "drop {drop}");
+    full_screenshot(&driver, "video-fall").await;
+    assert!(m.track_fps > 5.0, "tracking at {} frames/s", m.track_fps);
+
+    // H.264: tried when ffmpeg has libx264, tracked when this Chromium decodes it.
+    let h264 = js(
+        &driver,
+        "return document.createElement('video').canPlayType('video/mp4; codecs=\"avc1.640028\"');",
+        vec![],
+    )
+    .await;
+    match (&fall_mp4, h264.as_str()) {
+        (Ok(mp4), Some("probably" | "maybe")) => {
+            let m = analyse(&driver, &base, mp4, &fall).await;
+            println!("H.264 mp4 decoded and tracked ({} rows)", m.rows.len());
+        }
+        (Ok(_), other) => println!("H.264: this Chromium cannot play it (canPlayType {other:?})"),
+        (Err(e), _) => println!("H.264 not tried: {e}"),
+    }
+    driver.quit().await.expect("quit");
+    let _ = std::fs::remove_dir_all(&dir);
+}
