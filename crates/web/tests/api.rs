@@ -640,3 +640,192 @@ async fn a_run_over_the_time_limit_is_answered_with_a_503() {
     assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
     assert!(error.contains("longer than"), "{error}");
 }
+
+// ---- POST /api/fit and the video page ----
+
+/// A falling body's y(t) with a deterministic ±2 mm "measurement" scatter.
+fn fall_table() -> (Vec<f64>, Vec<f64>) {
+    let t: Vec<f64> = (0..30).map(|k| k as f64 / 30.0).collect();
+    let y = t
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| 1.5 + 0.2 * t - 4.905 * t * t + 0.002 * ((k as f64) * 2.3).sin())
+        .collect();
+    (t, y)
+}
+
+fn fit_body(t: &[f64], y: &[f64], model: &str) -> Value {
+    json!({
+        "columns": [{"name": "t", "unit": "s", "values": t}, {"name": "y", "unit": "m", "values": y}],
+        "x": "t", "y": "y", "model": model,
+    })
+}
+
+#[tokio::test]
+async fn fit_answers_the_librarys_parameters_with_units_and_residuals() {
+    let (t, y) = fall_table();
+    let a = post("/api/fit", fit_body(&t, &y, "poly2")).await;
+    assert_eq!(a.status, StatusCode::OK);
+    let v = a.json();
+    let want =
+        dynlab_analysis::fit::fit(dynlab_analysis::fit::Model::Poly(2), &t, &y).expect("fit");
+    let params = v["params"].as_array().expect("params");
+    assert_eq!(params.len(), 3);
+    for (p, w) in params.iter().zip(&want.params) {
+        assert_eq!(p["name"], w.name.as_str());
+        assert_eq!(p["value"].as_f64(), Some(w.value), "{p}");
+        assert_eq!(p["sigma"].as_f64(), Some(w.sigma), "{p}");
+    }
+    let units: Vec<&str> = params
+        .iter()
+        .map(|p| p["unit"].as_str().expect("unit"))
+        .collect();
+    assert_eq!(units, ["m", "m/s", "m/s^2"]);
+    // g/2 back within its σ-sized neighbourhood of the truth, with a small σ.
+    let c2 = params[2]["value"].as_f64().expect("c2");
+    assert!((c2 + 4.905).abs() < 0.02, "c2 = {c2}");
+    // Residuals are y − f(t) at every point, recomputed here from the parameters.
+    let r = v["residuals"].as_array().expect("residuals");
+    assert_eq!(r.len(), t.len());
+    for (i, ri) in r.iter().enumerate() {
+        assert!((ri.as_f64().expect("r") - (y[i] - want.predict(t[i]))).abs() < 1e-12);
+    }
+    assert_eq!(v["dof"], json!(t.len() - 3));
+    assert_eq!(v["s"].as_f64(), Some(want.s));
+    let curve = &v["curve"];
+    assert_eq!(curve["x"].as_array().map(Vec::len), Some(200));
+    assert_eq!(curve["x"][0].as_f64(), Some(0.0));
+    assert_eq!(curve["x"][199].as_f64(), t.last().copied());
+    assert!((curve["y"][0].as_f64().expect("y0") - want.predict(0.0)).abs() < 1e-12);
+    assert_eq!(v["formula"], "y = c0 + c1 x + c2 x^2");
+}
+
+#[tokio::test]
+async fn fit_of_a_swing_gives_its_angular_frequency() {
+    let t: Vec<f64> = (0..90).map(|k| k as f64 / 30.0).collect();
+    let th: Vec<f64> = t
+        .iter()
+        .map(|&t| 20.0 * (3.5 * t + 1.2).sin() + 0.3)
+        .collect();
+    let mut body = fit_body(&t, &th, "sine");
+    body["columns"][1] = json!({"name": "theta", "unit": "deg", "values": th});
+    body["y"] = json!("theta");
+    let a = post("/api/fit", body).await;
+    assert_eq!(
+        a.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&a.bytes)
+    );
+    let v = a.json();
+    let omega = v["params"]
+        .as_array()
+        .and_then(|ps| ps.iter().find(|p| p["name"] == "omega"))
+        .expect("omega");
+    assert!(
+        (omega["value"].as_f64().expect("ω") - 3.5).abs() < 1e-6,
+        "{omega}"
+    );
+    assert_eq!(omega["unit"], "rad/s");
+}
+
+#[tokio::test]
+async fn fit_refusals_name_their_field() {
+    let (t, y) = fall_table();
+    let cases: Vec<(Value, StatusCode, Value)> = vec![
+        (
+            fit_body(&t, &y, "cubic"),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("model"),
+        ),
+        (
+            {
+                let mut b = fit_body(&t, &y, "line");
+                b["y"] = json!("z");
+                b
+            },
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("y"),
+        ),
+        (
+            {
+                let mut b = fit_body(&t, &y, "line");
+                b["columns"][1]["values"][3] = json!("4.2");
+                b
+            },
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("y"),
+        ),
+        (
+            fit_body(&t[..3], &y[..3], "poly2"),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("y"),
+        ),
+        (
+            fit_body(&t, &y[..5], "line"),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            json!("y"),
+        ),
+        (
+            {
+                let mut b = fit_body(&t, &y, "line");
+                b["weights"] = json!([1]);
+                b
+            },
+            StatusCode::BAD_REQUEST,
+            json!("weights"),
+        ),
+        (
+            json!({"x": "t", "y": "y", "model": "line"}),
+            StatusCode::BAD_REQUEST,
+            json!("columns"),
+        ),
+        (json!([1, 2]), StatusCode::BAD_REQUEST, Value::Null),
+    ];
+    for (body, status, field) in cases {
+        let a = post("/api/fit", body.clone()).await;
+        let (s, f, e) = a.refusal();
+        assert_eq!((s, &f), (status, &field), "{e} for {body}");
+    }
+    let a = call("POST", "/api/fit", "{not json").await;
+    assert_eq!(a.refusal().0, StatusCode::BAD_REQUEST);
+    // The server's body limit holds here too.
+    let many: Vec<f64> = (0..20_000).map(|k| k as f64 * 1.000_000_1).collect();
+    let a = post("/api/fit", fit_body(&many, &many, "line")).await;
+    assert_eq!(a.refusal().0, StatusCode::PAYLOAD_TOO_LARGE);
+}
+
+#[tokio::test]
+async fn video_page_and_its_scripts_are_served_under_the_policy() {
+    let a = get("/video").await;
+    assert_eq!(a.status, StatusCode::OK);
+    let html = String::from_utf8(a.bytes.clone()).expect("utf-8");
+    for script in [
+        "/assets/tracker.js",
+        "/assets/video.js",
+        "/assets/charts.js",
+    ] {
+        assert!(html.contains(script), "{script}");
+        let s = get(script).await;
+        assert_eq!(s.status, StatusCode::OK, "{script}");
+        assert!(
+            s.headers[header::CONTENT_TYPE]
+                .to_str()
+                .expect("type")
+                .starts_with("text/javascript")
+        );
+    }
+    // No inline script or style on the page; local videos play through blob: URLs.
+    assert!(
+        !html.contains("<script>") && !html.contains("style="),
+        "inline code"
+    );
+    let csp = a.headers[header::CONTENT_SECURITY_POLICY]
+        .to_str()
+        .expect("csp");
+    assert!(csp.contains("media-src 'self' blob:"), "{csp}");
+    assert!(csp.contains("script-src 'self';"), "{csp}");
+    // Linked from the index.
+    let index = String::from_utf8(get("/").await.bytes).expect("utf-8");
+    assert!(index.contains("href=\"/video\""));
+}
