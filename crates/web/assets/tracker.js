@@ -275,5 +275,25 @@ dyn.track = (function () {
     return { T: est.reduce((s, e) => s + e[0] * e[1], 0) / w, periods: Math.max(...est.map((e) => e[1])) };
   }
 
-  return { gray, template, nccAt, match, predict, parabola, parseLength, toWorld, smooth, derivatives, angles, period };
+  /**
+   * The largest and smallest values of a sampled oscillation, each interior peak refined
+   * by the parabola through it and its two neighbours (the samples straddle a peak, so
+   * the largest sample underestimates it by up to ½ ω² A (Δt/2)²). The end samples count
+   * as they are (a pendulum released from rest starts at its extreme).
+   */
+  function extremes(y) {
+    let hi = Math.max(y[0], y[y.length - 1]);
+    let lo = Math.min(y[0], y[y.length - 1]);
+    for (let i = 1; i + 1 < y.length; i++) {
+      const [a, b, c] = [y[i - 1], y[i], y[i + 1]];
+      const d = a - 2 * b + c;
+      const peak = (b >= a && b >= c) || (b <= a && b <= c);
+      const v = peak && d !== 0 && Math.abs((c - a) / (2 * d)) <= 1 ? b - ((c - a) ** 2) / (8 * d) : b;
+      hi = Math.max(hi, v);
+      lo = Math.min(lo, v);
+    }
+    return { hi, lo };
+  }
+
+  return { extremes, gray, template, nccAt, match, predict, parabola, parseLength, toWorld, smooth, derivatives, angles, period };
 })();

@@ -290,7 +290,7 @@
     if (!list.length) throw new Error('no image files among the selection');
     list.sort((a, b) => a.name.localeCompare(b.name, undefined, { numeric: true }));
     const first = await createImageBitmap(list[0]);
-    begin({ kind: 'frames', name: list[0].name.replace(/\d*\.\w+$/, '') || 'frames', files: list }, first.width, first.height);
+    begin({ kind: 'frames', name: list[0].name.replace(/[-_ .]*\d*\.\w+$/, '') || 'frames', files: list }, first.width, first.height);
     first.close();
     state.frames = list.length;
     if (!$('#in-fps').value) $('#in-fps').value = '30';
@@ -561,8 +561,7 @@
     const deg = 180 / Math.PI;
     const L = a.r.reduce((s, v) => s + v, 0) / a.r.length;
     row('L', 'L (pivot to point, mean)', L, a.unit, 'the pendulum length if the point is the bob\'s centre');
-    const hi = Math.max(...a.theta);
-    const lo = Math.min(...a.theta);
+    const { hi, lo } = T.extremes(a.theta);
     const phiMax = Math.max(Math.abs(hi), Math.abs(lo));
     row('phi_max', 'φ_max (largest swing from the vertical)', phiMax * deg, '°', 'for the ballistic pendulum');
     const amp = (hi - lo) / 2;

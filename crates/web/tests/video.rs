@@ -40,6 +40,57 @@ struct Clip {
     pivot: Option<(f64, f64)>,
     origin: (f64, f64),
     stick_text: &'static str,
+    /// A post drawn in front of the ball (x0, y0, x1, y1), hiding it for a few frames.
+    post: Option<(f64, f64, f64, f64)>,
+}
+
+impl Clip {
+    /// The frames whose template patch (the page's default half-size, 10 px, around the
+    /// ball's centre) overlaps the post: the ones the tracker may fail on.
+    fn hidden(&self) -> Vec<usize> {
+        let Some((x0, y0, x1, y1)) = self.post else {
+            return Vec::new();
+        };
+        let r = 10.0;
+        (0..self.ball.len())
+            .filter(|&k| {
+                let (x, y) = self.ball[k];
+                x + r >= x0 && x - r <= x1 && y + r >= y0 && y - r <= y1
+            })
+            .collect()
+    }
+}
+
+/// Where the frames come from: a video file or a selection of image files.
+enum Source {
+    Video(PathBuf),
+    Frames(Vec<PathBuf>),
+}
+
+impl Source {
+    fn label(&self) -> String {
+        match self {
+            Source::Video(p) => p.display().to_string(),
+            Source::Frames(f) => format!("{} PNG frames", f.len()),
+        }
+    }
+    fn stem(&self) -> String {
+        match self {
+            Source::Video(p) => p
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("")
+                .to_string(),
+            // The page names a frame sequence after its first file, digits dropped.
+            Source::Frames(f) => f[0]
+                .file_name()
+                .and_then(|s| s.to_str())
+                .unwrap_or("")
+                .trim_end_matches(".png")
+                .trim_end_matches(|c: char| c.is_ascii_digit() || "-_ .".contains(c))
+                .to_string(),
+        }
+    }
 }
 
 /// θ'' = −(g/L) sin θ by classical RK4 at h = 1e-4 s (error ~1e-14 rad over seconds),
@@ -85,6 +136,7 @@ fn pendulum_clip() -> Clip {
         pivot: Some(pivot),
         origin: pivot,
         stick_text: "200 cm",
+        post: None,
     }
 }
 
@@ -104,6 +156,17 @@ fn fall_clip() -> Clip {
         pivot: None,
         origin: (320.0, 40.0),
         stick_text: "2 m",
+        post: None,
+    }
+}
+
+/// The falling ball passing behind a post: the tracker must stop there and say so, and
+/// go on from a later frame once the student has skipped the hidden ones.
+fn hidden_fall_clip() -> Clip {
+    Clip {
+        name: "fall-behind-post",
+        post: Some((290.0, 200.0, 350.0, 240.0)),
+        ..fall_clip()
     }
 }
 
@@ -169,6 +232,11 @@ fn render(clip: &Clip) -> Vec<u8> {
             Transform::identity(),
             None,
         );
+        if let Some((x0, y0, x1, y1)) = clip.post {
+            let rect = tiny_skia::Rect::from_ltrb(x0 as f32, y0 as f32, x1 as f32, y1 as f32)
+                .expect("post");
+            pm.fill_rect(rect, &paint(160, 165, 172), Transform::identity(), None);
+        }
         out.extend_from_slice(pm.data());
     }
     out
@@ -231,6 +299,27 @@ fn encode(clip: &Clip, frames: &[u8], dir: &Path, ext: &str) -> Result<PathBuf, 
         ));
     }
     Ok(out)
+}
+
+/// The frames as PNG files, named so that a plain sort would misorder them (frame-2
+/// after frame-10): the page sorts them numerically.
+fn write_pngs(clip: &Clip, frames: &[u8], dir: &Path) -> Vec<PathBuf> {
+    let size = (W * H * 4) as usize;
+    frames
+        .chunks(size)
+        .enumerate()
+        .map(|(k, rgba)| {
+            let path = dir.join(format!("{}-{k}.png", clip.name));
+            let file = std::fs::File::create(&path).expect("png file");
+            let mut enc = png::Encoder::new(std::io::BufWriter::new(file), W, H);
+            enc.set_color(png::ColorType::Rgba);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.write_header()
+                .and_then(|mut w| w.write_image_data(rgba))
+                .expect("png");
+            path
+        })
+        .collect()
 }
 
 /// Waits up to `secs` until the JS expression is true.
@@ -355,7 +444,7 @@ async fn downloaded(driver: &WebDriver, name: &str) -> String {
 }
 
 /// Opens a clip on a fresh page and waits for its first frame.
-async fn open(driver: &WebDriver, base: &str, path: &Path) {
+async fn open(driver: &WebDriver, base: &str, source: &Source) {
     driver.goto(format!("{base}/video")).await.expect("page");
     wait_long(
         driver,
@@ -364,9 +453,20 @@ async fn open(driver: &WebDriver, base: &str, path: &Path) {
         10,
     )
     .await;
-    let input = driver.find(By::Id("in-video")).await.expect("input");
-    input
-        .send_keys(path.to_str().expect("utf-8 path"))
+    let (id, paths) = match source {
+        Source::Video(p) => ("in-video", vec![p.clone()]),
+        Source::Frames(f) => ("in-frames", f.clone()),
+    };
+    let list: Vec<&str> = paths
+        .iter()
+        .map(|p| p.to_str().expect("utf-8 path"))
+        .collect();
+    // Several files for a `multiple` input: one path per line (WebDriver's convention).
+    driver
+        .find(By::Id(id))
+        .await
+        .expect("input")
+        .send_keys(list.join("\n"))
         .await
         .expect("file");
     wait_long(
@@ -387,9 +487,16 @@ struct Measured {
 }
 
 /// The whole student workflow on one clip; asserts the positions against the truth.
-async fn analyse(driver: &WebDriver, base: &str, path: &Path, clip: &Clip) -> Measured {
-    open(driver, base, path).await;
-    let label = format!("{} ({})", clip.name, path.display());
+async fn analyse(driver: &WebDriver, base: &str, source: &Source, clip: &Clip) -> Measured {
+    open(driver, base, source).await;
+    let label = format!("{} ({})", clip.name, source.label());
+    if let Source::Video(_) = source {
+        check_measured_fps(driver, clip, &label).await;
+    }
+    analyse_opened(driver, source, clip, &label).await
+}
+
+async fn check_measured_fps(driver: &WebDriver, clip: &Clip, label: &str) {
     let measured: f64 = js(
         driver,
         "return document.getElementById('in-fps').value;",
@@ -407,6 +514,9 @@ async fn analyse(driver: &WebDriver, base: &str, path: &Path, clip: &Clip) -> Me
         (measured - clip.fps).abs() < 0.01 * clip.fps,
         "{label}: measured {measured} fps"
     );
+}
+
+async fn analyse_opened(driver: &WebDriver, source: &Source, clip: &Clip, label: &str) -> Measured {
     // Typed anyway, as the brief's student does for a slow-motion clip.
     set_field(driver, "in-fps", &clip.fps.to_string()).await;
     let frames = js(driver, "return window.__video.state.frames;", vec![]).await;
@@ -453,22 +563,62 @@ async fn analyse(driver: &WebDriver, base: &str, path: &Path, clip: &Clip) -> Me
         .expect("←");
     wait_long(driver, "document.body.dataset.frame === '0'", "←", 10).await;
     let t0 = Instant::now();
-    click(driver, "auto").await;
-    wait_long(
-        driver,
-        "document.body.dataset.state !== 'tracking' && document.getElementById('status').textContent.includes('frames tracked')",
-        "auto-tracking",
-        120,
-    )
-    .await;
-    let status = js(
-        driver,
-        "return document.getElementById('status').textContent;",
-        vec![],
-    )
-    .await;
+    let hidden = clip.hidden();
+    let mut skipped = Vec::new();
+    let mut status = Value::Null;
+    for _attempt in 0..3 {
+        click(driver, "auto").await;
+        wait_long(
+            driver,
+            "document.body.dataset.state !== 'tracking' && document.getElementById('status').textContent.includes('frames tracked')",
+            "auto-tracking",
+            120,
+        )
+        .await;
+        status = js(
+            driver,
+            "return document.getElementById('status').textContent;",
+            vec![],
+        )
+        .await;
+        let text = status.as_str().unwrap_or("").to_string();
+        if !text.starts_with("Lost") {
+            break;
+        }
+        // The page stops on the frame it lost, names it, and shows it.
+        let lost: usize = js(
+            driver,
+            "return Number(document.body.dataset.frame);",
+            vec![],
+        )
+        .await
+        .as_u64()
+        .expect("frame") as usize;
+        println!("{label}: {text}");
+        assert!(
+            hidden.contains(&lost),
+            "{label}: lost at frame {lost}, the post hides {hidden:?}"
+        );
+        assert!(
+            text.contains(&format!("frame {}", lost + 1)),
+            "{label}: {text}"
+        );
+        // Skip the hidden frames, then auto-track on from the first clear one.
+        let clear = hidden.last().expect("hidden frames") + 1;
+        for k in lost..clear {
+            click(driver, "skip").await;
+            wait_long(
+                driver,
+                &format!("document.body.dataset.frame === '{}'", k + 1),
+                "skip",
+                10,
+            )
+            .await;
+            skipped.push(k);
+        }
+    }
     let secs = t0.elapsed().as_secs_f64();
-    let track_fps = (clip.ball.len() - 1) as f64 / secs;
+    let track_fps = (clip.ball.len() - 1 - skipped.len()) as f64 / secs;
     println!(
         "{label}: {status} ({secs:.1} s from the click, {track_fps:.0} frames/s with seeking)"
     );
@@ -478,10 +628,19 @@ async fn analyse(driver: &WebDriver, base: &str, path: &Path, clip: &Clip) -> Me
             .is_some_and(|s| s.starts_with("Tracked to the last frame")),
         "{label}: {status}"
     );
+    assert_eq!(
+        skipped.is_empty(),
+        hidden.is_empty(),
+        "{label}: skipped {skipped:?}"
+    );
 
     // The table against the truth, in pixels through the true scale.
     let rows = table(driver).await;
-    assert_eq!(rows.len(), clip.ball.len(), "{label}: one row per frame");
+    assert_eq!(
+        rows.len(),
+        clip.ball.len() - skipped.len(),
+        "{label}: one row per frame not skipped"
+    );
     let (mut worst, mut sum2) = (0.0f64, 0.0);
     for &(f, x, y, _) in &rows {
         let px = clip.origin.0 + x * PX_PER_M;
@@ -503,14 +662,10 @@ async fn analyse(driver: &WebDriver, base: &str, path: &Path, clip: &Clip) -> Me
     capture_downloads(driver).await;
     click(driver, "dl-csv").await;
     click(driver, "dl-project").await;
-    let stem = path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .expect("stem")
-        .to_string();
+    let stem = source.stem();
     let csv = downloaded(driver, &format!("{stem}-A.csv")).await;
     let project = downloaded(driver, &format!("{stem}.dynlab-video.json")).await;
-    no_errors(driver, &label).await;
+    no_errors(driver, label).await;
     Measured {
         rows,
         csv,
@@ -614,6 +769,9 @@ async fn video_page_recovers_drawn_motion() {
     let fall_frames = render(&fall);
     let fall_webm = encode(&fall, &fall_frames, &dir, "webm").expect("VP9 encode");
     let fall_mp4 = encode(&fall, &fall_frames, &dir, "mp4");
+    let hidden = hidden_fall_clip();
+    let hidden_webm = encode(&hidden, &render(&hidden), &dir, "webm").expect("VP9 encode");
+    let pngs = write_pngs(&fall, &fall_frames, &dir);
     println!(
         "frames drawn and encoded in {:.1} s",
         t0.elapsed().as_secs_f64()
@@ -627,6 +785,7 @@ async fn video_page_recovers_drawn_motion() {
     let (_guard, driver) = start_driver().await;
 
     // The pendulum (VP9): positions, θ, L, the period, g.
+    let pendulum_webm = Source::Video(pendulum_webm);
     let m = analyse(&driver, &base, &pendulum_webm, &pendulum).await;
     full_screenshot(&driver, "video-pendulum").await;
     // Project round trip: reopen the clip, open the saved project, the same table.
@@ -662,7 +821,7 @@ async fn video_page_recovers_drawn_motion() {
     check_pendulum(&driver, &base, &m).await;
 
     // The falling ball (VP9): positions, and g from a quadratic fit.
-    let m = analyse(&driver, &base, &fall_webm, &fall).await;
+    let m = analyse(&driver, &base, &Source::Video(fall_webm), &fall).await;
     // The page's fit (POST /api/fit) of y(t).
     js(
         &driver,
@@ -710,6 +869,35 @@ async fn video_page_recovers_drawn_motion() {
     full_screenshot(&driver, "video-fall").await;
     assert!(m.track_fps > 5.0, "tracking at {} frames/s", m.track_fps);
 
+    // Behind a post: the tracker stops where the ball is hidden, says at which frame,
+    // and goes on after the skipped frames.
+    let m = analyse(&driver, &base, &Source::Video(hidden_webm), &hidden).await;
+    assert_eq!(
+        m.rows.len() + hidden.hidden().len(),
+        hidden.ball.len()
+            + m.rows
+                .iter()
+                .filter(|r| hidden.hidden().contains(&r.0))
+                .count()
+    );
+    let t: Vec<f64> = m.rows.iter().map(|r| r.0 as f64 / hidden.fps).collect();
+    let y: Vec<f64> = m.rows.iter().map(|r| r.2).collect();
+    let g_gap = -2.0
+        * fit(Model::Poly(2), &t, &y)
+            .expect("fit")
+            .value("c2")
+            .expect("c2");
+    println!(
+        "fall behind a post: g = {g_gap} m/s² from the {} frames tracked",
+        m.rows.len()
+    );
+    assert!((g_gap / G - 1.0).abs() < 0.01, "g {g_gap}");
+    full_screenshot(&driver, "video-lost").await;
+
+    // The same fall as a selection of PNG frames (no rate in the files: typed).
+    let m = analyse(&driver, &base, &Source::Frames(pngs), &fall).await;
+    assert_eq!(m.rows.len(), fall.ball.len());
+
     // H.264: tried when ffmpeg has libx264, tracked when this Chromium decodes it.
     let h264 = js(
         &driver,
@@ -719,7 +907,7 @@ async fn video_page_recovers_drawn_motion() {
     .await;
     match (&fall_mp4, h264.as_str()) {
         (Ok(mp4), Some("probably" | "maybe")) => {
-            let m = analyse(&driver, &base, mp4, &fall).await;
+            let m = analyse(&driver, &base, &Source::Video(mp4.clone()), &fall).await;
             println!("H.264 mp4 decoded and tracked ({} rows)", m.rows.len());
         }
         (Ok(_), other) => println!("H.264: this Chromium cannot play it (canPlayType {other:?})"),
