@@ -295,5 +295,40 @@ dyn.track = (function () {
     return { hi, lo };
   }
 
-  return { extremes, gray, template, nccAt, match, predict, parabola, parseLength, toWorld, smooth, derivatives, angles, period };
+  /**
+   * The angular speed just after an impact that starts a swing from rest (the ballistic
+   * pendulum), from θ, ω, α sampled at frames (ω, α by central differences; null where
+   * undefined). The rest angle θr is the mean of the frames before the motion (the first
+   * frame departing from θr by more than 5 % of the largest departure, less one frame that
+   * may straddle the hit). At the first frame i whose differences use only moving frames,
+   * the swing has already slowed: energy along the swing, d(ω²/2)/dθ = α with α ∝ θ − θr
+   * near the bottom, gives ω0² = ωi² − αi (θi − θr), which undoes it.
+   * Returns {omega, frame, rest} or null when no rest is seen before the motion (fewer than
+   * two still frames: within 1 % of the largest departure, at under 10 % of the speed after)
+   * or the motion is too short.
+   */
+  function omegaAfterImpact(theta, omega, alpha) {
+    const n = theta.length;
+    if (n < 6) return null;
+    const r0 = theta[0];
+    let peak = 0;
+    for (const v of theta) peak = Math.max(peak, Math.abs(v - r0));
+    if (!(peak > 0)) return null;
+    const i0 = theta.findIndex((v) => Math.abs(v - r0) > 0.05 * peak);
+    const restFrames = i0 - 1;
+    if (restFrames < 2 || i0 + 2 >= n) return null;
+    let rest = 0;
+    for (let k = 0; k < restFrames; k++) rest += theta[k];
+    rest /= restFrames;
+    const i = i0 + 1;
+    if (omega[i] === null || alpha[i] === null) return null;
+    // At rest means still, then a jump in speed: a pendulum released at frame 0 speeds up
+    // gradually (its first frames already move at a good fraction of the later speed).
+    for (let k = 0; k < restFrames; k++) if (Math.abs(theta[k] - rest) > 0.01 * peak) return null;
+    for (let k = 1; k + 1 < restFrames; k++) if (Math.abs(omega[k]) > 0.1 * Math.abs(omega[i])) return null;
+    const w2 = omega[i] * omega[i] - alpha[i] * (theta[i] - rest);
+    return { omega: Math.sqrt(Math.max(w2, omega[i] * omega[i])) * Math.sign(omega[i]), frame: i, rest };
+  }
+
+  return { extremes, omegaAfterImpact, gray, template, nccAt, match, predict, parabola, parseLength, toWorld, smooth, derivatives, angles, period };
 })();

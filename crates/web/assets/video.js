@@ -99,6 +99,39 @@
     return seekChain;
   }
 
+  /**
+   * Seeks and waits until the new frame is on show. 'seeked' alone is not enough: Chromium
+   * sometimes fires it before the decoded frame replaces the old one, and drawImage then
+   * copies the previous frame (a tracker would see the ball one frame late). A frame
+   * callback (requestVideoFrameCallback) comes when the new frame is presented; if none
+   * comes (the seek landed on the frame already shown), a short timeout ends the wait.
+   */
+  function seek(v, target) {
+    return new Promise((resolve, reject) => {
+      let seeked = false;
+      let presented = !('requestVideoFrameCallback' in v);
+      let timer = null;
+      const cleanup = () => {
+        v.removeEventListener('seeked', onSeeked);
+        v.removeEventListener('error', onError);
+        clearTimeout(timer);
+      };
+      const finish = () => {
+        if (seeked && presented) { cleanup(); resolve(); }
+      };
+      const onSeeked = () => {
+        seeked = true;
+        if (!presented) timer = setTimeout(() => { presented = true; finish(); }, 400);
+        finish();
+      };
+      const onError = () => { cleanup(); reject(new Error('the browser cannot decode this video')); };
+      if (!presented) v.requestVideoFrameCallback(() => { presented = true; finish(); });
+      v.addEventListener('seeked', onSeeked);
+      v.addEventListener('error', onError);
+      v.currentTime = target;
+    });
+  }
+
   async function decode(k) {
     const src = state.source;
     if (!src) return;
@@ -107,13 +140,7 @@
       // The middle of frame k, so rounding in the decoder cannot land on a neighbour.
       const target = (k + 0.5) / state.fps;
       if (Math.abs(v.currentTime - target) > 1e-6 || state.shownFrame < 0) {
-        await new Promise((resolve, reject) => {
-          const done = () => { v.removeEventListener('seeked', done); v.removeEventListener('error', fail); resolve(); };
-          const fail = () => { v.removeEventListener('seeked', done); v.removeEventListener('error', fail); reject(new Error('the browser cannot decode this video')); };
-          v.addEventListener('seeked', done);
-          v.addEventListener('error', fail);
-          v.currentTime = target;
-        });
+        await seek(v, target);
       }
       rawCtx.drawImage(v, 0, 0, state.width, state.height);
     } else {
@@ -245,11 +272,11 @@
     const got = new Promise((resolve) => {
       const step = (now, meta) => {
         times.push(meta.mediaTime);
-        if (times.length >= 40) resolve();
+        if (times.length >= 90) resolve();
         else video.requestVideoFrameCallback(step);
       };
       video.requestVideoFrameCallback(step);
-      setTimeout(resolve, 3000);
+      setTimeout(resolve, 4000);
     });
     try {
       await video.play();
@@ -266,10 +293,12 @@
     const dmin = Math.min(...d);
     const frames = d.reduce((s, x) => s + Math.round(x / dmin), 0);
     const fps = frames / d.reduce((s, x) => s + x, 0);
-    // A rate within 0.5 % of a standard one is that one (the rounding above is ~0.3 %).
-    const standard = [23.976, 24, 25, 29.97, 30, 48, 50, 59.94, 60, 90, 100, 120, 240];
+    // Near a standard rate (29.97 and 30 are 0.1 % apart, within the rounding above), take
+    // the one whose frame times k/rate reproduce the observed media times best.
+    const standard = [23.976, 24, 25, 29.97, 30, 48, 50, 59.94, 60, 90, 100, 119.88, 120, 240];
+    const misfit = (r) => Math.max(...times.map((m) => Math.abs(m - Math.round(m * r) / r)));
     const near = standard.filter((r) => Math.abs(fps / r - 1) < 0.005)
-      .sort((a, b) => Math.abs(fps - a) - Math.abs(fps - b))[0];
+      .sort((a, b) => misfit(a) - misfit(b))[0];
     return near || Math.round(fps * 100) / 100;
   }
 
@@ -566,17 +595,14 @@
     row('phi_max', 'φ_max (largest swing from the vertical)', phiMax * deg, '°', 'for the ballistic pendulum');
     const amp = (hi - lo) / 2;
     row('amplitude', 'θ amplitude (half peak-to-peak)', amp * deg, '°', '');
-    // ω just after the impact: the largest |ω| before the first turning point after
-    // the motion starts (the swing only slows from then on).
-    const om = a.omega.map((v) => (v === null ? 0 : Math.abs(v)));
-    const peak = Math.max(...om);
-    let i0 = om.findIndex((v) => v > 0.2 * peak);
-    let wAfter = 0;
-    if (i0 >= 0) {
-      const sign = Math.sign(a.omega[i0]);
-      for (let i = i0; i < om.length && a.omega[i] !== null && Math.sign(a.omega[i]) === sign; i++) wAfter = Math.max(wAfter, om[i]);
+    // ω just after the impact (a swing from rest), corrected for the slowing before the
+    // first frame that can measure it; without rest frames before the motion there is
+    // no impact to speak of.
+    const hit = T.omegaAfterImpact(a.theta, a.omega, a.alpha);
+    if (hit) {
+      row('omega_after', 'ω just after the impact', Math.abs(hit.omega), 'rad/s',
+        `at frame ${a.frames[hit.frame] + 1}, corrected by energy to the hit`);
     }
-    row('omega_after', 'ω just after the impact', wAfter, 'rad/s', 'largest |ω| before the first turning point');
     const P = T.period(a.t, a.theta);
     const query = new URLSearchParams();
     if (P) {
@@ -775,17 +801,37 @@
     }
     tb.append(dyn.el('tr', {}, dyn.el('th', { text: 's (residual scatter)' }), dyn.el('td', { class: 'num', text: dyn.human(r.s) }), dyn.el('td', {}), dyn.el('td', { text: unit })));
     table.append(dyn.el('caption', { text: r.formula }), tb);
+    const xs = body.columns[0].values;
+    state.fitPlots = [
+      { id: 'fit', title: `${r.formula}`, x_label: 't [s]', y_label: header,
+        series: [{ label: 'measured', x: xs, y: body.columns[1].values, style: 'points' }, { label: 'fit', x: r.curve.x, y: r.curve.y, style: 'line' }] },
+      { id: 'residuals', title: 'residuals', x_label: 't [s]', y_label: `residual [${unit}]`,
+        series: [{ label: 'residual', x: xs, y: r.residuals, style: 'points' }] },
+    ];
+    renderFitCharts();
+    document.body.dataset.fit = String(Number(document.body.dataset.fit || 0) + 1);
+  }
+
+  function renderFitCharts() {
     state.fitCharts.forEach((u) => u.destroy());
     state.fitCharts = [];
     const box = $('#fit-charts');
     box.textContent = '';
-    const xs = body.columns[0].values;
-    figure(box, { id: 'fit', title: `${r.formula}`, x_label: 't [s]', y_label: header,
-      series: [{ label: 'measured', x: xs, y: body.columns[1].values, style: 'points' }, { label: 'fit', x: r.curve.x, y: r.curve.y, style: 'line' }] }, state.fitCharts);
-    figure(box, { id: 'residuals', title: 'residuals', x_label: 't [s]', y_label: `residual [${unit}]`,
-      series: [{ label: 'residual', x: xs, y: r.residuals, style: 'points' }] }, state.fitCharts);
-    document.body.dataset.fit = String(Number(document.body.dataset.fit || 0) + 1);
+    for (const p of state.fitPlots || []) figure(box, p, state.fitCharts);
   }
+
+  // Charts are drawn at the width of their column: a change of width redraws them.
+  let resizeTimer = null;
+  let chartWidth = window.innerWidth;
+  window.addEventListener('resize', () => {
+    clearTimeout(resizeTimer);
+    resizeTimer = setTimeout(() => {
+      if (window.innerWidth === chartWidth) return;
+      chartWidth = window.innerWidth;
+      renderCharts(analyse(track()));
+      renderFitCharts();
+    }, 200);
+  });
 
   // ---------- wiring ----------
 

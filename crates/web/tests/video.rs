@@ -94,14 +94,19 @@ impl Source {
 }
 
 /// θ'' = −(g/L) sin θ by classical RK4 at h = 1e-4 s (error ~1e-14 rad over seconds),
-/// sampled at k/fps.
-fn pendulum_angles(l: f64, theta0: f64, fps: f64, n: usize) -> Vec<f64> {
+/// sampled at k/fps: at rest at θ0 until t_hit, then moving from θ0 with ω0 (a released
+/// pendulum: t_hit = 0, ω0 = 0; a ballistic pendulum: hit at t_hit).
+fn swing(l: f64, theta0: f64, omega0: f64, t_hit: f64, fps: f64, n: usize) -> Vec<f64> {
     let f = |th: f64, om: f64| (om, -(G / l) * th.sin());
     let h: f64 = 1e-4;
-    let (mut th, mut om, mut t) = (theta0, 0.0, 0.0);
+    let (mut th, mut om, mut t) = (theta0, omega0, t_hit);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let tk = k as f64 / fps;
+        if tk < t_hit {
+            out.push(theta0);
+            continue;
+        }
         while t < tk - 1e-12 {
             let step = h.min(tk - t);
             let (a1, b1) = f(th, om);
@@ -125,7 +130,7 @@ fn pendulum_clip() -> Clip {
     let l_px: f64 = 156.0;
     let theta0 = f64::atan2(dx, dy);
     let fps = 30.0;
-    let ball = pendulum_angles(l_px / PX_PER_M, theta0, fps, 120)
+    let ball = swing(l_px / PX_PER_M, theta0, 0.0, 0.0, fps, 120)
         .into_iter()
         .map(|th| (pivot.0 + l_px * th.sin(), pivot.1 + l_px * th.cos()))
         .collect();
@@ -156,6 +161,28 @@ fn fall_clip() -> Clip {
         pivot: None,
         origin: (320.0, 40.0),
         stick_text: "2 m",
+        post: None,
+    }
+}
+
+/// The ballistic pendulum: the bob hangs at rest for 9.5 frames, then is hit and swings
+/// from θ = 0 with ω0 = 1.2 rad/s (L = 0.78 m, so φ_max = 19.45°), 30 fps, 50 frames.
+const OMEGA0: f64 = 1.2;
+fn ballistic_clip() -> Clip {
+    let pivot = (320.0, 40.0);
+    let l_px: f64 = 156.0;
+    let fps = 30.0;
+    let ball = swing(l_px / PX_PER_M, 0.0, OMEGA0, 9.5 / fps, fps, 50)
+        .into_iter()
+        .map(|th| (pivot.0 + l_px * th.sin(), pivot.1 + l_px * th.cos()))
+        .collect();
+    Clip {
+        name: "ballistic",
+        fps,
+        ball,
+        pivot: Some(pivot),
+        origin: pivot,
+        stick_text: "78.74 in",
         post: None,
     }
 }
@@ -680,6 +707,13 @@ async fn check_pendulum(driver: &WebDriver, base: &str, m: &Measured) {
     let l = result(driver, "L").await;
     println!("pendulum: L = {l} m (drawn 0.78 m)");
     assert!((l / 0.78 - 1.0).abs() < 0.005, "calibrated L = {l} m");
+    let no_hit = js(
+        driver,
+        "return document.querySelector('#results tr[data-key=omega_after]') === null;",
+        vec![],
+    )
+    .await;
+    assert_eq!(no_hit, json!(true), "a released pendulum has no impact");
     let t = result(driver, "period").await;
     let g = result(driver, "g").await;
     let amp = result(driver, "amplitude").await;
@@ -752,6 +786,175 @@ async fn check_pendulum(driver: &WebDriver, base: &str, m: &Measured) {
     full_screenshot(driver, "video-pendulum-g-link").await;
 }
 
+/// The ballistic pendulum: ω just after the hit and φ_max against the drawn motion, and
+/// the link into the activity (its bullet speed computed from the measured φ_max).
+async fn check_ballistic(driver: &WebDriver, base: &str) {
+    let w = result(driver, "omega_after").await;
+    let phi = result(driver, "phi_max").await;
+    // The ideal pendulum's energy: 1 − cos φ_max = ω0² L / (2 g).
+    let truth = (1.0 - OMEGA0 * OMEGA0 * 0.78 / (2.0 * G))
+        .acos()
+        .to_degrees();
+    println!(
+        "ballistic: ω after the hit {w} rad/s (drawn {OMEGA0}), φ_max {phi}° (drawn {truth}°)"
+    );
+    // One frame's difference of θ: 0.1 px of tracking noise at 156 px and 30 fps is
+    // 0.013 rad/s (1 %) in ω, so the tolerance is 2 %.
+    assert!((w / OMEGA0 - 1.0).abs() < 0.02, "ω after {w}");
+    assert!((phi - truth).abs() < 0.1, "φ_max {phi}° vs {truth}°");
+    let href = js(
+        driver,
+        "return document.getElementById('to-ballistic').getAttribute('href');",
+        vec![],
+    )
+    .await;
+    let href = href.as_str().expect("link").to_string();
+    driver
+        .goto(format!("{base}{href}"))
+        .await
+        .expect("ballistic page");
+    wait_long(
+        driver,
+        "document.body.dataset.state === 'ready'",
+        "ballistic-pendulum",
+        20,
+    )
+    .await;
+    let field = js(
+        driver,
+        "return document.getElementById('in-phi_max').value;",
+        vec![],
+    )
+    .await;
+    let field = field.as_str().expect("phi_max field").to_string();
+    assert!(field.ends_with(" deg"), "{field}");
+    let act = find("ballistic-pendulum").expect("activity");
+    let p = params_from_text(act, [format!("phi_max={field}").as_str()]).expect("phi_max");
+    let v = act
+        .run(&p, &dynlab_activities::Numerics::default())
+        .expect("run")
+        .number("v_bullet_rigid")
+        .expect("v_bullet_rigid");
+    let shown = js(
+        driver,
+        "const r = document.querySelector('#results tr[data-key=v_bullet_rigid] td.value'); return r && r.textContent;",
+        vec![],
+    )
+    .await;
+    let shown: f64 = shown
+        .as_str()
+        .and_then(|s| s.parse().ok())
+        .expect("v_bullet_rigid on the page");
+    println!("ballistic: φ_max = {field} gives v_bullet_rigid = {shown} m/s");
+    assert!(
+        (shown / v - 1.0).abs() < 1e-6,
+        "page {shown} vs library {v}"
+    );
+}
+
+/// The tracker's numerics against answers known exactly, run in the page itself.
+async fn check_numerics(driver: &WebDriver) {
+    let v = js(
+        driver,
+        "const T = dyn.track;
+         const t = [...Array(21).keys()].map((k) => k * 0.1);
+         const y = t.map((t) => 3 + 2 * t - 4.9 * t * t);
+         const d = T.derivatives(t, y);
+         const s = T.smooth(y, 7);
+         const tt = [...Array(200).keys()].map((k) => k / 30);
+         const P = T.period(tt, tt.map((t) => 0.3 * Math.sin(2 * Math.PI * t / 1.7 + 0.4) + 0.05));
+         const blob = (cx, cy) => {
+           const w = 64, h = 48, g = new Float32Array(w * h);
+           for (let j = 0; j < h; j++) for (let i = 0; i < w; i++)
+             g[j * w + i] = 200 - 150 * Math.exp(-((i + 0.5 - cx) ** 2 + (j + 0.5 - cy) ** 2) / 18);
+           return { g, width: w, height: h };
+         };
+         const tpl = T.template(blob(30.3, 20.7), { x: 30.3, y: 20.7 }, 6);
+         const m = T.match(blob(33.9, 18.1), tpl, { x: 33, y: 19 }, 4);
+         let bad = null;
+         try { T.parseLength('1 furlong'); } catch (e) { bad = e.message; }
+         return {
+           v_err: Math.max(...d.v.slice(1, -1).map((v, i) => Math.abs(v - (2 - 9.8 * t[i + 1])))),
+           a_err: Math.max(...d.a.slice(1, -1).map((a) => Math.abs(a + 9.8))),
+           ends: [d.v[0], d.v[20]],
+           s_err: Math.max(...s.slice(3, -3).map((v, i) => Math.abs(v - y[i + 3]))),
+           period: P.T,
+           match: [m.x, m.y, m.score],
+           lengths: [T.parseLength('12 in'), T.parseLength('30cm'), T.parseLength('2 ft'), T.parseLength('1.5')],
+           bad,
+         };",
+        vec![],
+    )
+    .await;
+    let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    // Central differences and a quadratic Savitzky–Golay filter are exact on a parabola.
+    assert!(f("v_err") < 1e-9 && f("a_err") < 1e-9, "{v}");
+    assert_eq!(
+        v["ends"],
+        json!([null, null]),
+        "no central difference at the ends"
+    );
+    assert!(f("s_err") < 1e-9, "{v}");
+    assert!((f("period") - 1.7).abs() < 2e-3, "{v}");
+    let m = &v["match"];
+    let (mx, my) = (m[0].as_f64().expect("x"), m[1].as_f64().expect("y"));
+    assert!(
+        (mx - 33.9).abs() < 0.05 && (my - 18.1).abs() < 0.05,
+        "sub-pixel match {m}"
+    );
+    // The best whole-pixel offset leaves a 0.4 px misalignment: a high score, not 1.
+    assert!(m[2].as_f64().expect("score") > 0.95, "{m}");
+    let l: Vec<f64> = serde_json::from_value(v["lengths"].clone()).expect("lengths");
+    for (got, want) in l.iter().zip([0.3048, 0.3, 0.6096, 1.5]) {
+        assert!((got - want).abs() < 1e-12, "{l:?}");
+    }
+    assert!(
+        v["bad"].as_str().is_some_and(|m| m.contains("furlong")),
+        "{v}"
+    );
+}
+
+/// Every control labelled; nothing wider than a phone.
+async fn check_accessible_and_narrow(driver: &WebDriver) {
+    let unlabelled = js(
+        driver,
+        "return [...document.querySelectorAll('input, select, button')].filter(e => !e.hidden && e.offsetParent !== null)
+           .filter(e => !(e.labels && e.labels.length) && !e.getAttribute('aria-label') && !e.textContent.trim())
+           .map(e => e.id || e.outerHTML.slice(0, 60));",
+        vec![],
+    )
+    .await;
+    assert_eq!(unlabelled, json!([]), "unlabelled controls on /video");
+    driver.set_window_rect(0, 0, 390, 844).await.expect("phone");
+    // The page redraws its charts 200 ms after a change of width.
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    let overflow = js(
+        driver,
+        "return document.documentElement.scrollWidth - window.innerWidth;",
+        vec![],
+    )
+    .await;
+    driver
+        .screenshot(&screenshots().join("video-phone.png"))
+        .await
+        .expect("screenshot");
+    let wide = js(
+        driver,
+        "return [...document.querySelectorAll('body *')].filter(e => e.getBoundingClientRect().right > window.innerWidth + 1)
+           .slice(0, 8).map(e => e.tagName + '#' + e.id + '.' + e.className + ' ' + Math.round(e.getBoundingClientRect().width));",
+        vec![],
+    )
+    .await;
+    assert!(
+        overflow.as_i64().unwrap_or(1) <= 0,
+        "/video is wider than a phone by {overflow} px: {wide}"
+    );
+    driver
+        .set_window_rect(0, 0, 1280, 800)
+        .await
+        .expect("resize");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn video_page_recovers_drawn_motion() {
     if Command::new("ffmpeg").arg("-version").output().is_err() {
@@ -772,6 +975,8 @@ async fn video_page_recovers_drawn_motion() {
     let hidden = hidden_fall_clip();
     let hidden_webm = encode(&hidden, &render(&hidden), &dir, "webm").expect("VP9 encode");
     let pngs = write_pngs(&fall, &fall_frames, &dir);
+    let ballistic = ballistic_clip();
+    let ballistic_webm = encode(&ballistic, &render(&ballistic), &dir, "webm").expect("VP9 encode");
     println!(
         "frames drawn and encoded in {:.1} s",
         t0.elapsed().as_secs_f64()
@@ -783,6 +988,9 @@ async fn video_page_recovers_drawn_motion() {
     let base = format!("http://{}", listener.local_addr().expect("addr"));
     tokio::spawn(dynlab_web::serve_on(listener));
     let (_guard, driver) = start_driver().await;
+
+    driver.goto(format!("{base}/video")).await.expect("page");
+    check_numerics(&driver).await;
 
     // The pendulum (VP9): positions, θ, L, the period, g.
     let pendulum_webm = Source::Video(pendulum_webm);
@@ -897,6 +1105,12 @@ async fn video_page_recovers_drawn_motion() {
     // The same fall as a selection of PNG frames (no rate in the files: typed).
     let m = analyse(&driver, &base, &Source::Frames(pngs), &fall).await;
     assert_eq!(m.rows.len(), fall.ball.len());
+
+    // The ballistic pendulum: at rest, hit, swinging; ω after the hit, φ_max, the link.
+    analyse(&driver, &base, &Source::Video(ballistic_webm), &ballistic).await;
+    full_screenshot(&driver, "video-ballistic").await;
+    check_accessible_and_narrow(&driver).await;
+    check_ballistic(&driver, &base).await;
 
     // H.264: tried when ffmpeg has libx264, tracked when this Chromium decodes it.
     let h264 = js(
