@@ -376,7 +376,44 @@
     if (state.source) setStatus(hints[m]);
   }
 
+  // The x axis's arrow tip can be dragged round the origin to set the axis angle.
+  let drag = null;
+  function axisTip() {
+    const cal = calibration();
+    const len = Math.min(state.width, state.height) * 0.12;
+    return { x: cal.origin.x + len * Math.cos(cal.angle), y: cal.origin.y - len * Math.sin(cal.angle) };
+  }
+  canvas.addEventListener('pointerdown', (e) => {
+    if (!state.source || state.tracking) return;
+    const p = pointer(e);
+    const tip = axisTip();
+    if (Math.hypot(p.x - tip.x, p.y - tip.y) <= 8) {
+      drag = { moved: false };
+      canvas.setPointerCapture(e.pointerId);
+      e.preventDefault();
+    }
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    if (!drag) return;
+    const p = pointer(e);
+    const o = calibration().origin;
+    if (Math.hypot(p.x - o.x, p.y - o.y) < 3) return;
+    drag.moved = true;
+    state.angleDeg = Math.round(((Math.atan2(o.y - p.y, p.x - o.x) * 180) / Math.PI) * 100) / 100;
+    $('#in-angle').value = String(state.angleDeg);
+    draw();
+  });
+  canvas.addEventListener('pointerup', () => {
+    if (!drag) return;
+    // The click that follows a drag is not a mark.
+    if (drag.moved) suppressClick = true;
+    drag = null;
+    update();
+  });
+  let suppressClick = false;
+
   canvas.addEventListener('click', async (e) => {
+    if (suppressClick) { suppressClick = false; return; }
     if (!state.source || state.tracking) return;
     const p = pointer(e);
     switch (state.mode) {

@@ -692,6 +692,8 @@ async fn analyse_opened(driver: &WebDriver, source: &Source, clip: &Clip, label:
     let stem = source.stem();
     let csv = downloaded(driver, &format!("{stem}-A.csv")).await;
     let project = downloaded(driver, &format!("{stem}.dynlab-video.json")).await;
+    // Kept beside the screenshots, to look at (and to try `dynlab fit` on).
+    let _ = std::fs::write(screenshots().join(format!("video-{stem}-A.csv")), &csv);
     no_errors(driver, label).await;
     Measured {
         rows,
@@ -914,6 +916,66 @@ async fn check_numerics(driver: &WebDriver) {
     );
 }
 
+/// Dragging the x axis's arrow tip round the origin sets the axis angle, and the table
+/// turns with it: a point's distance from the origin stays, its angle shifts.
+async fn check_axis_drag(driver: &WebDriver, origin: (f64, f64)) {
+    let before = table(driver).await;
+    let r = js(
+        driver,
+        "const c = document.getElementById('frame'); c.scrollIntoView({block: 'center'}); return 0;",
+        vec![],
+    )
+    .await;
+    assert_eq!(r, json!(0));
+    tokio::time::sleep(Duration::from_millis(120)).await;
+    let rect: Vec<f64> = serde_json::from_value(
+        js(
+            driver,
+            "const r = document.getElementById('frame').getBoundingClientRect(); return [r.left, r.top];",
+            vec![],
+        )
+        .await,
+    )
+    .expect("rect");
+    // The arrow is 12 % of the smaller side long (57.6 px here); drag its tip to 30°.
+    let len = 0.12 * H as f64;
+    let at = |x: f64, y: f64| ((rect[0] + x).round() as i64, (rect[1] + y).round() as i64);
+    let tip = at(origin.0 + len, origin.1);
+    let a = 30f64.to_radians();
+    let to = at(origin.0 + 100.0 * a.cos(), origin.1 - 100.0 * a.sin());
+    driver
+        .action_chain()
+        .move_to(tip.0, tip.1)
+        .click_and_hold()
+        .move_to(to.0, to.1)
+        .release()
+        .perform()
+        .await
+        .expect("drag");
+    let angle: f64 = js(
+        driver,
+        "return document.getElementById('in-angle').value;",
+        vec![],
+    )
+    .await
+    .as_str()
+    .and_then(|s| s.parse().ok())
+    .expect("angle");
+    // Whole-pixel ends 100 px away: within 0.5°.
+    assert!((angle - 30.0).abs() < 0.5, "dragged to {angle}°");
+    let after = table(driver).await;
+    assert_eq!(after.len(), before.len(), "the drag marked nothing");
+    let (b, c) = (before[5], after[5]);
+    let turn = c.2.atan2(c.1) - b.2.atan2(b.1);
+    assert!(
+        ((b.1.hypot(b.2) - c.1.hypot(c.2)).abs() < 1e-9)
+            && ((turn.to_degrees() + angle).abs() < 1e-6),
+        "axes turned by {angle}°: {b:?} → {c:?}"
+    );
+    set_field(driver, "in-angle", "0").await;
+    assert_eq!(table(driver).await, before, "typing 0° turns them back");
+}
+
 /// Every control labelled; nothing wider than a phone.
 async fn check_accessible_and_narrow(driver: &WebDriver) {
     let unlabelled = js(
@@ -1026,6 +1088,7 @@ async fn video_page_recovers_drawn_motion() {
         m.rows,
         "the project reopens to the same table"
     );
+    check_axis_drag(&driver, pendulum.origin).await;
     check_pendulum(&driver, &base, &m).await;
 
     // The falling ball (VP9): positions, and g from a quadratic fit.
