@@ -33,7 +33,8 @@
     mode: 'mark',
     tracking: false,
     stopRequested: false,
-    template: null, // {track, frame, tpl}
+    template: null, // {track, tpl}
+    projectFile: null, // the clip a project opened without its clip was made from
     charts: [],
     fitCharts: [],
   };
@@ -259,6 +260,7 @@
     }
     applyFps();
     await show(0);
+    update();
   }
 
   /**
@@ -304,6 +306,16 @@
 
   function begin(source, width, height) {
     if (state.source && state.source.kind === 'video') URL.revokeObjectURL(state.source.video.src);
+    // A new clip starts a new analysis, unless it is the clip of the project just opened.
+    if (state.projectFile !== source.name) {
+      state.tracks = [{ name: 'A', points: new Map() }];
+      state.current = 0;
+      state.stick = [];
+      state.origin = null;
+      state.pivot = null;
+      state.template = null;
+    }
+    state.projectFile = null;
     state.source = source;
     state.width = width;
     state.height = height;
@@ -326,6 +338,7 @@
     $('#fps-note').textContent = 'image frames carry no rate: type it';
     applyFps();
     await show(0);
+    update();
   }
 
   /** Reads the two rate fields; the frame count of a video follows the file's rate. */
@@ -468,9 +481,17 @@
   async function autoTrack() {
     if (!state.source || state.tracking) return;
     const tr = track();
-    const r = Math.round(Number($('#in-patch').value) || 10);
-    const radius = Math.round(Number($('#in-search').value) || 12);
-    const thresh = Number($('#in-thresh').value);
+    // Out-of-range settings are brought into range (and shown so), not refused.
+    const clamp = (id, lo, hi, def, round) => {
+      let v = Number($(id).value);
+      if ($(id).value.trim() === '' || !Number.isFinite(v)) v = def;
+      v = Math.min(hi, Math.max(lo, round ? Math.round(v) : v));
+      $(id).value = String(v);
+      return v;
+    };
+    const r = clamp('#in-patch', 3, 40, 10, true);
+    const radius = clamp('#in-search', 1, 80, 12, true);
+    const thresh = clamp('#in-thresh', 0, 1, 0.8, false);
     await show(state.frame);
     let start = state.frame;
     if (tr.points.has(start)) {
@@ -786,6 +807,7 @@
     if (s.angles === 'rad' || s.angles === 'deg') $('#in-angle-unit').value = s.angles;
     if (!state.source) {
       // Without the clip the analysis still shows: tables, plots, results.
+      state.projectFile = pj.file || null;
       state.width = pj.width || 0;
       state.height = pj.height || 0;
       state.fps = Number(pj.fps) || null;

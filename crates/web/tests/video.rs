@@ -976,6 +976,60 @@ async fn check_axis_drag(driver: &WebDriver, origin: (f64, f64)) {
     assert_eq!(table(driver).await, before, "typing 0° turns them back");
 }
 
+/// A second, hand-marked track; jumping to a time; a slow-motion rate.
+async fn check_tracks_and_rates(driver: &WebDriver, clip: &Clip) {
+    set_field(driver, "in-goto", "0.25 s").await;
+    wait_long(
+        driver,
+        "document.body.dataset.frame === '15'",
+        "go to 0.25 s",
+        10,
+    )
+    .await;
+    click(driver, "add-track").await;
+    set_field(driver, "in-name", "B").await;
+    for k in [15, 16] {
+        let (x, y) = clip.ball[k];
+        click_frame(driver, (x.round(), y.round())).await;
+        wait_long(
+            driver,
+            &format!("document.body.dataset.frame === '{}'", k + 1),
+            "auto-advance",
+            10,
+        )
+        .await;
+    }
+    let rows = table(driver).await;
+    assert_eq!(
+        rows.iter().map(|r| r.0).collect::<Vec<_>>(),
+        [15, 16],
+        "track B"
+    );
+    for &(f, x, y, _) in &rows {
+        let (tx, ty) = clip.ball[f];
+        let e = (clip.origin.0 + x * PX_PER_M - tx).hypot(clip.origin.1 - y * PX_PER_M - ty);
+        assert!(e < 0.75, "hand mark at frame {f}: {e} px from the truth");
+    }
+    let names = js(
+        driver,
+        "return [...document.getElementById('in-track').options].map(o => o.textContent);",
+        vec![],
+    )
+    .await;
+    assert_eq!(names, json!(["A (37)", "B (2)"]));
+    set_field(driver, "in-track", "0").await;
+    assert_eq!(table(driver).await.len(), 37, "track A again");
+    // Filmed at 120 fps, played at 60: every time halves.
+    set_field(driver, "in-rec", "120").await;
+    let t10 = js(
+        driver,
+        "return Number(document.querySelector('#table tr[data-frame=\"10\"] td[data-col=t]').dataset.value);",
+        vec![],
+    )
+    .await;
+    assert_eq!(t10.as_f64(), Some(10.0 / 120.0), "t at frame 11");
+}
+
 /// Every control labelled; nothing wider than a phone.
 async fn check_accessible_and_narrow(driver: &WebDriver) {
     let unlabelled = js(
@@ -1168,6 +1222,7 @@ async fn video_page_recovers_drawn_motion() {
     // The same fall as a selection of PNG frames (no rate in the files: typed).
     let m = analyse(&driver, &base, &Source::Frames(pngs), &fall).await;
     assert_eq!(m.rows.len(), fall.ball.len());
+    check_tracks_and_rates(&driver, &fall).await;
 
     // The ballistic pendulum: at rest, hit, swinging; ω after the hit, φ_max, the link.
     analyse(&driver, &base, &Source::Video(ballistic_webm), &ballistic).await;
