@@ -873,6 +873,18 @@ async fn check_numerics(driver: &WebDriver) {
          };
          const tpl = T.template(blob(30.3, 20.7), { x: 30.3, y: 20.7 }, 6);
          const m = T.match(blob(33.9, 18.1), tpl, { x: 33, y: 19 }, 4);
+         // The cost of one match on a 640×480 frame with the default settings (a 21×21
+         // template, ±12 px): the grayscale conversion of the frame included.
+         const W = 640, H = 480, data = new Uint8ClampedArray(W * H * 4);
+         for (let i = 0; i < data.length; i++) data[i] = (i * 2654435761) >>> 24;
+         const frame = new ImageData(data, W, H);
+         const t0 = performance.now();
+         const reps = 30;
+         for (let k = 0; k < reps; k++) {
+           const g = T.gray(frame);
+           T.match(g, T.template(g, { x: 300, y: 200 }, 10), { x: 301 + (k % 3), y: 200 }, 12);
+         }
+         const match_ms = (performance.now() - t0) / reps;
          let bad = null;
          try { T.parseLength('1 furlong'); } catch (e) { bad = e.message; }
          return {
@@ -882,6 +894,7 @@ async fn check_numerics(driver: &WebDriver) {
            s_err: Math.max(...s.slice(3, -3).map((v, i) => Math.abs(v - y[i + 3]))),
            period: P.T,
            match: [m.x, m.y, m.score],
+           match_ms,
            lengths: [T.parseLength('12 in'), T.parseLength('30cm'), T.parseLength('2 ft'), T.parseLength('1.5')],
            bad,
          };",
@@ -889,6 +902,12 @@ async fn check_numerics(driver: &WebDriver) {
     )
     .await;
     let f = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "tracker: {:.2} ms per frame (grayscale 640×480 + 21×21 template over ±12 px)",
+        f("match_ms")
+    );
+    // Tens of frames per second leaves 20 ms or more per frame for everything.
+    assert!(f("match_ms") < 20.0, "{v}");
     // Central differences and a quadratic Savitzky–Golay filter are exact on a parabola.
     assert!(f("v_err") < 1e-9 && f("a_err") < 1e-9, "{v}");
     assert_eq!(
