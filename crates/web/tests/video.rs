@@ -785,6 +785,13 @@ async fn check_pendulum(driver: &WebDriver, base: &str, m: &Measured) {
         (shown / g_lib - 1.0).abs() < 1e-6,
         "page {shown} vs {g_lib}"
     );
+    let back = js(
+        driver,
+        "const a = document.getElementById('video-link'); return a && a.getAttribute('href');",
+        vec![],
+    )
+    .await;
+    assert_eq!(back, json!("/video"), "pendulum-g links to the video page");
     full_screenshot(driver, "video-pendulum-g-link").await;
 }
 
@@ -848,6 +855,17 @@ async fn check_ballistic(driver: &WebDriver, base: &str) {
         .and_then(|s| s.parse().ok())
         .expect("v_bullet_rigid on the page");
     println!("ballistic: φ_max = {field} gives v_bullet_rigid = {shown} m/s");
+    let back = js(
+        driver,
+        "const a = document.getElementById('video-link'); return a && a.getAttribute('href');",
+        vec![],
+    )
+    .await;
+    assert_eq!(
+        back,
+        json!("/video"),
+        "ballistic-pendulum links to the video page"
+    );
     assert!(
         (shown / v - 1.0).abs() < 1e-6,
         "page {shown} vs library {v}"
