@@ -73,6 +73,11 @@ pub async fn model_page() -> Response {
     file("model.html", StatusCode::OK)
 }
 
+/// `GET /video`: the video-analysis page (everything runs in the browser).
+pub async fn video_page() -> Response {
+    file("video.html", StatusCode::OK)
+}
+
 /// `GET /assets/{path}`.
 pub async fn asset(Path(path): Path<String>) -> Response {
     file(&path, StatusCode::OK)

@@ -6,14 +6,14 @@
 //! Needs Debian's `chromium` and `chromium-driver` (`.ci/run` installs them); without
 //! them this test fails and says so, rather than passing without having looked.
 
-mod common;
-
-use common::*;
 use dynlab_activities::{Activity, Numerics, all, find, params_from_text, report};
 use dynlab_core::Method;
 use serde_json::json;
 use std::time::{Duration, Instant};
 use thirtyfour::prelude::*;
+
+mod common;
+use common::*;
 
 /// The results table as the page shows it: key → text.
 async fn shown_results(driver: &WebDriver) -> Vec<(String, String)> {

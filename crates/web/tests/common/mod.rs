@@ -1,8 +1,8 @@
-//! The browser-test harness shared by the page tests: headless Debian Chromium over
-//! WebDriver (thirtyfour), the server in-process on a free port, helpers to run scripts,
-//! wait for the page, read canvases and take screenshots (into `target/screenshots/`).
-//!
-//! Each test binary uses part of it.
+//! The browser harness shared by the browser tests (browser.rs, video.rs): Debian's
+//! headless Chromium driven by chromedriver over WebDriver (thirtyfour), and small helpers
+//! to run scripts, wait for the page and take screenshots.
+
+// Each test crate uses a different subset of these helpers.
 #![allow(dead_code)]
 
 use serde_json::{Value, json};
@@ -122,53 +122,6 @@ pub async fn wait_for(driver: &WebDriver, expr: &str, what: &str) {
     }
 }
 
-pub async fn runs(driver: &WebDriver) -> u64 {
-    js(
-        driver,
-        "return Number(document.body.dataset.runs || 0);",
-        vec![],
-    )
-    .await
-    .as_u64()
-    .unwrap_or(0)
-}
-
-/// Waits for a run newer than `before` to be shown.
-pub async fn wait_run(driver: &WebDriver, before: u64) {
-    wait_for(
-        driver,
-        &format!("Number(document.body.dataset.runs) > {before} && document.body.dataset.state === 'ready'"),
-        "a new run",
-    )
-    .await;
-}
-
-pub async fn no_errors(driver: &WebDriver, page: &str) {
-    let errors = js(
-        driver,
-        "return window.__errors || ['no error hook'];",
-        vec![],
-    )
-    .await;
-    assert_eq!(errors, json!([]), "console errors on {page}");
-}
-
-/// Fraction of the canvas's pixels that are not near-white.
-pub async fn inked(driver: &WebDriver, selector: &str) -> f64 {
-    js(
-        driver,
-        "const c = document.querySelector(arguments[0]);
-         const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-         let n = 0;
-         for (let i = 0; i < d.length; i += 4) if (d[i] < 200 || d[i + 1] < 200 || d[i + 2] < 200) n++;
-         return n / (c.width * c.height);",
-        vec![json!(selector)],
-    )
-    .await
-    .as_f64()
-    .expect("fraction")
-}
-
 pub async fn full_screenshot(driver: &WebDriver, name: &str) {
     let h = js(
         driver,
@@ -204,6 +157,54 @@ pub async fn set_field(driver: &WebDriver, id: &str, text: &str) {
         vec![json!(id), json!(text)],
     )
     .await;
+}
+
+/// Asserts that the page logged no error (uncaught, console.error, CSP refusal).
+pub async fn no_errors(driver: &WebDriver, page: &str) {
+    let errors = js(
+        driver,
+        "return window.__errors || ['no error hook'];",
+        vec![],
+    )
+    .await;
+    assert_eq!(errors, json!([]), "console errors on {page}");
+}
+
+pub async fn runs(driver: &WebDriver) -> u64 {
+    js(
+        driver,
+        "return Number(document.body.dataset.runs || 0);",
+        vec![],
+    )
+    .await
+    .as_u64()
+    .unwrap_or(0)
+}
+
+/// Waits for a run newer than `before` to be shown.
+pub async fn wait_run(driver: &WebDriver, before: u64) {
+    wait_for(
+        driver,
+        &format!("Number(document.body.dataset.runs) > {before} && document.body.dataset.state === 'ready'"),
+        "a new run",
+    )
+    .await;
+}
+
+/// Fraction of the canvas's pixels that are not near-white.
+pub async fn inked(driver: &WebDriver, selector: &str) -> f64 {
+    js(
+        driver,
+        "const c = document.querySelector(arguments[0]);
+         const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+         let n = 0;
+         for (let i = 0; i < d.length; i += 4) if (d[i] < 200 || d[i + 1] < 200 || d[i + 2] < 200) n++;
+         return n / (c.width * c.height);",
+        vec![json!(selector)],
+    )
+    .await
+    .as_f64()
+    .expect("fraction")
 }
 
 /// Starts the app on a free port of 127.0.0.1 and returns its base URL.
