@@ -103,8 +103,18 @@ fn reference(against: &str) -> Result<(String, dynlab_model::Model), Failure> {
     if path.exists() {
         return Ok((against.to_string(), load_model(path)?));
     }
+    if let Some(text) = dynlab_model::builtin::builtin_model(against) {
+        let model = dynlab_model::Model::parse(text)
+            .map_err(|e| Failure::Run(format!("the built-in model of {against}: {e}")))?;
+        return Ok((format!("{against} (the activity's equations)"), model));
+    }
+    let ids: Vec<&str> = dynlab_model::builtin::builtin_ids().collect();
+    let hint = dynlab_activities::param::closest(against, &ids)
+        .map(|c| format!("did you mean {c}? "))
+        .unwrap_or_default();
     Err(Failure::Input(format!(
-        "--against {against}: no such file; give a model file (e.g. one with a [lagrangian] section)"
+        "--against {against}: no such file or activity; {hint}give a model file (e.g. one with a [lagrangian] section) or an activity: {}",
+        ids.join(", ")
     )))
 }
 

@@ -414,3 +414,48 @@ fn show_model_prints_each_activity_as_a_file_that_solves_like_the_activity() {
     let o = dynlab(&["show", "no-such", "--model"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn check_against_a_built_in_activity() {
+    // A student's spring throw, written from the free-body diagrams without outputs.
+    let mine = r#"
+[model]
+id = "my-throw"
+[params]
+m1 = "1 kg"
+m2 = "0.5 kg"
+k = "500 N/m"
+L0 = "0.5 m"
+g = "9.81 m/s^2"
+[state]
+x1 = "0 m"
+y1 = "2 m"
+x2 = "0.5 m"
+y2 = "2 m"
+x1dot = "8 m/s"
+y1dot = "8 m/s"
+x2dot = "8 m/s"
+y2dot = "14 m/s"
+[equations]
+"x1''" = "k*(1 - L0/sqrt((x2-x1)^2 + (y2-y1)^2))*(x2 - x1)/m1"
+"y1''" = "k*(1 - L0/sqrt((x2-x1)^2 + (y2-y1)^2))*(y2 - y1)/m1 - g"
+"x2''" = "-k*(1 - L0/sqrt((x2-x1)^2 + (y2-y1)^2))*(x2 - x1)/m2"
+"y2''" = "-k*(1 - L0/sqrt((x2-x1)^2 + (y2-y1)^2))*(y2 - y1)/m2 - g"
+"#;
+    let dir = scratch("check-activity");
+    let file = dir.join("mine.toml");
+    std::fs::write(&file, mine).unwrap();
+    let o = dynlab(&["check", file.to_str().unwrap(), "--against", "spring-throw"]);
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("against spring-throw (the activity's equations)"));
+    // m2 where m1 belongs in the first equation: caught, and named.
+    let slip = mine.replacen("(x2 - x1)/m1", "(x2 - x1)/m2", 1);
+    std::fs::write(&file, slip).unwrap();
+    let o = dynlab(&["check", file.to_str().unwrap(), "--against", "spring-throw"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stdout(&o).contains("disagree: x1'' is off"),
+        "{}",
+        stdout(&o)
+    );
+}

@@ -18,6 +18,7 @@
     syncUrl: (qs) => history.replaceState(null, '', location.pathname + (qs ? '?' + qs : '')),
     onDetail: () => {},
     onError: () => false,
+    query: () => new URLSearchParams(location.search),
   };
   const NUMERIC_FIELDS = ['method', 'dt', 'rtol', 'atol', 'samples'];
   const $ = (sel) => document.querySelector(sel);
@@ -485,8 +486,15 @@
     $('#crumb-title').textContent = detail.title;
     $('#summary').textContent = detail.summary;
     // The experiments measured from a video: point the student at the video page.
-    if (id === 'pendulum-g' || id === 'ballistic-pendulum') {
+    if (!window.dynSource && (id === 'pendulum-g' || id === 'ballistic-pendulum')) {
       $('#summary').append(' ', dyn.el('a', { id: 'video-link', href: '/video', text: 'Measure it from a video of your own →' }));
+    }
+    // Every activity's equations open in the model editor, to change and run.
+    if (!window.dynSource) {
+      $('#summary').append(' ', dyn.el('a', {
+        id: 'model-link', href: `/models?example=${encodeURIComponent(`activities/${id}.toml`)}`,
+        text: 'Open its equations as a model →',
+      }));
     }
     $('#statement').textContent = detail.statement;
     source.onDetail(detail);
@@ -503,7 +511,7 @@
       return;
     }
     showDetail(detail);
-    buildForm(detail, new URLSearchParams(location.search));
+    buildForm(detail, source.query());
     if (!state.player) state.player = player();
     wireButtons();
     await run();

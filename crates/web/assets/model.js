@@ -83,6 +83,12 @@
         throw e;
       }
     },
+    // The page's own query (?example=) is not a parameter of the model.
+    query() {
+      const q = new URLSearchParams(location.search);
+      q.delete('example');
+      return q;
+    },
     url: (kind) => `/api/models/${kind}`,
     body: (b) => ({ model: text(), ...b }),
     syncUrl(qs) {

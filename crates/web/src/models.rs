@@ -13,8 +13,8 @@
 //! - `POST /api/models/run` — `{"model": TEXT, "params", "method", "dt", "rtol", "atol",
 //!   "samples"}`: the run, as `POST /api/activities/{id}/run`.
 //! - `POST /api/models/csv` — the run's table as CSV.
-//! - `POST /api/models/check` — `{"model": TEXT, "against": TEXT}`: the report of
-//!   `dynlab check --json`.
+//! - `POST /api/models/check` — `{"model": TEXT, "against": TEXT | ACTIVITY-ID}`: the
+//!   report of `dynlab check --json`.
 //!
 //! A model the loader refuses is a 422 `{"error", "field": "model", "line", "column",
 //! "width"}`, the line and column of the mistake in the text.
@@ -142,13 +142,19 @@ async fn with_model<T: Send + 'static>(
     .await?
 }
 
-/// `GET /api/models/examples`.
+/// `GET /api/models/examples`: the examples of `models/`, then every built-in activity
+/// as a model file (`activities/<id>.toml`: its equations, to change and run).
 pub async fn examples() -> Json<Value> {
+    let builtins = dynlab_model::builtin::BUILTIN_MODELS
+        .iter()
+        .map(|(id, text)| (format!("activities/{id}.toml"), *text));
     Json(Value::Array(
         EXAMPLES
             .iter()
+            .map(|(name, text)| (name.to_string(), *text))
+            .chain(builtins)
             .map(|(name, text)| {
-                let title = Model::parse(text).map_or_else(|_| name.to_string(), |m| m.title);
+                let title = Model::parse(text).map_or_else(|_| name.clone(), |m| m.title);
                 json!({"name": name, "title": title, "text": text})
             })
             .collect(),
@@ -241,13 +247,20 @@ pub async fn csv(
         .into_response())
 }
 
-/// `POST /api/models/check`: `{"model": YOURS, "against": REFERENCE}`, both model texts.
+/// `POST /api/models/check`: `{"model": YOURS, "against": REFERENCE}`, the reference a
+/// model text or a built-in activity's id.
 pub async fn check(
     Extension(limits): Extension<Arc<Limits>>,
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Json<Value>, ModelFailure> {
     let (text, mut fields) = split(raw)?;
     let against = match fields.remove("against") {
+        // An activity id: its equations as a model file.
+        Some(Value::String(t)) if dynlab_model::builtin::builtin_model(t.trim()).is_some() => {
+            dynlab_model::builtin::builtin_model(t.trim())
+                .unwrap_or_default()
+                .to_string()
+        }
         Some(Value::String(t)) => t,
         _ => {
             return Err(ApiError::bad_request(

@@ -226,4 +226,33 @@ async fn the_model_editor_in_headless_chromium() {
     );
     full_screenshot(&driver, "model-editor-check").await;
     no_errors(&driver, "/models").await;
+
+    // An activity page opens its equations as a model, which runs with the same answers
+    // as the model file does in the library.
+    driver
+        .goto(format!("{base}/activities/spring-throw"))
+        .await
+        .unwrap();
+    wait_run(&driver, 0).await;
+    click(&driver, "model-link").await;
+    wait_for(
+        &driver,
+        "location.pathname === '/models' && document.body.dataset.state === 'ready' && Number(document.body.dataset.runs) > 0",
+        "the activity as a model",
+    )
+    .await;
+    let text = js(
+        &driver,
+        "return document.getElementById('model-text').value;",
+        vec![],
+    )
+    .await;
+    let file = std::fs::read_to_string(format!(
+        "{}/../../models/activities/spring-throw.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    assert_eq!(text, json!(file));
+    assert_eq!(shown(&driver).await, expected(&file));
+    no_errors(&driver, "/models?example=activities/spring-throw.toml").await;
 }

@@ -198,3 +198,36 @@ async fn the_examples_are_offered_and_load() {
         assert_eq!(status, StatusCode::OK, "{}: {d}", e["name"]);
     }
 }
+
+#[tokio::test]
+async fn every_activity_opens_as_a_model_and_checks_against_itself() {
+    let _serial = SERIAL.lock().await;
+    let request = Request::builder()
+        .uri("/api/models/examples")
+        .body(Body::empty())
+        .unwrap();
+    let response = dynlab_web::app().oneshot(request).await.unwrap();
+    let bytes = response.into_body().collect().await.unwrap().to_bytes();
+    let v: Value = serde_json::from_slice(&bytes).unwrap();
+    for a in dynlab_activities::all() {
+        let name = format!("activities/{}.toml", a.id());
+        let e = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["name"] == name.as_str())
+            .unwrap_or_else(|| panic!("{name} is not offered"));
+        // It runs (its agreement with the built-in activity, number by number, is
+        // crates/model/tests/builtin.rs).
+        let (status, run) = post("/api/models/run", json!({"model": e["text"]})).await;
+        assert_eq!(status, StatusCode::OK, "{name}: {run}");
+        // Checked against the activity by id, the file agrees with itself.
+        let (status, r) = post(
+            "/api/models/check",
+            json!({"model": e["text"], "against": a.id()}),
+        )
+        .await;
+        assert_eq!(status, StatusCode::OK, "{name}: {r}");
+        assert_eq!(r["agree"], true, "{name}: {}", r["text"]);
+    }
+}
