@@ -623,6 +623,142 @@ pub fn latex(e: &Expr) -> String {
     }
 }
 
+/// `e` in readable Unicode math, for a terminal or a page without a maths renderer:
+/// Greek letters, θ̇ and θ̈ for velocities and accelerations, subscript digits, superscript
+/// whole powers, · for products and − for minus.
+///
+/// ```
+/// use dynlab_model::expr::Expr;
+/// use dynlab_model::simplify::pretty;
+/// let e = Expr::parse("m1*l1^2*theta1dot^2 - g/L0*sin(theta1 - theta2)").unwrap();
+/// assert_eq!(pretty(&e), "m₁·l₁²·θ̇₁² − g/L₀·sin(θ₁ − θ₂)");
+/// ```
+pub fn pretty(e: &Expr) -> String {
+    fn prec(e: &Expr) -> u8 {
+        match &e.kind {
+            ExprKind::Bin(BinOp::Add | BinOp::Sub, ..) => 1,
+            ExprKind::Bin(BinOp::Mul | BinOp::Div, ..) => 2,
+            ExprKind::Neg(_) => 2,
+            ExprKind::Num(v) if *v < 0.0 => 2,
+            _ => 5,
+        }
+    }
+    fn wrapped(e: &Expr, min: u8) -> String {
+        if prec(e) < min {
+            format!("({})", pretty(e))
+        } else {
+            pretty(e)
+        }
+    }
+    match &e.kind {
+        ExprKind::Num(v) if *v < 0.0 => format!("−{}", -v),
+        ExprKind::Num(v) => format!("{v}"),
+        ExprKind::Var(n) => pretty_name(n),
+        ExprKind::Neg(a) => format!("−{}", wrapped(a, 2)),
+        ExprKind::Bin(op, a, b) => match op {
+            BinOp::Add => format!("{} + {}", pretty(a), pretty(b)),
+            BinOp::Sub => format!("{} − {}", pretty(a), wrapped(b, 2)),
+            BinOp::Mul => format!("{}·{}", wrapped(a, 2), wrapped(b, 2)),
+            BinOp::Div => format!("{}/{}", wrapped(a, 2), wrapped(b, 3)),
+            BinOp::Pow => match b.kind {
+                ExprKind::Num(k) if k.fract() == 0.0 && k.abs() < 100.0 => {
+                    format!("{}{}", wrapped(a, 5), superscript(k as i64))
+                }
+                _ => format!("{}^{}", wrapped(a, 5), wrapped(b, 5)),
+            },
+        },
+        ExprKind::Call(f, args) => {
+            let a: Vec<String> = args.iter().map(pretty).collect();
+            match f {
+                Func::Sqrt => format!("√({})", a[0]),
+                Func::Abs => format!("|{}|", a[0]),
+                _ => format!("{}({})", f.name(), a.join(", ")),
+            }
+        }
+    }
+}
+
+fn superscript(k: i64) -> String {
+    let digits = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let mut out = String::new();
+    if k < 0 {
+        out.push('⁻');
+    }
+    for c in k.unsigned_abs().to_string().chars() {
+        out.push(digits[c.to_digit(10).unwrap_or(0) as usize]);
+    }
+    out
+}
+
+/// A name in Unicode: `theta1` → θ₁, `thetadot` → θ̇, `theta''` → θ̈, `L0` → L₀.
+pub fn pretty_name(name: &str) -> String {
+    let (core, accent) = if let Some(q) = name.strip_suffix("''") {
+        (q, Some('\u{308}'))
+    } else if let Some(q) = name
+        .strip_suffix("dot")
+        .filter(|q| !q.is_empty() && !q.ends_with('_'))
+    {
+        (q, Some('\u{307}'))
+    } else {
+        (name, None)
+    };
+    let (base, sub) = split_subscript(core);
+    let mut out = match GREEK_UNICODE.iter().find(|(n, _)| *n == base) {
+        Some((_, g)) => g.to_string(),
+        None => base.to_string(),
+    };
+    if let Some(a) = accent {
+        // A combining dot sits on one letter: on a longer name it is written after it.
+        out.push(a);
+    }
+    if let Some(s) = sub {
+        let subs = ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉'];
+        if s.chars().all(|c| c.is_ascii_digit()) {
+            out.extend(
+                s.chars()
+                    .map(|c| subs[c.to_digit(10).unwrap_or(0) as usize]),
+            );
+        } else {
+            out.push('_');
+            out.push_str(s);
+        }
+    }
+    out
+}
+
+const GREEK_UNICODE: &[(&str, &str)] = &[
+    ("alpha", "α"),
+    ("beta", "β"),
+    ("gamma", "γ"),
+    ("delta", "δ"),
+    ("epsilon", "ε"),
+    ("zeta", "ζ"),
+    ("eta", "η"),
+    ("theta", "θ"),
+    ("iota", "ι"),
+    ("kappa", "κ"),
+    ("lambda", "λ"),
+    ("mu", "μ"),
+    ("nu", "ν"),
+    ("xi", "ξ"),
+    ("rho", "ρ"),
+    ("sigma", "σ"),
+    ("tau", "τ"),
+    ("phi", "φ"),
+    ("chi", "χ"),
+    ("psi", "ψ"),
+    ("omega", "ω"),
+    ("Gamma", "Γ"),
+    ("Delta", "Δ"),
+    ("Theta", "Θ"),
+    ("Lambda", "Λ"),
+    ("Xi", "Ξ"),
+    ("Sigma", "Σ"),
+    ("Phi", "Φ"),
+    ("Psi", "Ψ"),
+    ("Omega", "Ω"),
+];
+
 const GREEK: &[&str] = &[
     "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
     "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "phi", "chi", "psi", "omega", "Gamma",

@@ -100,6 +100,7 @@
       $('#equations').textContent = d.equations.join('\n');
       $('#derived').hidden = !d.lagrangian;
       $('#derived-latex').textContent = d.derived.map((x) => x.latex).join(' \\\\\n');
+      $('#derived-pretty').textContent = d.derived.map((x) => x.pretty).join('\n');
     },
     onError(e) {
       if (e.body && e.body.line) {

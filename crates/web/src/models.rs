@@ -175,7 +175,17 @@ pub async fn detail(
             .derived_equations()
             .iter()
             .zip(m.derived_latex())
-            .map(|((l, r), tex)| json!({"text": format!("{l} = {r}"), "latex": tex}))
+            .map(|((l, r), tex)| {
+                json!({
+                    "text": format!("{l} = {r}"),
+                    "pretty": format!(
+                        "{} = {}",
+                        dynlab_model::simplify::pretty(l),
+                        dynlab_model::simplify::pretty(r)
+                    ),
+                    "latex": tex,
+                })
+            })
             .collect();
         if let Value::Object(map) = &mut v {
             map.insert("equations".into(), json!(equations));

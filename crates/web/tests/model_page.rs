@@ -96,6 +96,13 @@ async fn the_model_editor_in_headless_chromium() {
         tex[1].as_str().unwrap().contains(r"\ddot{\theta}_{1}"),
         "{tex}"
     );
+    let pretty = js(
+        &driver,
+        "return document.getElementById('derived-pretty').textContent;",
+        vec![],
+    )
+    .await;
+    assert!(pretty.as_str().unwrap().contains("·θ̈₁ + "), "{pretty}");
     assert!(inked(&driver, "#scene").await > 5e-4, "the animation draws");
     full_screenshot(&driver, "model-editor").await;
 

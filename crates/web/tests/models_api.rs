@@ -93,6 +93,14 @@ async fn a_lagrangian_model_describes_its_derived_equations() {
             .contains(r"\ddot{\theta}_{2}")
     );
     assert!(
+        derived[1]["pretty"]
+            .as_str()
+            .unwrap()
+            .starts_with("L₁·L₂·m₂·cos(θ₁ − θ₂)·θ̈₁ + L₂²·m₂·θ̈₂ = L₁·L₂·m₂·θ̇₁²·sin(θ₁ − θ₂)"),
+        "{}",
+        derived[1]["pretty"]
+    );
+    assert!(
         v["params"]
             .as_array()
             .unwrap()
