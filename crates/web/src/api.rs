@@ -412,22 +412,54 @@ impl Default for Limits {
     }
 }
 
-/// The answer to a run: `report::json` plus the plots and the scene.
-pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiError> {
+/// The answer to a run: `report::json` plus the plots and the scene, as JSON bytes.
+///
+/// Serialized straight from the library's structures: building a `serde_json::Value`
+/// of the plots and frames first cost as much as the solve itself (a tree of small
+/// allocations per point and per shape) and was half of a request's time under load.
+pub fn run_json_bytes(activity: &dyn Activity, req: &RunRequest) -> Result<Vec<u8>, ApiError> {
     let outcome = activity.run(&req.params, &req.numerics)?;
-    let mut out = report::json(activity, &req.params, &req.numerics, &outcome);
+    let report = report::json(activity, &req.params, &req.numerics, &outcome);
     let plots = view::plots(activity, &req.params, &outcome);
     let scene = view::animate(activity, &req.params, &outcome);
-    if let Value::Object(map) = &mut out {
-        // serde_json writes non-finite floats as null, as report::json does.
-        map.insert("samples".into(), json!(req.numerics.samples));
-        map.insert(
-            "plots".into(),
-            serde_json::to_value(plots).unwrap_or_default(),
-        );
-        map.insert("scene".into(), scene_json(&scene));
-    }
-    Ok(out)
+    let Value::Object(report) = report else {
+        return Err(ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: "the run's report is not an object (a defect, please report it)".into(),
+            field: None,
+        });
+    };
+    let answer = RunAnswer {
+        report: &report,
+        samples: req.numerics.samples,
+        plots: &plots,
+        scene: SceneOut::of(&scene),
+    };
+    // Non-finite numbers are written as null, as report::json does.
+    serde_json::to_vec(&answer).map_err(|e| ApiError {
+        status: StatusCode::INTERNAL_SERVER_ERROR,
+        message: format!("cannot write the answer: {e}"),
+        field: None,
+    })
+}
+
+/// [`run_json_bytes`] as a `Value` (tests compare it field by field).
+pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiError> {
+    let bytes = run_json_bytes(activity, req)?;
+    serde_json::from_slice(&bytes).map_err(|e| ApiError {
+        status: StatusCode::INTERNAL_SERVER_ERROR,
+        message: format!("cannot read the answer back: {e}"),
+        field: None,
+    })
+}
+
+#[derive(serde::Serialize)]
+struct RunAnswer<'a> {
+    #[serde(flatten)]
+    report: &'a Map<String, Value>,
+    samples: Option<usize>,
+    plots: &'a [view::Plot],
+    scene: SceneOut<'a>,
 }
 
 /// The scene as sent: `view::Scene` with the shapes that open every frame identically
@@ -435,28 +467,64 @@ pub fn run_json(activity: &dyn Activity, req: &RunRequest) -> Result<Value, ApiE
 /// frame. They are drawn first, as they were, so the picture is the same; the answer is
 /// up to 15 times smaller (the whirling mass's 181-point orbit in each of 400 frames was
 /// 3 MB).
-pub fn scene_json(scene: &view::Scene) -> Value {
-    let first = scene.frames.first().map_or(&[][..], |f| &f.shapes[..]);
-    let fixed = (0..first.len())
-        .take_while(|&k| {
-            scene
+#[derive(serde::Serialize)]
+struct SceneOut<'a> {
+    bounds: &'a [f64; 4],
+    fixed: &'a [view::Shape],
+    frames: Vec<FrameOut<'a>>,
+    trails: &'a [view::Trail],
+    speed: f64,
+}
+
+#[derive(serde::Serialize)]
+struct FrameOut<'a> {
+    t: f64,
+    shapes: &'a [view::Shape],
+}
+
+impl<'a> SceneOut<'a> {
+    fn of(scene: &'a view::Scene) -> Self {
+        let first = scene.frames.first().map_or(&[][..], |f| &f.shapes[..]);
+        let fixed = (0..first.len())
+            .take_while(|&k| {
+                scene
+                    .frames
+                    .iter()
+                    .all(|f| f.shapes.get(k) == Some(&first[k]))
+            })
+            .count();
+        SceneOut {
+            bounds: &scene.bounds,
+            fixed: &first[..fixed],
+            frames: scene
                 .frames
                 .iter()
-                .all(|f| f.shapes.get(k) == Some(&first[k]))
-        })
-        .count();
-    let frames: Vec<Value> = scene
-        .frames
-        .iter()
-        .map(|f| json!({"t": f.t, "shapes": &f.shapes[fixed..]}))
-        .collect();
-    json!({
-        "bounds": scene.bounds,
-        "fixed": &first[..fixed],
-        "frames": frames,
-        "trails": scene.trails,
-        "speed": scene.speed,
-    })
+                .map(|f| FrameOut {
+                    t: f.t,
+                    shapes: &f.shapes[fixed..],
+                })
+                .collect(),
+            trails: &scene.trails,
+            speed: scene.speed,
+        }
+    }
+}
+
+/// The scene as the run answer sends it (see [`run_json_bytes`]), as a `Value`.
+pub fn scene_json(scene: &view::Scene) -> Value {
+    serde_json::to_value(SceneOut::of(scene)).unwrap_or_default()
+}
+
+/// A JSON answer from bytes already serialized, with its `Server-Timing`.
+pub(crate) fn json_response(bytes: Vec<u8>, timing: String) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, "application/json".to_string()),
+            (header::HeaderName::from_static("server-timing"), timing),
+        ],
+        bytes,
+    )
+        .into_response()
 }
 
 /// `POST /api/activities/{id}/run`. The `Server-Timing` header says how long the run and
@@ -468,9 +536,9 @@ pub async fn run(
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &body(raw)?)?;
-    let (value, seconds) = compute(&limits, move || {
+    let (bytes, seconds) = compute(&limits, move || {
         let t0 = std::time::Instant::now();
-        let v = run_json(a, &req)?;
+        let v = run_json_bytes(a, &req)?;
         Ok((v, t0.elapsed().as_secs_f64()))
     })
     .await?;
@@ -478,7 +546,7 @@ pub async fn run(
         "run;dur={:.3};desc=\"solve, plots and scene\"",
         seconds * 1e3
     );
-    Ok(([("server-timing", timing)], Json(value)).into_response())
+    Ok(json_response(bytes, timing))
 }
 
 /// `POST /api/activities/{id}/csv`: the run's table as `dynlab run --csv` writes it.

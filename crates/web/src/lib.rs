@@ -45,7 +45,8 @@ mod fit;
 mod models;
 
 pub use api::{
-    DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, scene_json,
+    DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, run_json,
+    run_json_bytes, scene_json,
 };
 pub use error::ApiError;
 

@@ -20,7 +20,7 @@
 //! "width"}`, the line and column of the mistake in the text.
 
 use crate::Limits;
-use crate::api::{RunRequest, body, compute, detail_json, run_json};
+use crate::api::{RunRequest, body, compute, detail_json, json_response, run_json_bytes};
 use crate::error::ApiError;
 use axum::Json;
 use axum::body::Bytes;
@@ -212,10 +212,10 @@ pub async fn run(
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
-    let (value, seconds) = with_model(&limits, text, move |a| {
+    let (bytes, seconds) = with_model(&limits, text, move |a| {
         let t0 = std::time::Instant::now();
         let req = run_request(&a, fields)?;
-        let v = run_json(&a, &req)?;
+        let v = run_json_bytes(&a, &req)?;
         Ok((v, t0.elapsed().as_secs_f64()))
     })
     .await?;
@@ -223,7 +223,7 @@ pub async fn run(
         "run;dur={:.3};desc=\"load, solve, plots and scene\"",
         seconds * 1e3
     );
-    Ok(([("server-timing", timing)], Json(value)).into_response())
+    Ok(json_response(bytes, timing))
 }
 
 /// `POST /api/models/csv`.
