@@ -228,6 +228,8 @@ impl Expr {
             tokens,
             pos: 0,
             len: text.len(),
+            depth: 0,
+            nesting: 0,
         };
         let e = p.expr()?;
         match p.peek() {
@@ -634,7 +636,18 @@ struct Parser {
     tokens: Vec<(Tok, Span)>,
     pos: usize,
     len: usize,
+    /// Depth of the tree last returned (1 for a leaf).
+    depth: usize,
+    /// How many parse functions are active (parentheses, signs, powers and calls
+    /// recurse).
+    nesting: usize,
 }
+
+/// The deepest expression tree (and parser recursion) accepted. Every pass over an
+/// expression (differentiation, compiling, printing, dropping it) recurses once per
+/// level: a limit keeps a hostile or generated expression from overflowing the stack,
+/// far above what anyone writes (a sum of 200 terms is 200 deep).
+pub const MAX_DEPTH: usize = 400;
 
 impl Parser {
     fn peek(&self) -> Option<&(Tok, Span)> {
@@ -670,53 +683,95 @@ impl Parser {
         }
     }
 
-    fn expr(&mut self) -> Result<Expr, SyntaxError> {
-        let mut lhs = self.term()?;
-        while let Some((Tok::Op(op @ (BinOp::Add | BinOp::Sub)), _)) = self.peek() {
-            let op = *op;
-            self.pos += 1;
-            let rhs = self.term()?;
-            let span = lhs.span.to(rhs.span);
-            lhs = Expr::new(ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)), span);
+    /// Refuses a tree or a recursion deeper than [`MAX_DEPTH`], at `span`.
+    fn limit(&self, depth: usize, span: Span) -> Result<(), SyntaxError> {
+        // Each level of parentheses is two nested parse calls (expression, sign).
+        if depth > MAX_DEPTH || self.nesting > 2 * MAX_DEPTH + 8 {
+            return Err(SyntaxError {
+                span,
+                message: format!(
+                    "the expression is nested too deeply (more than {MAX_DEPTH} levels of operations or parentheses); split it into outputs"
+                ),
+            });
         }
-        Ok(lhs)
+        Ok(())
+    }
+
+    /// Runs a parse function one recursion level deeper.
+    fn nested(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> Result<Expr, SyntaxError>,
+    ) -> Result<Expr, SyntaxError> {
+        self.nesting += 1;
+        let at = self.peek().map_or(self.end_span(), |t| t.1);
+        self.limit(0, at)?;
+        let r = f(self);
+        self.nesting -= 1;
+        r
+    }
+
+    fn expr(&mut self) -> Result<Expr, SyntaxError> {
+        self.nested(|p| {
+            let mut lhs = p.term()?;
+            let mut depth = p.depth;
+            while let Some((Tok::Op(op @ (BinOp::Add | BinOp::Sub)), _)) = p.peek() {
+                let op = *op;
+                p.pos += 1;
+                let rhs = p.term()?;
+                let span = lhs.span.to(rhs.span);
+                depth = depth.max(p.depth) + 1;
+                p.limit(depth, span)?;
+                lhs = Expr::new(ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)), span);
+            }
+            p.depth = depth;
+            Ok(lhs)
+        })
     }
 
     fn term(&mut self) -> Result<Expr, SyntaxError> {
         let mut lhs = self.unary()?;
+        let mut depth = self.depth;
         while let Some((Tok::Op(op @ (BinOp::Mul | BinOp::Div)), _)) = self.peek() {
             let op = *op;
             self.pos += 1;
             let rhs = self.unary()?;
             let span = lhs.span.to(rhs.span);
+            depth = depth.max(self.depth) + 1;
+            self.limit(depth, span)?;
             lhs = Expr::new(ExprKind::Bin(op, Box::new(lhs), Box::new(rhs)), span);
         }
+        self.depth = depth;
         Ok(lhs)
     }
 
     fn unary(&mut self) -> Result<Expr, SyntaxError> {
-        match self.peek() {
+        self.nested(|p| match p.peek() {
             Some((Tok::Op(BinOp::Sub), span)) => {
                 let start = *span;
-                self.pos += 1;
-                let a = self.unary()?;
+                p.pos += 1;
+                let a = p.unary()?;
                 let span = start.to(a.span);
+                p.depth += 1;
+                p.limit(p.depth, span)?;
                 Ok(Expr::new(ExprKind::Neg(Box::new(a)), span))
             }
             Some((Tok::Op(BinOp::Add), _)) => {
-                self.pos += 1;
-                self.unary()
+                p.pos += 1;
+                p.unary()
             }
-            _ => self.power(),
-        }
+            _ => p.power(),
+        })
     }
 
     fn power(&mut self) -> Result<Expr, SyntaxError> {
         let base = self.primary()?;
+        let base_depth = self.depth;
         if let Some((Tok::Op(BinOp::Pow), _)) = self.peek() {
             self.pos += 1;
             let exponent = self.unary()?;
             let span = base.span.to(exponent.span);
+            self.depth = base_depth.max(self.depth) + 1;
+            self.limit(self.depth, span)?;
             return Ok(Expr::new(
                 ExprKind::Bin(BinOp::Pow, Box::new(base), Box::new(exponent)),
                 span,
@@ -733,12 +788,16 @@ impl Parser {
             });
         };
         match tok {
-            Tok::Num(v) => Ok(Expr::new(ExprKind::Num(v), span)),
+            Tok::Num(v) => {
+                self.depth = 1;
+                Ok(Expr::new(ExprKind::Num(v), span))
+            }
             Tok::Name(name) => {
                 if let Some((Tok::LParen, _)) = self.peek() {
                     self.pos += 1;
                     self.call(name, span)
                 } else {
+                    self.depth = 1;
                     Ok(Expr::new(ExprKind::Var(name), span))
                 }
             }
@@ -791,9 +850,13 @@ impl Parser {
             });
         };
         let mut args = vec![self.expr()?];
+        let mut depth = self.depth;
         loop {
             match self.next() {
-                Some((Tok::Comma, _)) => args.push(self.expr()?),
+                Some((Tok::Comma, _)) => {
+                    args.push(self.expr()?);
+                    depth = depth.max(self.depth);
+                }
                 Some((Tok::RParen, close)) => {
                     if args.len() != arity {
                         return Err(SyntaxError {
@@ -805,6 +868,8 @@ impl Parser {
                             ),
                         });
                     }
+                    self.depth = depth + 1;
+                    self.limit(self.depth, name_span.to(close))?;
                     return Ok(Expr::new(ExprKind::Call(func, args), name_span.to(close)));
                 }
                 Some((tok, span)) => {

@@ -987,6 +987,7 @@ impl Model {
             check_names(&l, &o.expr, &o.name, &all_names, "")?;
         }
         check_cycles(&l, &outputs)?;
+        check_inlined_depth(&l, &outputs, &equations)?;
 
         // Events.
         let columns: Vec<&str> = std::iter::once("t")
@@ -1418,6 +1419,90 @@ fn derive(
         mass,
         force,
     })
+}
+
+/// The deepest expression accepted once outputs are substituted into it (as the
+/// compiler and differentiation do): each level is a stack frame of those passes.
+const MAX_INLINED_DEPTH: usize = 1_500;
+
+/// Depth of `e` with the depth of each output name given by `of` (iterative: the tree
+/// may be deep).
+fn depth_with(e: &Expr, of: &dyn Fn(&str) -> Option<usize>) -> usize {
+    let mut stack = vec![(e, 1usize)];
+    let mut max = 0;
+    while let Some((n, d)) = stack.pop() {
+        match &n.kind {
+            ExprKind::Num(_) => max = max.max(d),
+            ExprKind::Var(name) => max = max.max(d - 1 + of(name).unwrap_or(1)),
+            ExprKind::Neg(a) => stack.push((a, d + 1)),
+            ExprKind::Bin(_, a, b) => {
+                stack.push((a, d + 1));
+                stack.push((b, d + 1));
+            }
+            ExprKind::Call(_, args) => stack.extend(args.iter().map(|a| (a, d + 1))),
+        }
+    }
+    max
+}
+
+/// Refuses equations and outputs that become too deep with their outputs substituted
+/// (a long chain of outputs each using the previous one).
+fn check_inlined_depth(
+    l: &Loader<'_>,
+    outputs: &[Output],
+    equations: &[Equation],
+) -> Result<(), ModelError> {
+    // Outputs are acyclic (checked before): settle their depths in passes.
+    let mut depth: Vec<Option<usize>> = vec![None; outputs.len()];
+    let index = |name: &str| outputs.iter().position(|o| o.name == name);
+    loop {
+        let mut progressed = false;
+        for (i, o) in outputs.iter().enumerate() {
+            if depth[i].is_some() {
+                continue;
+            }
+            let mut ready = true;
+            o.expr.expr.visit_names(&mut |n, _| {
+                if let Some(k) = index(n)
+                    && depth[k].is_none()
+                {
+                    ready = false;
+                }
+            });
+            if ready {
+                let d = depth_with(&o.expr.expr, &|n| index(n).and_then(|k| depth[k]));
+                depth[i] = Some(d);
+                progressed = true;
+                if d > MAX_INLINED_DEPTH {
+                    return Err(l.err_at(
+                        o.expr.origin..o.expr.origin + o.expr.text.len(),
+                        &o.name,
+                        format!(
+                            "{}: with the outputs it uses substituted, it is {d} levels deep (at most {MAX_INLINED_DEPTH}); use fewer chained outputs",
+                            o.name
+                        ),
+                    ));
+                }
+            }
+        }
+        if !progressed {
+            break;
+        }
+    }
+    for e in equations.iter().filter(|e| !e.implicit) {
+        let d = depth_with(&e.rhs.expr, &|n| index(n).and_then(|k| depth[k]));
+        if d > MAX_INLINED_DEPTH {
+            return Err(l.err_at(
+                e.rhs.origin..e.rhs.origin + e.rhs.text.len(),
+                &e.lhs,
+                format!(
+                    "{}: with the outputs it uses substituted, it is {d} levels deep (at most {MAX_INLINED_DEPTH}); use fewer chained outputs",
+                    e.lhs
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn with_unit(text: &str, unit: Option<&str>) -> String {

@@ -1,0 +1,133 @@
+//! # dynlab-fuzz-props: what must hold for any input
+//!
+//! One function per fuzz target. Each takes arbitrary bytes, feeds them to the part of
+//! dynlab that reads untrusted input, and panics if a property fails: no panic inside
+//! dynlab, parsed numbers finite, refusals naming their field, results in range.
+//!
+//! The fuzzers (`fuzz/fuzz_targets/*.rs`, cargo-fuzz on nightly) call these functions on
+//! generated inputs. When one finds a failure, its input is copied into
+//! `fuzz/regressions/<target>/` *before* the fix, and `cargo test` (this crate's
+//! `tests/regressions.rs`, stable toolchain, part of the README's test command) replays
+//! every file there for ever after.
+
+use dynlab_activities::all;
+use dynlab_activities::units::{Dimension, parse_quantity};
+
+/// `parse_quantity` for every dimension and `Params::set_text` for every parameter of an
+/// activity (the first byte picks them): parsed values are finite, refusals name the
+/// parameter.
+pub fn units(data: &[u8]) {
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let Ok(text) = std::str::from_utf8(rest) else {
+        return;
+    };
+    let dim = Dimension::ALL[pick as usize % Dimension::ALL.len()];
+    if let Ok(v) = parse_quantity(text, dim) {
+        assert!(v.is_finite(), "{text:?} parsed to {v}");
+    }
+    let activities = all();
+    let a = activities[pick as usize % activities.len()];
+    let mut p = a.defaults();
+    for spec in a.params() {
+        if let Err(e) = p.set_text(spec.name, text) {
+            assert_eq!(e.field, spec.name);
+        }
+    }
+    let _ = a.check(&p);
+}
+
+/// Any bytes as the body of `POST /api/activities/{id}/run` (the first byte picks the
+/// activity): a refusal is a 4xx, an accepted request passes the activity's check.
+pub fn run_request(data: &[u8]) {
+    let Some((&pick, body)) = data.split_first() else {
+        return;
+    };
+    let activities = all();
+    let a = activities[pick as usize % activities.len()];
+    match dynlab_web::RunRequest::parse(a, body) {
+        Ok(req) => {
+            assert!(req.numerics.samples.is_some_and(|n| n >= 2));
+            assert!(a.check(&req.params).is_ok());
+        }
+        Err(e) => assert!(e.status.is_client_error(), "{e:?}"),
+    }
+}
+
+/// Any text as a measurement table, analysed as pendulum trials and as drop tests: every
+/// g finite and positive, every e in [0, 1].
+pub fn table(data: &[u8]) {
+    use dynlab_analysis::measure::{pendulum, restitution, trials_from};
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(table) = dynlab_analysis::table::Table::parse(text) else {
+        return;
+    };
+    if let Ok(trials) = trials_from(&table)
+        && trials.len() <= 16
+        && let Ok(a) = pendulum(&trials)
+    {
+        for t in &a.trials {
+            assert!(t.g_corrected.is_finite() && t.g_corrected > 0.0, "{t:?}");
+        }
+    }
+    if let Ok(balls) = restitution(&table) {
+        for b in &balls {
+            assert!((0.0..=1.0).contains(&b.e), "{b:?}");
+        }
+    }
+}
+
+/// Up to 48 arbitrary points (little-endian f32 pairs) for a curve model (the first
+/// byte picks it): a fit has finite parameters and σ ≥ 0.
+pub fn fit(data: &[u8]) {
+    use dynlab_analysis::fit::{Model, fit};
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let values: Vec<f64> = rest
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+        .take(96)
+        .collect();
+    let n = values.len() / 2;
+    let (x, y) = values.split_at(n);
+    let model = match pick % 6 {
+        0 => Model::Line,
+        1 => Model::Poly(2),
+        2 => Model::Poly(5),
+        3 => Model::Sine,
+        _ => Model::DampedSine,
+    };
+    if let Ok(f) = fit(model, x, &y[..n]) {
+        for p in &f.params {
+            assert!(p.value.is_finite() && p.sigma >= 0.0, "{p:?}");
+        }
+    }
+}
+
+/// Any text as a model file (typed equations or a Lagrangian, whose derivation and
+/// simplification run while it loads) and as an expression: an error carries a position
+/// inside the text.
+pub fn model(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Err(e) = dynlab_model::expr::Expr::parse(text) {
+        assert!(e.span.start <= text.len(), "{e:?}");
+    }
+    match dynlab_model::Model::parse(text) {
+        Ok(m) => {
+            // What the statement shows is computed (the derived equations simplified),
+            // and the right-hand side compiles (outputs substituted).
+            let _ = m.to_string();
+            let _ = m.system(&m.default_values());
+        }
+        Err(e) => assert!(
+            e.line >= 1 && e.column >= 1 && !e.message.is_empty(),
+            "{e:?}"
+        ),
+    }
+}
