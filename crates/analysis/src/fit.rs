@@ -54,6 +54,39 @@ impl std::str::FromStr for Model {
 }
 
 impl Model {
+    /// The unit of each parameter, in order, for y in `yu` against x in `xu` (an empty
+    /// unit: none): `Poly(2)` of m against s is m, m/s, m/s^2.
+    ///
+    /// ```
+    /// use dynlab_analysis::fit::Model;
+    /// assert_eq!(Model::Poly(2).param_units("s", "m"), ["m", "m/s", "m/s^2"]);
+    /// assert_eq!(Model::Sine.param_units("s", "rad")[1], "rad/s");
+    /// ```
+    pub fn param_units(self, xu: &str, yu: &str) -> Vec<String> {
+        let per = |k: usize| match k {
+            0 => yu.to_string(),
+            _ if xu.is_empty() => yu.to_string(),
+            1 => format!("{yu}/{xu}"),
+            k => format!("{yu}/{xu}^{k}"),
+        };
+        let inv = if xu.is_empty() {
+            String::new()
+        } else {
+            format!("1/{xu}")
+        };
+        let rad_per = if xu.is_empty() {
+            "rad".to_string()
+        } else {
+            format!("rad/{xu}")
+        };
+        match self {
+            Model::Line => vec![per(0), per(1)],
+            Model::Poly(n) => (0..=n).map(per).collect(),
+            Model::Sine => vec![yu.into(), rad_per, "rad".into(), yu.into()],
+            Model::DampedSine => vec![yu.into(), inv, rad_per, "rad".into(), yu.into()],
+        }
+    }
+
     /// The formula, for people.
     pub fn formula(&self) -> String {
         match self {

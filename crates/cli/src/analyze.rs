@@ -186,32 +186,6 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The unit of each parameter of `model` with x in `xu` and y in `yu`.
-fn param_units(model: Model, xu: &str, yu: &str) -> Vec<String> {
-    let per = |k: usize| match (k, xu.is_empty()) {
-        (0, _) => yu.to_string(),
-        (_, true) => yu.to_string(),
-        (1, false) => format!("{yu}/{xu}"),
-        (k, false) => format!("{yu}/{xu}^{k}"),
-    };
-    let inv = if xu.is_empty() {
-        String::new()
-    } else {
-        format!("1/{xu}")
-    };
-    let rad_per = if xu.is_empty() {
-        "rad".to_string()
-    } else {
-        format!("rad/{xu}")
-    };
-    match model {
-        Model::Line => vec![per(0), per(1)],
-        Model::Poly(n) => (0..=n).map(per).collect(),
-        Model::Sine => vec![yu.into(), rad_per, "rad".into(), yu.into()],
-        Model::DampedSine => vec![yu.into(), inv, rad_per, "rad".into(), yu.into()],
-    }
-}
-
 pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
     if let Some(id) = &args.activity {
         return fit_activity_command(args, id);
@@ -246,7 +220,7 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
     let (xu, x) = column(&args.x, "--x")?;
     let (yu, y) = column(&args.y, "--y")?;
     let f = fit(model, &x, &y).map_err(bad)?;
-    let units = param_units(model, &xu, &yu);
+    let units = model.param_units(&xu, &yu);
     if let Some(dir) = &args.plot {
         let label = |n: &str, u: &str| {
             if u.is_empty() {

@@ -568,15 +568,22 @@ pub async fn csv(
         Ok(out)
     })
     .await?;
-    let disposition = format!("attachment; filename=\"{id}.csv\"");
-    Ok((
+    Ok(csv_response(&id, bytes))
+}
+
+/// A CSV table as a download named `<name>.csv`.
+pub(crate) fn csv_response(name: &str, bytes: Vec<u8>) -> Response {
+    (
         [
             (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
-            (header::CONTENT_DISPOSITION, disposition),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{name}.csv\""),
+            ),
         ],
         bytes,
     )
-        .into_response())
+        .into_response()
 }
 
 /// `POST /api/activities/{id}/xlsx`: the run as the workbook `dynlab run --xlsx` writes

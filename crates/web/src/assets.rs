@@ -67,10 +67,65 @@ pub async fn activity_page(Path(id): Path<String>) -> Response {
     }
 }
 
-/// `GET /models`: the model editor (the model travels in the URL's fragment, which the
-/// server never sees).
+/// `GET /models`: the model editor, which is the activity page with the editor in it
+/// (the model travels in the URL's fragment, which the server never sees).
 pub async fn model_page() -> Response {
-    file("model.html", StatusCode::OK)
+    static PAGE: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
+    match PAGE.get_or_init(model_html) {
+        Some(html) => (
+            StatusCode::OK,
+            [
+                (header::CONTENT_TYPE, content_type("model.html")),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
+            html.clone(),
+        )
+            .into_response(),
+        None => ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: "the model page could not be built from the activity page (a defect, please report it)".into(),
+            field: None,
+        }
+        .into_response(),
+    }
+}
+
+/// `activity.html` with `model-editor.html` after the summary, `model.js` (which makes
+/// the typed model the page's source) before `activity.js`, and the breadcrumb and the
+/// statement adjusted. None if a marker is missing from the page.
+fn model_html() -> Option<String> {
+    let text = |path: &str| String::from_utf8(Assets::get(path)?.data.into_owned()).ok();
+    let mut page = text("activity.html")?;
+    let editor = text("model-editor.html")?;
+    let edits = [
+        (
+            r#"<script src="/assets/activity.js" defer></script>"#,
+            "<script src=\"/assets/model.js\" defer></script>\n<script src=\"/assets/activity.js\" defer></script>".to_string(),
+        ),
+        (
+            r#"<main id="main" class="activity">"#,
+            r#"<main id="main" class="activity model-page">"#.to_string(),
+        ),
+        (
+            r#"<p id="summary" class="lead"></p>"#,
+            format!("<p id=\"summary\" class=\"lead\"></p>\n{editor}"),
+        ),
+        (
+            r#"<a href="/">Activities</a> › <span id="crumb-title">"#,
+            r#"<a href="/">Activities</a> › <a href="/models">Your model</a> › <span id="crumb-title">"#.to_string(),
+        ),
+        (
+            "<details open><summary>The problem</summary>",
+            "<details><summary>The problem statement</summary>".to_string(),
+        ),
+    ];
+    for (marker, replacement) in edits {
+        if !page.contains(marker) {
+            return None;
+        }
+        page = page.replacen(marker, &replacement, 1);
+    }
+    Some(page)
 }
 
 /// `GET /video`: the video-analysis page (everything runs in the browser).

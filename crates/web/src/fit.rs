@@ -105,32 +105,6 @@ fn columns(fields: &Map<String, Value>) -> Result<Vec<Column>, ApiError> {
         .collect()
 }
 
-/// The unit of each parameter of `model` fitted to y [yu] against x [xu] (empty = none).
-fn param_units(model: Model, xu: &str, yu: &str) -> Vec<String> {
-    let per = |k: usize| match k {
-        0 => yu.to_string(),
-        _ if xu.is_empty() => yu.to_string(),
-        1 => format!("{yu}/{xu}"),
-        k => format!("{yu}/{xu}^{k}"),
-    };
-    let inv = if xu.is_empty() {
-        String::new()
-    } else {
-        format!("1/{xu}")
-    };
-    let rad_per = if xu.is_empty() {
-        "rad".to_string()
-    } else {
-        format!("rad/{xu}")
-    };
-    match model {
-        Model::Line => vec![per(0), per(1)],
-        Model::Poly(n) => (0..=n).map(per).collect(),
-        Model::Sine => vec![yu.into(), rad_per, "rad".into(), yu.into()],
-        Model::DampedSine => vec![yu.into(), inv, rad_per, "rad".into(), yu.into()],
-    }
-}
-
 /// Reads the request and fits; the whole answer as JSON.
 fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     let value: Value = serde_json::from_slice(raw)
@@ -173,7 +147,7 @@ fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
         };
         ApiError::invalid(field, e.message)
     })?;
-    let units = param_units(model, &x.unit, &y.unit);
+    let units = model.param_units(&x.unit, &y.unit);
     let params: Vec<Value> = f
         .params
         .iter()
@@ -211,15 +185,4 @@ pub async fn fit(
     let raw = body(raw)?;
     let value = compute(&limits, move || fit_json(&raw)).await?;
     Ok(Json(value))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn units_follow_the_columns() {
-        assert_eq!(param_units(Model::Poly(2), "s", "m"), ["m", "m/s", "m/s^2"]);
-        assert_eq!(param_units(Model::Sine, "s", "rad")[1], "rad/s");
-    }
 }

@@ -20,13 +20,15 @@
 //! "width"}`, the line and column of the mistake in the text.
 
 use crate::Limits;
-use crate::api::{RunRequest, body, compute, detail_json, json_response, run_json_bytes};
+use crate::api::{
+    RunRequest, body, compute, csv_response, detail_json, json_response, run_json_bytes,
+};
 use crate::error::ApiError;
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::Extension;
 use axum::extract::rejection::BytesRejection;
-use axum::http::{StatusCode, header};
+use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use dynlab_activities::{Activity, report};
 use dynlab_model::{Model, ModelActivity, ModelError};
@@ -244,17 +246,7 @@ pub async fn csv(
         Ok((a.id().to_string(), out))
     })
     .await?;
-    Ok((
-        [
-            (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
-            (
-                header::CONTENT_DISPOSITION,
-                format!("attachment; filename=\"{id}.csv\""),
-            ),
-        ],
-        bytes,
-    )
-        .into_response())
+    Ok(csv_response(&id, bytes))
 }
 
 /// `POST /api/models/check`: `{"model": YOURS, "against": REFERENCE}`, the reference a

@@ -239,3 +239,28 @@ async fn every_activity_opens_as_a_model_and_checks_against_itself() {
         assert_eq!(r["agree"], true, "{name}: {}", r["text"]);
     }
 }
+
+#[tokio::test]
+async fn the_model_page_is_the_activity_page_with_the_editor() {
+    let request = Request::builder()
+        .uri("/models")
+        .body(Body::empty())
+        .unwrap();
+    let response = dynlab_web::app().oneshot(request).await.unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    let bytes = response.into_body().collect().await.unwrap().to_bytes();
+    let html = String::from_utf8(bytes.to_vec()).unwrap();
+    for part in [
+        "id=\"model-text\"",
+        "id=\"check-run\"",
+        "/assets/model.js",
+        "/assets/activity.js",
+        "id=\"results\"",
+        "class=\"activity model-page\"",
+        "<a href=\"/models\">Your model</a>",
+    ] {
+        assert!(html.contains(part), "{part} missing");
+    }
+    // model.js is loaded before activity.js (it sets the page's source).
+    assert!(html.find("/assets/model.js") < html.find("/assets/activity.js"));
+}
