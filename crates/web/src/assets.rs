@@ -78,6 +78,12 @@ pub async fn video_page() -> Response {
     file("video.html", StatusCode::OK)
 }
 
+/// `GET /analysis`: the data-analysis page (tables typed or opened in the browser, sent
+/// to the analysis API as text).
+pub async fn analysis_page() -> Response {
+    file("analysis.html", StatusCode::OK)
+}
+
 /// `GET /assets/{path}`.
 pub async fn asset(Path(path): Path<String>) -> Response {
     file(&path, StatusCode::OK)

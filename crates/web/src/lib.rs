@@ -24,6 +24,11 @@
 //! - `POST /api/fit` — `{"columns": [{"name", "unit", "values"}], "x", "y", "model"}`
 //!   (model `line`, `poly2` … `poly9`, `sine`, `damped-sine`): the parameters ± σ with
 //!   their units, the residuals and the fitted curve (`dynlab-analysis`, as `dynlab fit`).
+//! - `GET /analysis` — the data-analysis page: pendulum trials, drop tests and curve fits
+//!   of a typed or opened table; `POST /api/analyze/pendulum-g`, `POST
+//!   /api/analyze/restitution` and `POST /api/table`, each `{"csv": TEXT}` (the numbers of
+//!   `dynlab analyze` and the columns `POST /api/fit` takes; see the `analyze` module),
+//!   and `GET /api/analyze/examples`.
 //!
 //! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
 //!
@@ -38,6 +43,7 @@
 //! # });
 //! ```
 
+mod analyze;
 mod api;
 mod assets;
 mod error;
@@ -94,6 +100,11 @@ pub fn app_with(limits: Limits) -> Router {
         .route("/api/models/csv", post(models::csv))
         .route("/api/models/check", post(models::check))
         .route("/api/fit", post(fit::fit))
+        .route("/analysis", get(assets::analysis_page))
+        .route("/api/analyze/examples", get(analyze::examples))
+        .route("/api/analyze/pendulum-g", post(analyze::pendulum_g))
+        .route("/api/analyze/restitution", post(analyze::restitution_route))
+        .route("/api/table", post(analyze::columns))
         .fallback(api::fallback)
         .layer(axum::Extension(std::sync::Arc::new(limits)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
