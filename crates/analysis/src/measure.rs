@@ -156,6 +156,9 @@ pub fn trials_from(table: &Table) -> Result<Vec<Trial>, AnalysisError> {
         .collect()
 }
 
+/// The amplitude a trial without one is analysed at (rad): the small-angle limit.
+const SMALL_ANGLE: f64 = 1e-6;
+
 /// g per trial (through the pendulum-g activity) and from the regression.
 pub fn pendulum(trials: &[Trial]) -> Result<PendulumAnalysis, AnalysisError> {
     if trials.is_empty() {
@@ -169,7 +172,15 @@ pub fn pendulum(trials: &[Trial]) -> Result<PendulumAnalysis, AnalysisError> {
             let fail = |e: String| AnalysisError::new("data", format!("trial {}: {e}", i + 1));
             let mut p = activity.defaults();
             p.set_number("L", tr.l).map_err(|e| fail(e.to_string()))?;
-            p.set_number("theta0", tr.theta0.abs())
+            // No amplitude given (or zero): the small-angle limit. The activity needs a
+            // swing to time, so it is run at an amplitude whose correction (θ0²/16 ≈
+            // 6e-14) is below the digits shown.
+            let amplitude = if tr.theta0 == 0.0 {
+                SMALL_ANGLE
+            } else {
+                tr.theta0.abs()
+            };
+            p.set_number("theta0", amplitude)
                 .map_err(|e| fail(e.to_string()))?;
             p.set_number("T_measured", tr.t)
                 .map_err(|e| fail(e.to_string()))?;

@@ -141,3 +141,22 @@ fn restitution_from_repeated_and_single_drops() {
     let want = 0.35 * (1.0f64 / 49.0).hypot(1.0 / 100.0);
     assert!((t.sigma.unwrap() - want).abs() < 1e-12);
 }
+
+#[test]
+fn a_table_without_amplitudes_is_analysed_in_the_small_angle_limit() {
+    // No theta0 column: g = 4π² L / T² for each trial, exactly (the limit θ0 → 0).
+    let text = "L [m],T [s],sigma_T [s]\n2.0,2.84,0.01\n4.0,4.02,0.01\n";
+    let table = Table::parse(text).unwrap();
+    let trials = trials_from(&table).unwrap();
+    let a = pendulum(&trials).unwrap();
+    for (t, (l, period)) in a.trials.iter().zip([(2.0, 2.84), (4.0, 4.02)]) {
+        let g = 4.0 * PI * PI * l / (period * period);
+        assert!(
+            (t.g_corrected - g).abs() < 1e-9 * g,
+            "{} vs {g}",
+            t.g_corrected
+        );
+        assert!((t.g_small - g).abs() < 1e-9 * g);
+        assert!(t.sigma_g > 0.0);
+    }
+}

@@ -98,22 +98,7 @@ fn small_angle_period(t: f64, theta0: f64) -> f64 {
 /// The pendulum answer.
 fn pendulum_json(table: &Table) -> Result<Value, ApiError> {
     let trials = trials_from(table).map_err(refused)?;
-    let a = pendulum(&trials).map_err(|e| {
-        // Without a theta0 column the analysis takes θ0 = 0, which the pendulum-g
-        // activity refuses (its amplitude is > 0): say which column is missing.
-        if table.column("theta0").is_none() && e.message.contains("theta0") {
-            ApiError::invalid(
-                "theta0",
-                format!(
-                    "the table needs a column theta0 (the release amplitude, e.g. \
-                     'theta0 [deg]' with 5 for a 5° release): {}",
-                    e.message
-                ),
-            )
-        } else {
-            refused(e)
-        }
-    })?;
+    let a = pendulum(&trials).map_err(refused)?;
     // N swings in a total time, echoed as read when the table has them.
     let swings = table
         .quantity("N", Dimension::Dimensionless)

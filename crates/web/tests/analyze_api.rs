@@ -495,13 +495,6 @@ async fn refusals_name_the_field_the_table_parser_names() {
             "[kg]",
         ),
         (
-            p,
-            json!({"csv": "L [m],T [s]\n1,2\n"}),
-            StatusCode::UNPROCESSABLE_ENTITY,
-            json!("theta0"),
-            "needs a column theta0",
-        ),
-        (
             r,
             json!({"csv": "h_drop [m],h_rebound [m]\n1,1.5\n"}),
             StatusCode::UNPROCESSABLE_ENTITY,
@@ -581,4 +574,13 @@ async fn the_page_is_served_under_the_policy() {
         !html.contains("<script>") && !html.contains("style="),
         "no inline script or style"
     );
+}
+
+#[tokio::test]
+async fn a_table_without_amplitudes_is_the_small_angle_limit() {
+    // No theta0 column: g = 4π² L / T² (the library's small-angle limit).
+    let v = post_csv("/api/analyze/pendulum-g", "L [m],T [s]\n1,2\n").await;
+    let g = v["trials"][0]["g_corrected"].as_f64().unwrap();
+    let expected = 4.0 * std::f64::consts::PI.powi(2) / 4.0;
+    assert!((g - expected).abs() < 1e-9 * expected, "{g} vs {expected}");
 }
