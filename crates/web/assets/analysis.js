@@ -325,10 +325,48 @@
     return numeric;
   }
 
+  /** "L = 1.5 m, theta0 = 12 deg" → {L: "1.5 m", theta0: "12 deg"}. */
+  function parseParams(text) {
+    const out = {};
+    for (const part of text.split(',').map((p) => p.trim()).filter(Boolean)) {
+      const i = part.indexOf('=');
+      if (i < 1) {
+        const e = new Error(`'${part}' should be NAME = value, e.g. L = 1.5 m`);
+        e.field = 'fit-params';
+        throw e;
+      }
+      out[part.slice(0, i).trim()] = part.slice(i + 1).trim();
+    }
+    return out;
+  }
+
+  /** An activity's parameters estimated from the measured column (POST /api/fit/activity). */
+  async function activityFit(x, y) {
+    const estimate = $('#fit-estimate').value.split(',').map((n) => n.trim()).filter(Boolean);
+    const r = await post('/api/fit/activity', {
+      columns: [x, y], x: x.name, y: y.name, activity: $('#fit-activity').value,
+      estimate, params: parseParams($('#fit-params').value),
+    });
+    const tbody = $('#summary tbody');
+    for (const p of r.params) tbody.append(row(p.name, p.name, p.value, p.sigma, p.unit, `estimated from ${r.column.name}`));
+    tbody.append(row('s', 's (residual scatter)', r.s, null, r.column.unit, `${r.dof} degrees of freedom, ${r.runs} runs of the model`));
+    $('#results-title').textContent = `${r.activity} fitted to ${y.name} against ${x.name}`;
+    const ylab = r.column.unit ? `${r.column.name} [${r.column.unit}]` : r.column.name;
+    drawPlots([
+      { id: 'fit', title: `${r.activity} with the estimates`, x_label: 't [s]', y_label: ylab,
+        series: [{ label: 'measured', x: r.t, y: r.measured, style: 'points' }, { label: 'model', x: r.t, y: r.fitted, style: 'line' }] },
+      { id: 'residuals', title: 'Residuals (measured − model)', x_label: 't [s]', y_label: r.column.unit ? `residual [${r.column.unit}]` : 'residual',
+        series: [{ label: 'residual', x: r.t, y: r.residuals, style: 'points' }] },
+    ].map((p) => sortedPoints(p)));
+    return `${r.params.map((p) => p.name).join(', ')} of ${r.activity} from ${r.t.length} points`;
+  }
+
   async function curveFit(table) {
     const numeric = fillColumns(table);
     const x = numeric.find((c) => c.name === $('#fit-x').value);
     const y = numeric.find((c) => c.name === $('#fit-y').value);
+    $('#fit-activity-set').hidden = $('#fit-model').value !== 'activity';
+    if ($('#fit-model').value === 'activity') return activityFit(x, y);
     const r = await post('/api/fit', { columns: [x, y], x: x.name, y: y.name, model: $('#fit-model').value });
     const tbody = $('#summary tbody');
     for (const p of r.params) tbody.append(row(p.name, p.name, p.value, p.sigma, p.unit, ''));
@@ -426,7 +464,10 @@
     setKind(state.kind, true);
     await analyse();
   }));
-  for (const id of ['#fit-x', '#fit-y', '#fit-model']) $(id).addEventListener('change', guard(analyse));
+  for (const id of ['#fit-x', '#fit-y', '#fit-model', '#fit-activity']) $(id).addEventListener('change', guard(analyse));
+  for (const id of ['#fit-estimate', '#fit-params']) {
+    $(id).addEventListener('keydown', (e) => { if (e.key === 'Enter') { e.preventDefault(); guard(analyse)(); } });
+  }
 
   // Charts are drawn at the width of their column: a change of width redraws them.
   let resizeTimer = null;
@@ -447,6 +488,10 @@
   async function start() {
     try {
       state.examples = await dyn.fetchJson('/api/analyze/examples');
+      for (const a of await dyn.fetchJson('/api/activities')) {
+        $('#fit-activity').append(dyn.el('option', { value: a.id, text: a.title }));
+      }
+      $('#fit-activity').value = 'pendulum-g';
     } catch (e) {
       setState('error', `Cannot load the examples: ${e.message}`);
       return;

@@ -21,6 +21,7 @@ use axum::Json;
 use axum::body::Bytes;
 use axum::extract::Extension;
 use axum::extract::rejection::BytesRejection;
+use dynlab_activities::units::{Dimension, parse_quantity};
 use dynlab_analysis::fit::{Model, fit as fit_curve};
 use serde_json::{Map, Value, json};
 use std::sync::Arc;
@@ -184,5 +185,185 @@ pub async fn fit(
 ) -> Result<Json<Value>, ApiError> {
     let raw = body(raw)?;
     let value = compute(&limits, move || fit_json(&raw)).await?;
+    Ok(Json(value))
+}
+
+/// The fields of an activity fit.
+const ACTIVITY_FIELDS: [&str; 6] = ["columns", "x", "y", "activity", "estimate", "params"];
+
+/// A column's values in SI units of `dim` (the table's values are in its header's unit).
+fn in_si(c: &Column, dim: Dimension) -> Result<Vec<f64>, ApiError> {
+    let scale = if c.unit.is_empty() {
+        1.0
+    } else {
+        parse_quantity(&format!("1 {}", c.unit), dim).map_err(|e| {
+            ApiError::invalid(
+                &c.name,
+                format!(
+                    "the unit [{}] is not one of {}: {e}",
+                    c.unit,
+                    dim.describe()
+                ),
+            )
+        })?
+    };
+    Ok(c.values.iter().map(|v| v * scale).collect())
+}
+
+/// Reads an activity-fit request and fits; the answer as JSON.
+fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
+    let value: Value = serde_json::from_slice(raw)
+        .map_err(|e| ApiError::bad_request(format!("the body is not JSON: {e}"), None))?;
+    let Value::Object(fields) = value else {
+        return Err(ApiError::bad_request(
+            "the body must be a JSON object with columns, x, y, activity and estimate",
+            None,
+        ));
+    };
+    if let Some(unknown) = fields
+        .keys()
+        .find(|k| !ACTIVITY_FIELDS.contains(&k.as_str()))
+    {
+        return Err(ApiError::bad_request(
+            format!(
+                "unknown field; the fields are {}",
+                ACTIVITY_FIELDS.join(", ")
+            ),
+            Some(unknown),
+        ));
+    }
+    let id = text_field(&fields, "activity")?;
+    let a = dynlab_activities::find(id).ok_or_else(|| {
+        let ids: Vec<&str> = dynlab_activities::all().iter().map(|a| a.id()).collect();
+        ApiError::invalid(
+            "activity",
+            format!(
+                "unknown activity '{id}'; the activities are {}",
+                ids.join(", ")
+            ),
+        )
+    })?;
+    let names: Vec<String> = match fields.get("estimate") {
+        Some(Value::Array(items)) => items
+            .iter()
+            .map(|v| v.as_str().map(str::to_string))
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| ApiError::invalid("estimate", "must be a list of parameter names"))?,
+        Some(Value::String(s)) => s.split(',').map(|n| n.trim().to_string()).collect(),
+        _ => {
+            return Err(ApiError::bad_request(
+                "is required: the parameters to estimate, e.g. [\"g\"]",
+                Some("estimate"),
+            ));
+        }
+    };
+    let mut base = a.defaults();
+    if let Some(v) = fields.get("params") {
+        let Value::Object(map) = v else {
+            return Err(ApiError::invalid(
+                "params",
+                "must be an object of NAME: value (SI number or \"text with a unit\")",
+            ));
+        };
+        for (name, v) in map {
+            match v {
+                Value::Number(n) => base.set_number(name, n.as_f64().unwrap_or(f64::NAN))?,
+                Value::String(s) => base.set_text(name, s)?,
+                other => {
+                    return Err(ApiError::invalid(
+                        name,
+                        format!("must be a number (SI) or a string with units, got {other}"),
+                    ));
+                }
+            }
+        }
+    }
+    a.check(&base)?;
+    let cols = columns(&fields)?;
+    let pick = |flag: &str| -> Result<&Column, ApiError> {
+        let name = text_field(&fields, flag)?;
+        cols.iter()
+            .find(|c| c.name.eq_ignore_ascii_case(name))
+            .ok_or_else(|| {
+                let have: Vec<&str> = cols.iter().map(|c| c.name.as_str()).collect();
+                ApiError::invalid(
+                    flag,
+                    format!("no column '{name}'; the table has {}", have.join(", ")),
+                )
+            })
+    };
+    let (xc, yc) = (pick("x")?, pick("y")?);
+    // The measured column is compared with the activity's motion column of that name, in
+    // that column's SI unit (the CLI's `dynlab fit --activity` does the same).
+    let probe = a.run(
+        &base,
+        &dynlab_activities::Numerics {
+            samples: Some(2),
+            ..Default::default()
+        },
+    )?;
+    let motion = probe.motion();
+    let Some(model_column) = motion.column(&yc.name) else {
+        let have: Vec<&str> = motion.columns.iter().map(|c| c.name).collect();
+        return Err(ApiError::invalid(
+            "y",
+            format!(
+                "{} has no motion column '{}'; name the measured column as one of {}",
+                a.id(),
+                yc.name,
+                have.join(", ")
+            ),
+        ));
+    };
+    let dim = Dimension::ALL
+        .into_iter()
+        .find(|d| d.si_unit() == model_column.unit)
+        .unwrap_or(Dimension::Dimensionless);
+    let t = in_si(xc, Dimension::Time)?;
+    let y = in_si(yc, dim)?;
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let f = dynlab_analysis::model_fit::fit_activity(a, &base, &refs, model_column.name, &t, &y)
+        .map_err(|e| {
+            let field = if e.field == "data" {
+                yc.name.clone()
+            } else {
+                e.field.clone()
+            };
+            ApiError::invalid(&field, e.message)
+        })?;
+    let unit_of = |n: &str| {
+        a.params()
+            .iter()
+            .find(|s| s.name == n)
+            .map_or("", |s| s.unit())
+    };
+    // The fitted motion at the measurement times: measured minus residual.
+    let fitted: Vec<f64> = y.iter().zip(&f.residuals).map(|(v, r)| v - r).collect();
+    Ok(json!({
+        "activity": a.id(),
+        "column": {"name": model_column.name, "unit": model_column.unit},
+        "params": f.params.iter().map(|p| json!({
+            "name": p.name, "value": p.value, "sigma": p.sigma, "unit": unit_of(&p.name),
+        })).collect::<Vec<_>>(),
+        "t": t,
+        "measured": y,
+        "fitted": fitted,
+        "residuals": f.residuals,
+        "s": f.s,
+        "dof": f.dof,
+        "runs": f.runs,
+    }))
+}
+
+/// `POST /api/fit/activity`: an activity's parameters estimated from a measured motion
+/// column (`dynlab fit FILE --activity ID --estimate NAMES`): `{"columns", "x", "y",
+/// "activity", "estimate": ["g"], "params": {"L": "1.2 m"}}`. The answer is in SI units
+/// of the activity's column, with each estimate ± σ.
+pub async fn fit_activity(
+    Extension(limits): Extension<Arc<crate::Limits>>,
+    raw: Result<Bytes, BytesRejection>,
+) -> Result<Json<Value>, ApiError> {
+    let raw = body(raw)?;
+    let value = compute(&limits, move || activity_fit_json(&raw)).await?;
     Ok(Json(value))
 }

@@ -24,6 +24,9 @@
 //! - `POST /api/fit` — `{"columns": [{"name", "unit", "values"}], "x", "y", "model"}`
 //!   (model `line`, `poly2` … `poly9`, `sine`, `damped-sine`): the parameters ± σ with
 //!   their units, the residuals and the fitted curve (`dynlab-analysis`, as `dynlab fit`).
+//! - `POST /api/fit/activity` — the same table with `"activity"`, `"estimate"` and
+//!   `"params"`: an activity's parameters estimated from measured motion (as
+//!   `dynlab fit --activity`).
 //! - `GET /analysis` — the data-analysis page: pendulum trials, drop tests and curve fits
 //!   of a typed or opened table; `POST /api/analyze/pendulum-g`, `POST
 //!   /api/analyze/restitution` and `POST /api/table`, each `{"csv": TEXT}` (the numbers of
@@ -101,6 +104,7 @@ pub fn app_with(limits: Limits) -> Router {
         .route("/api/models/csv", post(models::csv))
         .route("/api/models/check", post(models::check))
         .route("/api/fit", post(fit::fit))
+        .route("/api/fit/activity", post(fit::fit_activity))
         .route("/analysis", get(assets::analysis_page))
         .route("/api/analyze/examples", get(analyze::examples))
         .route("/api/analyze/pendulum-g", post(analyze::pendulum_g))

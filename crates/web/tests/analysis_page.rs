@@ -425,6 +425,57 @@ async fn check_fit_file(driver: &WebDriver) {
     full_screenshot(driver, "analysis-fit-file").await;
 }
 
+/// An activity's model fitted to a measured swing: g estimated from θ(t) of a pendulum
+/// of L = 1.5 m that swings with g = 9.70 m/s² (the activity's own motion, in degrees).
+async fn check_activity_fit(driver: &WebDriver) {
+    let a = dynlab_activities::find("pendulum-g").expect("pendulum-g");
+    let truth = dynlab_activities::params_from_text(a, ["L=1.5", "g=9.70", "theta0=12deg"])
+        .expect("params");
+    let out = a
+        .run(
+            &truth,
+            &dynlab_activities::Numerics {
+                samples: Some(41),
+                ..Default::default()
+            },
+        )
+        .expect("run");
+    let m = out.motion();
+    let (t, theta) = (
+        &m.column("t").expect("t").values,
+        &m.column("theta").expect("θ").values,
+    );
+    let end = t[t.len() - 1] * 0.9;
+    let mut text = String::from("t [s],theta [deg]\n");
+    for (t, y) in t.iter().zip(theta).filter(|(t, _)| **t <= end) {
+        text.push_str(&format!("{t},{}\n", y.to_degrees()));
+    }
+    type_table(driver, &text).await;
+    js(
+        driver,
+        "document.getElementById('fit-model').value = 'activity';
+         document.getElementById('fit-params').value = 'L = 150 cm, theta0 = 12 deg';
+         document.getElementById('fit-estimate').value = 'g';",
+        vec![],
+    )
+    .await;
+    let before = analyses(driver).await;
+    click(driver, "analyse").await;
+    wait_analysis(driver, before).await;
+    let (shown, g, sigma) = summary(driver, "g").await;
+    println!("activity fit: g = {shown} m/s²");
+    assert!((g - 9.70).abs() < 1e-6, "g = {g}");
+    assert!(sigma.is_some());
+    let hidden = js(
+        driver,
+        "return document.getElementById('fit-activity-set').hidden;",
+        vec![],
+    )
+    .await;
+    assert_eq!(hidden, json!(false));
+    full_screenshot(driver, "analysis-activity-fit").await;
+}
+
 async fn check_phone_width(driver: &WebDriver) {
     driver
         .set_window_rect(0, 0, 390, 844)
@@ -487,6 +538,7 @@ async fn analysis_page_matches_the_library() {
     click(&driver, "kind-pendulum").await;
     wait_analysis(&driver, before).await;
     check_fit_file(&driver).await;
+    check_activity_fit(&driver).await;
     check_phone_width(&driver).await;
     no_errors(&driver, "/analysis (fit)").await;
 }
