@@ -114,6 +114,9 @@ pub struct Numerics {
     /// The most steps a run may take (None: the core's default, 10⁶). The web server sets
     /// a stricter budget than the command line.
     pub max_steps: Option<usize>,
+    /// The most wall time each solve of a run may take, in seconds (None: no limit). The
+    /// web server's budget is stricter than the command line's.
+    pub max_seconds: Option<f64>,
 }
 
 impl Default for Numerics {
@@ -127,6 +130,7 @@ impl Default for Numerics {
             atol: 1e-12,
             samples: None,
             max_steps: None,
+            max_seconds: None,
         }
     }
 }
@@ -139,6 +143,16 @@ impl Numerics {
             method: self.method,
             dt: self.dt,
             max_steps: self.max_steps.unwrap_or(defaults.max_steps),
+            // The budget starts when the options are made, at the start of the solve.
+            deadline: self
+                .max_seconds
+                .filter(|s| s.is_finite() && *s > 0.0)
+                .map(|s| {
+                    (
+                        std::time::Instant::now() + std::time::Duration::from_secs_f64(s),
+                        s,
+                    )
+                }),
             ..defaults
         }
         .with_tol(self.rtol, self.atol)

@@ -261,8 +261,14 @@ fn parse_numerics(
         atol,
         samples: None,
         max_steps: None,
+        max_seconds: Some(CLI_MAX_SECONDS),
     })
 }
+
+/// The wall time one solve may take on the command line (the server allows 10 s): ten
+/// minutes, far beyond the 10⁶-step budget of any built-in activity, a bound for a typed
+/// model that has gone wrong.
+const CLI_MAX_SECONDS: f64 = 600.0;
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
     let a = activity(&args.activity)?;

@@ -31,6 +31,16 @@ pub enum SolveError {
         /// How far the run got.
         t: f64,
     },
+    /// The run took longer than its wall-time budget ([`crate::Options::deadline`]).
+    #[error(
+        "the run took longer than its time limit of {seconds} s (it got to t = {t:.6e} s): use a larger dt, looser tolerances or a shorter time span"
+    )]
+    TimeLimitExceeded {
+        /// The limit, in seconds of wall time.
+        seconds: f64,
+        /// How far the run got.
+        t: f64,
+    },
     /// The state or its derivative stopped being finite: the solution diverged.
     #[error(
         "the solution is not finite at t = {t:.6e} s (component {component}): it diverges there, or dt is too large"

@@ -139,6 +139,11 @@ pub struct Options {
     pub h_max: Option<f64>,
     /// Largest number of step attempts. Default 1 000 000.
     pub max_steps: usize,
+    /// Wall-time budget: the run stops with [`crate::SolveError::TimeLimitExceeded`]
+    /// once this instant has passed (checked every 256 steps, a few microseconds apart),
+    /// and the `f64` is the budget in seconds it was set from, for the message. Default
+    /// `None`.
+    pub deadline: Option<(std::time::Instant, f64)>,
     /// Keep the interpolant of every step so the solution can be evaluated at any t.
     /// Default true. Without it, only step points, events and statistics are kept.
     pub dense: bool,
@@ -154,6 +159,7 @@ impl Default for Options {
             h0: None,
             h_max: None,
             max_steps: 1_000_000,
+            deadline: None,
             dense: true,
         }
     }

@@ -442,6 +442,12 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
 
         loop {
             let stats = &mut w.sol.stats;
+            if let Some((deadline, seconds)) = opts.deadline
+                && stats.n_steps % 256 == 0
+                && std::time::Instant::now() >= deadline
+            {
+                return Err(SolveError::TimeLimitExceeded { seconds, t });
+            }
             let last;
             let t_next;
             if fixed {

@@ -142,3 +142,35 @@ fn dense_output_outside_the_interval_is_refused() {
     .unwrap();
     assert!(s.at(0.5).is_err());
 }
+
+#[test]
+fn a_run_past_its_wall_time_budget_stops_with_the_reason() {
+    let sys = exp_sin();
+    // A deadline already passed: the first check (before the first step) stops the run.
+    let expired = Options {
+        deadline: Some((std::time::Instant::now(), 0.5)),
+        ..Options::default()
+    };
+    match solve(&sys, (0.0, 10.0), [1.0], &expired, &[]) {
+        Err(e @ SolveError::TimeLimitExceeded { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("time limit of 0.5 s"), "{msg}");
+            assert!(msg.contains("t = 0"), "{msg}");
+        }
+        other => panic!("expected the time limit, got {other:?}"),
+    }
+    // A distant deadline changes nothing: the same steps and the same answer.
+    let distant = Options {
+        deadline: Some((
+            std::time::Instant::now() + std::time::Duration::from_secs(3600),
+            3600.0,
+        )),
+        ..Options::default()
+    };
+    let (a, b) = (
+        solve(&sys, (0.0, 10.0), [1.0], &Options::default(), &[]).unwrap(),
+        solve(&sys, (0.0, 10.0), [1.0], &distant, &[]).unwrap(),
+    );
+    assert_eq!(a.stats, b.stats);
+    assert_eq!(a.final_state(), b.final_state());
+}

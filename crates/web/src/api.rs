@@ -269,9 +269,20 @@ impl RunRequest {
             atol,
             samples: Some(samples),
             max_steps: Some(MAX_STEPS),
+            // The handlers put the server's own limit here (`Limits::run_timeout`).
+            max_seconds: Some(Limits::default().run_timeout.as_secs_f64()),
         };
         numerics.check()?;
         Ok(Self { params, numerics })
+    }
+}
+
+impl RunRequest {
+    /// The request with the server's wall-time limit per solve, so that a run over it
+    /// stops (and frees its worker) rather than only going unanswered.
+    pub fn within(mut self, timeout: std::time::Duration) -> Self {
+        self.numerics.max_seconds = Some(timeout.as_secs_f64());
+        self
     }
 }
 
@@ -535,7 +546,7 @@ pub async fn run(
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &body(raw)?)?;
+    let req = RunRequest::parse(a, &body(raw)?)?.within(limits.run_timeout);
     let (bytes, seconds) = compute(&limits, move || {
         let t0 = std::time::Instant::now();
         let v = run_json_bytes(a, &req)?;
@@ -556,7 +567,7 @@ pub async fn csv(
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &body(raw)?)?;
+    let req = RunRequest::parse(a, &body(raw)?)?.within(limits.run_timeout);
     let bytes = compute(&limits, move || {
         let outcome = a.run(&req.params, &req.numerics)?;
         let mut out = Vec::new();
@@ -594,7 +605,7 @@ pub async fn xlsx(
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &body(raw)?)?;
+    let req = RunRequest::parse(a, &body(raw)?)?.within(limits.run_timeout);
     let bytes = compute(&limits, move || {
         let outcome = a.run(&req.params, &req.numerics)?;
         let run = dynlab_render::xlsx::Run {

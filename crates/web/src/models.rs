@@ -214,9 +214,10 @@ pub async fn run(
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
+    let timeout = limits.run_timeout;
     let (bytes, seconds) = with_model(&limits, text, move |a| {
         let t0 = std::time::Instant::now();
-        let req = run_request(&a, fields)?;
+        let req = run_request(&a, fields)?.within(timeout);
         let v = run_json_bytes(&a, &req)?;
         Ok((v, t0.elapsed().as_secs_f64()))
     })
@@ -234,8 +235,9 @@ pub async fn csv(
     raw: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
+    let timeout = limits.run_timeout;
     let (id, bytes) = with_model(&limits, text, move |a| {
-        let req = run_request(&a, fields)?;
+        let req = run_request(&a, fields)?.within(timeout);
         let outcome = a.run(&req.params, &req.numerics)?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {

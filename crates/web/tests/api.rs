@@ -829,3 +829,18 @@ async fn video_page_and_its_scripts_are_served_under_the_policy() {
     let index = String::from_utf8(get("/").await.bytes).expect("utf-8");
     assert!(index.contains("href=\"/video\""));
 }
+
+#[test]
+fn every_server_run_carries_the_servers_time_limit() {
+    // The limit is in the run itself, so an over-long solve stops and frees its worker
+    // rather than only going unanswered.
+    let a = find("elastic-pendulum").unwrap();
+    let req = dynlab_web::RunRequest::parse(a, b"{}")
+        .unwrap()
+        .within(std::time::Duration::from_secs(3));
+    assert_eq!(req.numerics.max_seconds, Some(3.0));
+    let opts = req.numerics.options();
+    let (deadline, seconds) = opts.deadline.expect("a deadline");
+    assert_eq!(seconds, 3.0);
+    assert!(deadline > std::time::Instant::now());
+}
