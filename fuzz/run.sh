@@ -21,9 +21,11 @@ for t in "${targets[@]}"; do
   mkdir -p "corpus/$t"
   # Seeds: the example model files and measurement tables of the repository.
   case "$t" in
-    model) cp -n ../models/*.toml "corpus/$t/" 2>/dev/null || true ;;
+    model) cp -n ../models/*.toml ../models/activities/*.toml "corpus/$t/" 2>/dev/null || true ;;
     table) cp -n ../data/*.csv "corpus/$t/" 2>/dev/null || true ;;
   esac
+  # And every input that ever failed (fuzz/regressions/, replayed by cargo test too).
+  cp -n regressions/"$t"/* "corpus/$t/" 2>/dev/null || true
   start=$(date +%s)
   cargo +nightly fuzz run "$t" "corpus/$t" -- -runs="$runs" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
     2>&1 | grep -E "^(#[0-9]+ +DONE|==[0-9]+== ERROR|SUMMARY|Done)" || true
