@@ -589,3 +589,98 @@ fn serve_answers_on_the_url_it_prints() {
     assert_eq!(served["results"], cli["results"]);
     assert_eq!(served["params"], cli["params"]);
 }
+
+/// Starts `dynlab serve` on `addr` and returns it with the address it prints.
+fn serve_on(addr: &str) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dynlab"))
+        .args(["serve", "--addr", addr])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("serve starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut line)
+        .expect("a line");
+    let addr = line
+        .split("http://")
+        .nth(1)
+        .and_then(|rest| rest.split('/').next())
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    (child, addr)
+}
+
+/// Sends a run of about a second: a typed model whose right side has 200 sines, by RK4
+/// at the server's whole step budget (2·10⁵ steps of 50 µs).
+fn slow_request(addr: &str) -> std::net::TcpStream {
+    use std::io::Write;
+    let sines: Vec<String> = (1..=200).map(|k| format!("sin({k}*x)")).collect();
+    let model = format!(
+        "[model]\nid = \"slow\"\nt_end = \"10 s\"\n[state]\nx = 1\n[equations]\n\"x'\" = \"-x + 1e-9*({})\"\n",
+        sines.join(" + ")
+    );
+    let body =
+        serde_json::json!({"model": model, "method": "rk4", "dt": 5e-5, "samples": 50}).to_string();
+    let mut stream = std::net::TcpStream::connect(addr).expect("connects");
+    write!(
+        stream,
+        "POST /api/models/run HTTP/1.1\r\nHost: {addr}\r\n\
+         Content-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .expect("request");
+    stream
+}
+
+#[test]
+fn sigterm_finishes_the_run_in_flight_and_a_killed_server_restarts_clean() {
+    use std::io::Read;
+    // SIGTERM while a run is computing: its answer still arrives whole, then the
+    // server exits successfully.
+    let (mut child, addr) = serve_on("127.0.0.1:0");
+    let mut stream = slow_request(&addr);
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    // SAFETY: sending a signal to our own child process, whose pid is valid until waited.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let mut response = String::new();
+    stream.read_to_string(&mut response).expect("response");
+    assert!(response.starts_with("HTTP/1.1 200"), "{response:.200}");
+    // The run was still computing when the signal came (it took longer than the wait).
+    let ms: f64 = response
+        .split("dur=")
+        .nth(1)
+        .and_then(|r| r.split(';').next())
+        .and_then(|d| d.parse().ok())
+        .expect("server timing");
+    assert!(ms > 150.0, "the run took only {ms} ms");
+    let body = &response[response.find("\r\n\r\n").expect("headers") + 4..];
+    let v: serde_json::Value = serde_json::from_str(body).expect("a whole JSON answer");
+    assert!(v["results"].is_object());
+    let status = child.wait().expect("exits");
+    assert!(status.success(), "{status:?}");
+
+    // Killed outright mid-request: nothing on disk to recover, so a new server on the
+    // same address answers at once.
+    let (mut child, addr) = serve_on("127.0.0.1:0");
+    let _stream = slow_request(&addr);
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    let _ = child.kill();
+    let _ = child.wait();
+    let (mut again, addr2) = serve_on(&addr);
+    assert_eq!(addr2, addr);
+    let mut stream = std::net::TcpStream::connect(&addr).expect("connects");
+    use std::io::Write;
+    write!(
+        stream,
+        "GET /api/activities HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .expect("request");
+    let mut response = String::new();
+    stream.read_to_string(&mut response).expect("response");
+    let _ = again.kill();
+    let _ = again.wait();
+    assert!(response.starts_with("HTTP/1.1 200"), "{response:.200}");
+}
