@@ -545,22 +545,8 @@ fn compare_and_sweep_plots_are_written_through_the_renderer() {
 /// same numbers as `dynlab run --json`.
 #[test]
 fn serve_answers_on_the_url_it_prints() {
-    use std::io::{BufRead, BufReader, Read, Write};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dynlab"))
-        .args(["serve", "--addr", "127.0.0.1:0"])
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("serve starts");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().expect("stdout"))
-        .read_line(&mut line)
-        .expect("a line");
-    let addr = line
-        .split("http://")
-        .nth(1)
-        .and_then(|rest| rest.split('/').next())
-        .unwrap_or_else(|| panic!("no URL in {line:?}"))
-        .to_string();
+    use std::io::{Read, Write};
+    let (mut child, addr) = serve_on("127.0.0.1:0");
     let body = r#"{"params": {"k": "12 N/m"}}"#;
     let mut stream = std::net::TcpStream::connect(&addr).expect("connects");
     write!(

@@ -126,18 +126,7 @@ fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
         .parse()
         .map_err(|e: dynlab_analysis::AnalysisError| ApiError::invalid("model", e.message))?;
     let cols = columns(&fields)?;
-    let pick = |flag: &str| -> Result<&Column, ApiError> {
-        let name = text_field(&fields, flag)?;
-        cols.iter()
-            .find(|c| c.name.eq_ignore_ascii_case(name))
-            .ok_or_else(|| {
-                let have: Vec<&str> = cols.iter().map(|c| c.name.as_str()).collect();
-                ApiError::invalid(
-                    flag,
-                    format!("no column '{name}'; the table has {}", have.join(", ")),
-                )
-            })
-    };
+    let pick = |flag: &str| pick_column(&fields, &cols, flag);
     let (x, y) = (pick("x")?, pick("y")?);
     let f = fit_curve(model, &x.values, &y.values).map_err(|e| {
         // The analysis names "data" for a problem with the points: point at the y column.
@@ -186,6 +175,24 @@ pub async fn fit(
     let raw = body(raw)?;
     let value = compute(&limits, move || fit_json(&raw)).await?;
     Ok(Json(value))
+}
+
+/// The column that field `flag` (`"x"`, `"y"`) names.
+fn pick_column<'a>(
+    fields: &Map<String, Value>,
+    cols: &'a [Column],
+    flag: &str,
+) -> Result<&'a Column, ApiError> {
+    let name = text_field(fields, flag)?;
+    cols.iter()
+        .find(|c| c.name.eq_ignore_ascii_case(name))
+        .ok_or_else(|| {
+            let have: Vec<&str> = cols.iter().map(|c| c.name.as_str()).collect();
+            ApiError::invalid(
+                flag,
+                format!("no column '{name}'; the table has {}", have.join(", ")),
+            )
+        })
 }
 
 /// The fields of an activity fit.
@@ -280,18 +287,7 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     }
     a.check(&base)?;
     let cols = columns(&fields)?;
-    let pick = |flag: &str| -> Result<&Column, ApiError> {
-        let name = text_field(&fields, flag)?;
-        cols.iter()
-            .find(|c| c.name.eq_ignore_ascii_case(name))
-            .ok_or_else(|| {
-                let have: Vec<&str> = cols.iter().map(|c| c.name.as_str()).collect();
-                ApiError::invalid(
-                    flag,
-                    format!("no column '{name}'; the table has {}", have.join(", ")),
-                )
-            })
-    };
+    let pick = |flag: &str| pick_column(&fields, &cols, flag);
     let (xc, yc) = (pick("x")?, pick("y")?);
     // The measured column is compared with the activity's motion column of that name, in
     // that column's SI unit (the CLI's `dynlab fit --activity` does the same).

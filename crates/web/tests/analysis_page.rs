@@ -99,16 +99,6 @@ async fn summary(driver: &WebDriver, key: &str) -> (String, f64, Option<f64>) {
     )
 }
 
-async fn click(driver: &WebDriver, id: &str) {
-    driver
-        .find(By::Id(id))
-        .await
-        .unwrap_or_else(|e| panic!("#{id}: {e}"))
-        .click()
-        .await
-        .unwrap_or_else(|e| panic!("click #{id}: {e}"));
-}
-
 /// Types `text` into the table's text area (cleared first), as a paste would put it.
 async fn type_table(driver: &WebDriver, text: &str) {
     let area = driver.find(By::Id("in-csv")).await.expect("text area");

@@ -53,16 +53,6 @@ async fn set_model(driver: &WebDriver, text: &str) {
     .await;
 }
 
-async fn click(driver: &WebDriver, id: &str) {
-    driver
-        .find(By::Id(id))
-        .await
-        .unwrap_or_else(|e| panic!("#{id}: {e}"))
-        .click()
-        .await
-        .unwrap_or_else(|e| panic!("click #{id}: {e}"));
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_model_editor_in_headless_chromium() {
     let base = serve().await;

@@ -402,16 +402,6 @@ async fn click_frame(driver: &WebDriver, p: (f64, f64)) {
         .expect("click");
 }
 
-async fn click(driver: &WebDriver, id: &str) {
-    driver
-        .find(By::Id(id))
-        .await
-        .unwrap_or_else(|_| panic!("#{id}"))
-        .click()
-        .await
-        .expect("click");
-}
-
 fn point(v: &Value) -> (f64, f64) {
     (v["x"].as_f64().expect("x"), v["y"].as_f64().expect("y"))
 }

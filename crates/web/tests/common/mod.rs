@@ -216,3 +216,14 @@ pub async fn serve() -> String {
     tokio::spawn(dynlab_web::serve_on(listener));
     base
 }
+
+/// Clicks the element with this id, as the mouse does.
+pub async fn click(driver: &WebDriver, id: &str) {
+    driver
+        .find(By::Id(id))
+        .await
+        .unwrap_or_else(|e| panic!("#{id}: {e}"))
+        .click()
+        .await
+        .unwrap_or_else(|e| panic!("click #{id}: {e}"));
+}
