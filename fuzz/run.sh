@@ -27,9 +27,16 @@ for t in "${targets[@]}"; do
   # And every input that ever failed (fuzz/regressions/, replayed by cargo test too).
   cp -n regressions/"$t"/* "corpus/$t/" 2>/dev/null || true
   start=$(date +%s)
+  # The fuzzer's own status, not grep's: a crash, a hang (-timeout) or an OOM is non-zero.
+  set +e
   cargo +nightly fuzz run "$t" "corpus/$t" -- -runs="$runs" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
-    2>&1 | grep -E "^(#[0-9]+ +DONE|==[0-9]+== ERROR|SUMMARY|Done)" || true
+    2>&1 | grep -E "^(#[0-9]+ +DONE|==[0-9]+== ERROR|SUMMARY|Done)"
   status=${PIPESTATUS[0]}
-  echo "fuzz $t: $runs runs, exit $status, $(( $(date +%s) - start )) s"
-  [ "$status" -eq 0 ] || exit "$status"
+  set -e
+  if [ "$status" -eq 0 ]; then
+    echo "fuzz $t: $runs runs, no crash, hang or OOM, $(( $(date +%s) - start )) s"
+  else
+    echo "fuzz $t: FAILED (exit $status) after $(( $(date +%s) - start )) s; the input is in fuzz/artifacts/$t/"
+    exit "$status"
+  fi
 done

@@ -263,11 +263,31 @@ pub fn fit(model: Model, x: &[f64], y: &[f64]) -> Result<Fit, AnalysisError> {
 /// Linear least squares through the SVD of the design matrix.
 fn linear(model: Model, x: &[f64], y: &[f64]) -> Result<Vec<f64>, AnalysisError> {
     let a = jacobian(model, &vec![0.0; model.len()], x);
-    let svd = a.svd(true, true);
+    let svd = svd_of(a, true)?;
     let beta = svd
         .solve(&DVector::from_column_slice(y), 1e-12)
         .map_err(|e| AnalysisError::new("data", e.to_string()))?;
     Ok(beta.iter().copied().collect())
+}
+
+/// The SVD of `m`, or a refusal when it has non-finite entries (an overflowing
+/// exponential at extreme x) or does not converge: nalgebra's plain `svd` iterates for
+/// ever on such a matrix.
+fn svd_of(
+    m: DMatrix<f64>,
+    compute_u: bool,
+) -> Result<nalgebra::linalg::SVD<f64, Dyn, Dyn>, AnalysisError> {
+    let refused = || {
+        AnalysisError::new(
+            "data",
+            "the model cannot be evaluated at these points (the numbers are too large or too small for it)",
+        )
+    };
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(refused());
+    }
+    m.try_svd(compute_u, true, f64::EPSILON, 10_000)
+        .ok_or_else(refused)
 }
 
 fn jacobian(model: Model, p: &[f64], x: &[f64]) -> DMatrix<f64> {
@@ -292,7 +312,7 @@ fn finish(model: Model, x: &[f64], y: &[f64], p: Vec<f64>) -> Result<Fit, Analys
     let dof = x.len() - model.len();
     let s2 = residuals.iter().map(|r| r * r).sum::<f64>() / dof as f64;
     let j = jacobian(model, &p, x);
-    let svd = j.svd(false, true);
+    let svd = svd_of(j, false)?;
     let sv = &svd.singular_values;
     let largest = sv.iter().copied().fold(0.0, f64::max);
     if sv.iter().any(|&v| v <= 1e-12 * largest) {

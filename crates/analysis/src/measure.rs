@@ -193,13 +193,14 @@ pub fn pendulum(trials: &[Trial]) -> Result<PendulumAnalysis, AnalysisError> {
                 .run(&p, &Numerics::default())
                 .map_err(|e| fail(e.to_string()))?;
             let number = |k: &str| o.number(k).unwrap_or(f64::NAN);
-            // A period so short (or a length so long) that g overflows is not a
-            // measurement: refuse it rather than report an infinite g.
-            if !(number("g_corrected").is_finite() && number("g_small").is_finite()) {
+            // A period so short that g overflows, or so long that it underflows to 0, is
+            // not a measurement: refuse it rather than report an infinite or zero g.
+            let usable = |g: f64| g.is_finite() && g > 0.0;
+            if !(usable(number("g_corrected")) && usable(number("g_small"))) {
                 return Err(AnalysisError::new(
                     "T",
                     format!(
-                        "trial {}: T = {:e} s with L = {} m gives no finite g; check the period (or N and total)",
+                        "trial {}: T = {:e} s with L = {} m gives no finite positive g; check the period (or N and total)",
                         i + 1,
                         tr.t,
                         tr.l
