@@ -3,23 +3,11 @@
 
 use dynlab_analysis::fit::{Model, fit};
 
+mod common;
+use common::Noise;
+
 /// A small deterministic normal generator (xorshift64* and Box–Muller), so the
 /// repetitions are the same on every machine.
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
-
 /// Fraction of repetitions whose ±2σ interval holds the true value, per parameter.
 fn coverage(
     model: Model,

@@ -5,20 +5,8 @@ use dynlab_analysis::measure::{Trial, pendulum, restitution, trials_from};
 use dynlab_analysis::table::Table;
 use std::f64::consts::PI;
 
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+mod common;
+use common::Noise;
 
 /// The exact period of an ideal pendulum, 4 √(L/g) K(sin(θ0/2)).
 fn period(l: f64, g: f64, theta0: f64) -> f64 {

@@ -4,20 +4,8 @@
 use dynlab_activities::{Numerics, find, params_from_text};
 use dynlab_analysis::model_fit::fit_activity;
 
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+mod common;
+use common::Noise;
 
 /// The activity's column at `n` equally spaced times up to `t_max`, with the given truth.
 fn measured(id: &str, truth: &[&str], column: &str, n: usize, t_max: f64) -> (Vec<f64>, Vec<f64>) {
