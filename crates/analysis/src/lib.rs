@@ -10,7 +10,8 @@
 //! - [`measure`]: g ± σ from pendulum trials (per trial, with the amplitude correction,
 //!   and from the T² against L regression), and e ± σ from drop tests;
 //! - [`model_fit`]: an activity fitted to measured motion (g, L, c, k … with σ);
-//! - [`table`]: CSV tables whose headers carry units (`L [ft]`, `T [s]`), read into SI.
+//! - [`table`]: CSV tables whose headers carry units (`L [ft]`, `T [s]`), read into SI;
+//! - [`project`]: the video page's project files, read into such tables.
 //!
 //! ```
 //! use dynlab_analysis::fit::{fit, Model};
@@ -23,6 +24,7 @@
 pub mod fit;
 pub mod measure;
 pub mod model_fit;
+pub mod project;
 pub mod table;
 
 /// Why an analysis could not be made.

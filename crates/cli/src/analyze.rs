@@ -9,6 +9,7 @@ use dynlab_analysis::AnalysisError;
 use dynlab_analysis::fit::{Model, fit};
 use dynlab_analysis::measure::{pendulum, restitution, trials_from};
 use dynlab_analysis::model_fit::fit_activity;
+use dynlab_analysis::project::VideoProject;
 use dynlab_analysis::table::Table;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -36,8 +37,12 @@ pub struct AnalyzeArgs {
 
 #[derive(clap::Args)]
 pub struct FitArgs {
-    /// The data, CSV with units in the headers (`t [s],x [m]`).
+    /// The data: CSV with units in the headers (`t [s],x [m]`), or a video project saved
+    /// by the video page (its columns: frame, t, x, y and, with a pivot, theta).
     file: PathBuf,
+    /// The track of a video project to fit (the one the page was showing by default).
+    #[arg(long, value_name = "NAME")]
+    track: Option<String>,
     /// line, poly2 … poly9, sine or damped-sine.
     #[arg(
         long,
@@ -72,10 +77,22 @@ fn bad(e: AnalysisError) -> Failure {
     Failure::Input(e.to_string())
 }
 
-fn read(path: &Path) -> Result<Table, Failure> {
+/// A CSV table, or one track of a video project (`.dynlab-video.json`, saved by the video
+/// page): a file whose text starts with `{` is read as a project.
+fn read(path: &Path, track: Option<&str>) -> Result<Table, Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
-    Table::parse(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+    let table = if text.trim_start().starts_with('{') {
+        VideoProject::parse(&text).and_then(|p| p.table(track))
+    } else if let Some(name) = track {
+        Err(AnalysisError::new(
+            "--track",
+            format!("'{name}': only a video project has tracks; this file is a CSV table"),
+        ))
+    } else {
+        Table::parse(&text)
+    };
+    table.map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
 }
 
 /// A value with its standard error: the error to two significant digits and the value to
@@ -91,7 +108,7 @@ fn pm(v: f64, s: Option<f64>) -> String {
 }
 
 pub fn analyze(args: &AnalyzeArgs) -> Result<(), Failure> {
-    let table = read(&args.file)?;
+    let table = read(&args.file, None)?;
     match args.experiment {
         Experiment::PendulumG => {
             let trials = trials_from(&table).map_err(bad)?;
@@ -196,7 +213,7 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
         .unwrap_or_default()
         .parse()
         .map_err(bad)?;
-    let table = read(&args.file)?;
+    let table = read(&args.file, args.track.as_deref())?;
     let column = |name: &str, flag: &str| {
         let c = table.column(name).ok_or_else(|| {
             let have: Vec<&str> = table.columns.iter().map(|c| c.name.as_str()).collect();
@@ -355,7 +372,7 @@ fn fit_activity_command(args: &FitArgs, id: &str) -> Result<(), Failure> {
         .into_iter()
         .find(|d| d.si_unit() == model_column.unit)
         .unwrap_or(Dimension::Dimensionless);
-    let table = read(&args.file)?;
+    let table = read(&args.file, args.track.as_deref())?;
     let t = table
         .require(&args.x, Dimension::Time, "the times of the measurements")
         .map_err(bad)?;

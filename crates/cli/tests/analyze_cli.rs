@@ -200,3 +200,79 @@ fn an_activity_fitted_to_a_swing_in_degrees_gives_g() {
     assert!((g - 9.6).abs() < 1e-6, "{g}");
     assert_eq!(v["params"][0]["unit"], "m/s²");
 }
+
+/// A throw tracked on the video page and saved as a project: `dynlab fit` reads the project
+/// itself (calibration, slow-motion rate, y up) and the parabola gives g back.
+#[test]
+fn fit_reads_a_video_project_and_gives_g_from_a_throw() {
+    let g = 9.81;
+    // 250 px per metre, 720 px high, the origin at the bottom left; filmed at 120 frames/s
+    // and played at 30.
+    let points: Vec<serde_json::Value> = (0..30)
+        .map(|k| {
+            let t = k as f64 / 120.0;
+            let (x, y) = (0.4 + 2.0 * t, 1.0 + 3.0 * t - g * t * t / 2.0);
+            serde_json::json!([k, 250.0 * x, 720.0 - 250.0 * y, 0.98])
+        })
+        .collect();
+    let project = serde_json::json!({
+        "dynlab_video_project": 1, "file": "throw.mp4", "width": 1280, "height": 720,
+        "fps": 30, "recorded_fps": 120,
+        "calibration": {"stick": [{"x": 100, "y": 50}, {"x": 100, "y": 300}], "length": "100 cm"},
+        "tracks": [{"name": "marker", "points": []}, {"name": "ball", "points": points}],
+        "current": 1
+    });
+    let path = file("throw.dynlab-video.json", &project.to_string());
+    let p = path.to_str().unwrap();
+    let o = dynlab(&[
+        "fit", p, "--model", "poly2", "--x", "t", "--y", "y", "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c2 = v["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|q| q["name"] == "c2")
+        .unwrap();
+    assert!(
+        (-2.0 * c2["value"].as_f64().unwrap() - g).abs() < 1e-9,
+        "{v}"
+    );
+    assert_eq!(c2["unit"], "m/s^2");
+
+    // The empty track by name, a track that is not there, --track on a CSV: exit 2, named.
+    for (args, words) in [
+        (vec!["--track", "marker"], "'marker' has no marked frames"),
+        (
+            vec!["--track", "sled"],
+            "no track 'sled'; the project has marker, ball",
+        ),
+    ] {
+        let mut all = vec!["fit", p, "--model", "line", "--x", "t", "--y", "x"];
+        all.extend(args);
+        let o = dynlab(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(words), "{err}");
+    }
+    let csv = file("plain.csv", "t [s],x [m]\n0,1\n1,2\n2,3\n");
+    let o = dynlab(&[
+        "fit",
+        csv.to_str().unwrap(),
+        "--model",
+        "line",
+        "--x",
+        "t",
+        "--y",
+        "x",
+        "--track",
+        "ball",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--track: 'ball': only a video project has tracks"),
+        "{err}"
+    );
+}

@@ -80,6 +80,38 @@ pub fn table(data: &[u8]) {
     }
 }
 
+/// Any text as a video project file (what `dynlab fit` reads when a `.dynlab-video.json`
+/// is given): a refusal names its field; an accepted project gives, for every track with
+/// marked frames, a table with one row per frame and every cell a finite number.
+pub fn project(data: &[u8]) {
+    use dynlab_analysis::project::VideoProject;
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let p = match VideoProject::parse(text) {
+        Ok(p) => p,
+        Err(e) => return assert!(!e.field.is_empty(), "{e:?}"),
+    };
+    assert!(p.fps > 0.0 && p.fps.is_finite());
+    for tr in &p.tracks {
+        match p.table(Some(&tr.name)) {
+            Ok(t) => {
+                // Names match case-insensitively, so a later track may share the table of
+                // an earlier one with the same name: compare with the track it found.
+                let found = p.track(Some(&tr.name)).expect("the track was just found");
+                assert_eq!(t.rows(), found.points.len());
+                for c in &t.columns {
+                    for cell in &c.cells {
+                        let v: f64 = cell.parse().expect("a number");
+                        assert!(v.is_finite(), "{}: {cell}", c.name);
+                    }
+                }
+            }
+            Err(e) => assert!(!e.field.is_empty(), "{e:?}"),
+        }
+    }
+}
+
 /// Up to 48 arbitrary points (little-endian f32 pairs) for a curve model (the first
 /// byte picks it): a fit has finite parameters and σ ≥ 0.
 pub fn fit(data: &[u8]) {

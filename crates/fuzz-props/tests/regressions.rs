@@ -49,3 +49,8 @@ fn fit() {
 fn model() {
     assert!(replay("model", dynlab_fuzz_props::model) > 0);
 }
+
+#[test]
+fn project() {
+    assert!(replay("project", dynlab_fuzz_props::project) > 0);
+}

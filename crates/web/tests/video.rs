@@ -13,8 +13,10 @@
 mod common;
 use common::*;
 
+use dynlab_activities::units::Dimension;
 use dynlab_activities::{find, params_from_text};
 use dynlab_analysis::fit::{Model, fit};
+use dynlab_analysis::project::VideoProject;
 use dynlab_analysis::table::Table;
 use serde_json::{Value, json};
 use std::io::Write;
@@ -493,6 +495,34 @@ async fn open(driver: &WebDriver, base: &str, source: &Source) {
         20,
     )
     .await;
+}
+
+/// `dynlab fit`'s reader of the saved project (dynlab-analysis, Rust) gives the page's own
+/// CSV (JavaScript): the same frames, times, positions and angles.
+fn check_project_reader(m: &Measured) {
+    let ours = VideoProject::parse(&m.project)
+        .and_then(|p| p.table(None))
+        .expect("the project reads");
+    let page = Table::parse(&m.csv).expect("the CSV parses");
+    for (name, dim) in [
+        ("frame", Dimension::Dimensionless),
+        ("t", Dimension::Time),
+        ("x", Dimension::Length),
+        ("y", Dimension::Length),
+        ("theta", Dimension::Angle),
+    ] {
+        let a = ours.quantity(name, dim).expect("SI").expect(name);
+        let b = page.quantity(name, dim).expect("SI").expect(name);
+        assert_eq!(a.len(), b.len(), "{name}: rows");
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-12 * scale.max(1.0),
+                "{name} row {i}: reader {x} vs page {y}"
+            );
+        }
+    }
+    println!("project reader: frame, t, x, y, theta equal the page's CSV");
 }
 
 /// What the page measured from one clip.
@@ -1169,6 +1199,7 @@ async fn video_page_recovers_drawn_motion() {
         m.rows,
         "the project reopens to the same table"
     );
+    check_project_reader(&m);
     check_axis_drag(&driver, pendulum.origin).await;
     check_pendulum(&driver, &base, &m).await;
 
