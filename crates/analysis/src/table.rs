@@ -34,14 +34,29 @@ pub struct Table {
 impl Table {
     /// Reads CSV text. Blank lines and lines starting with `#` are skipped.
     pub fn parse(text: &str) -> Result<Table, AnalysisError> {
-        let body: String = text
-            .lines()
-            .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
-            .map(|l| format!("{l}\n"))
-            .collect();
+        // The kept lines, and for each its line number in the file (for the messages).
+        let mut body = String::new();
+        let mut line_of = Vec::new();
+        for (i, l) in text.lines().enumerate() {
+            if !l.trim().is_empty() && !l.trim_start().starts_with('#') {
+                body.push_str(l);
+                body.push('\n');
+                line_of.push(i + 1);
+            }
+        }
+        if body.is_empty() {
+            return Err(AnalysisError::new(
+                "csv",
+                "the file is empty: a header line (name [unit], …) and rows of numbers were expected",
+            ));
+        }
+        let in_file = |pos: Option<&csv::Position>| {
+            pos.and_then(|p| line_of.get((p.line() as usize).saturating_sub(1)))
+                .copied()
+        };
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
-            .flexible(false)
+            .flexible(true)
             .from_reader(body.as_bytes());
         let headers = reader
             .headers()
@@ -61,9 +76,25 @@ impl Table {
                 }
             })
             .collect();
-        for (row, record) in reader.records().enumerate() {
-            let record =
-                record.map_err(|e| AnalysisError::new("csv", format!("line {}: {e}", row + 2)))?;
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let at = in_file(e.position()).map_or(String::new(), |l| format!("line {l}: "));
+                AnalysisError::new("csv", format!("{at}{e}"))
+            })?;
+            if record.len() != columns.len() {
+                let line = in_file(record.position()).unwrap_or(0);
+                return Err(AnalysisError::new(
+                    "csv",
+                    format!(
+                        "line {line}: {} value{}, but the header names {} column{} ({})",
+                        record.len(),
+                        if record.len() == 1 { "" } else { "s" },
+                        columns.len(),
+                        if columns.len() == 1 { "" } else { "s" },
+                        headers.iter().collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
             for (c, cell) in columns.iter_mut().zip(record.iter()) {
                 c.cells.push(cell.to_string());
             }

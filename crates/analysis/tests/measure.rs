@@ -105,6 +105,25 @@ fn bad_tables_name_the_column_and_row() {
 }
 
 #[test]
+fn broken_csv_files_say_which_line_of_the_file() {
+    let refusal = |text: &str| Table::parse(text).unwrap_err().to_string();
+    // Line numbers are the file's, comments and blank lines counted.
+    let e = refusal("# trials of 12 May\nL [m],T [s]\n\n1,2\n3\n");
+    assert!(
+        e.contains("line 5: 1 value, but the header names 2 columns (L [m], T [s])"),
+        "{e}"
+    );
+    let e = refusal("L [m],T [s]\n1,2,3\n");
+    assert!(e.contains("line 2: 3 values"), "{e}");
+    assert!(refusal("").contains("the file is empty"));
+    assert!(refusal("# only a comment\n\n").contains("the file is empty"));
+    assert!(refusal("L [m],T [s]\n").contains("header but no rows"));
+    // A quoted cell may hold a comma: it is one value.
+    let t = Table::parse("name,T [s]\n\"ball, red\",2\n").unwrap();
+    assert_eq!(t.column("name").unwrap().cells, ["ball, red"]);
+}
+
+#[test]
 fn restitution_from_repeated_and_single_drops() {
     let mut rng = Noise(9);
     let mut csv = String::from("ball,h_drop [cm],h_rebound [cm],sigma_h [cm]\n");

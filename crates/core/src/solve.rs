@@ -395,10 +395,15 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
                     r.ceil()
                 };
                 if k > opts.max_steps as f64 {
-                    return Err(SolveError::MaxStepsExceeded {
-                        max_steps: opts.max_steps,
-                        t,
-                    });
+                    // Known before the first step: say what it would take.
+                    return Err(SolveError::invalid(
+                        "dt",
+                        format!(
+                            "a fixed step of {dt:e} s over {:e} s takes {k:.3e} steps, more than the limit of {}: use a larger dt or a shorter time span",
+                            t_end - self.t0,
+                            opts.max_steps
+                        ),
+                    ));
                 }
                 (k as usize).max(1)
             }

@@ -69,16 +69,13 @@ fn too_many_steps_is_an_error_not_a_hang() {
         max_steps: 1000,
         ..Options::method(Method::Euler).with_dt(1e-6)
     };
+    // A fixed step's count is known before the first step: refused on `dt`, with the count.
     let e = solve(&exp_sin(), (0.0, 1.0), [1.0], &opts, &[]).unwrap_err();
+    let text = e.to_string();
+    assert_eq!(field_of(e), "dt");
     assert!(
-        matches!(
-            e,
-            SolveError::MaxStepsExceeded {
-                max_steps: 1000,
-                ..
-            }
-        ),
-        "{e:?}"
+        text.contains("1.000e6 steps") && text.contains("limit of 1000"),
+        "{text}"
     );
     let opts = Options {
         max_steps: 50,

@@ -139,7 +139,8 @@
     if (src.kind === 'video') {
       const v = src.video;
       // The middle of frame k, so rounding in the decoder cannot land on a neighbour.
-      const target = (k + 0.5) / state.fps;
+      // Until the rate is known (typed or measured) only the first frame can be shown.
+      const target = state.fps ? (k + 0.5) / state.fps : 0;
       if (Math.abs(v.currentTime - target) > 1e-6 || state.shownFrame < 0) {
         await seek(v, target);
       }
@@ -249,6 +250,18 @@
     } catch (e) {
       URL.revokeObjectURL(url);
       throw e;
+    }
+    if (video.duration === Infinity) {
+      // A recorder's WebM may carry no length: a seek far ahead makes the browser find it.
+      await new Promise((resolve) => {
+        video.addEventListener('durationchange', resolve, { once: true });
+        setTimeout(resolve, 3000);
+        video.currentTime = 1e7;
+      });
+    }
+    if (!(Number.isFinite(video.duration) && video.duration > 0 && video.videoWidth > 0)) {
+      URL.revokeObjectURL(url);
+      throw new Error(`this browser cannot decode '${file.name}': it finds no frames or no length in it (is the file cut short?); try WebM/VP9 or MP4/H.264`);
     }
     const fps = await measureFps(video);
     begin({ kind: 'video', name: file.name, video }, video.videoWidth, video.videoHeight);

@@ -613,8 +613,9 @@ async fn a_run_beyond_the_servers_step_budget_is_refused_with_the_reason() {
         json!({"method": "euler", "dt": 1e-5}),
     )
     .await;
-    let (status, _, error) = a.refusal();
+    let (status, field, error) = a.refusal();
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(field, "dt");
     assert!(error.contains(&MAX_STEPS.to_string()), "{error}");
 }
 

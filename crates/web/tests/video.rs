@@ -497,6 +497,150 @@ async fn open(driver: &WebDriver, base: &str, source: &Source) {
     .await;
 }
 
+/// Broken files as a student might pick them: noise named like a clip, a clip cut short
+/// mid-download, a project file cut short, a project with a bad point. Each gets a
+/// message naming the file or the field, never a hang or an uncaught error, and the page
+/// opens a good clip afterwards. `good` is a clip that opens; `dir` is scratch space.
+async fn check_broken_files(driver: &WebDriver, base: &str, dir: &Path, good: &Path) {
+    let noise: Vec<u8> = (0..20_000u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
+    let noise_path = dir.join("noise.mp4");
+    std::fs::write(&noise_path, &noise).expect("write noise");
+    let clip = std::fs::read(good).expect("read clip");
+    let stub_path = dir.join("stub.webm");
+    std::fs::write(&stub_path, &clip[..clip.len().min(600)]).expect("write stub");
+    let half_path = dir.join("half.webm");
+    std::fs::write(&half_path, &clip[..clip.len() / 2]).expect("write half clip");
+    for (path, name) in [
+        (&noise_path, "noise.mp4"),
+        (&stub_path, "stub.webm"),
+        (&half_path, "half.webm"),
+    ] {
+        driver.goto(format!("{base}/video")).await.expect("page");
+        wait_long(
+            driver,
+            "document.body.dataset.state === 'empty'",
+            "the page",
+            10,
+        )
+        .await;
+        driver
+            .find(By::Id("in-video"))
+            .await
+            .expect("input")
+            .send_keys(path.to_str().expect("path"))
+            .await
+            .expect("file");
+        wait_long(
+            driver,
+            "['error', 'ready'].includes(document.body.dataset.state)",
+            &format!("{name} to open or be refused"),
+            20,
+        )
+        .await;
+        let status = || async {
+            js(
+                driver,
+                "return document.getElementById('status').textContent;",
+                vec![],
+            )
+            .await
+            .as_str()
+            .expect("text")
+            .to_string()
+        };
+        let state = js(driver, "return document.body.dataset.state;", vec![]).await;
+        if state == "error" {
+            let says = status().await;
+            assert!(
+                says.contains(&format!("cannot decode '{name}'")),
+                "{name}: {says}"
+            );
+            println!("broken clip {name}: refused: \"{says}\"");
+            continue;
+        }
+        // Opened with what the browser could read of it: type a rate, go to the last
+        // frame. It is shown, or its frame is named as undecodable; the page never hangs.
+        set_field(driver, "in-fps", "30").await;
+        set_field(driver, "in-goto", "1000").await;
+        let last = js(driver, "return window.__video.state.frame;", vec![]).await;
+        wait_long(
+            driver,
+            &format!(
+                "document.body.dataset.frame === '{last}' || document.getElementById('status').textContent.includes('Could not decode frame')"
+            ),
+            &format!("{name}: frame {last} or its refusal"),
+            15,
+        )
+        .await;
+        println!(
+            "broken clip {name}: opened; frame {last} (the last of {}): \"{}\"",
+            js(driver, "return window.__video.state.frames;", vec![]).await,
+            status().await
+        );
+    }
+    let errors = js(driver, "return window.__errors;", vec![]).await;
+    assert_eq!(errors, json!([]), "uncaught errors on broken clips");
+
+    // The page recovers: a good clip opens, then broken projects leave it as it was.
+    open(driver, base, &Source::Video(good.to_path_buf())).await;
+    let projects = [
+        (
+            "cut.dynlab-video.json",
+            "{\"dynlab_video_project\": 1, \"tracks\": [",
+            "is not JSON",
+        ),
+        (
+            "bad-point.dynlab-video.json",
+            "{\"dynlab_video_project\": 1, \"fps\": 30, \"tracks\": [{\"name\": \"ball\", \"points\": [[0, 1, 2, 1], [1, \"x\", 2]]}]}",
+            "tracks[0].points",
+        ),
+        (
+            "other.dynlab-video.json",
+            "[1, 2, 3]",
+            "not a dynlab video project",
+        ),
+    ];
+    for (name, text, says) in projects {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write project");
+        js(
+            driver,
+            "document.body.dataset.state = 'ready'; document.getElementById('in-project').value = '';",
+            vec![],
+        )
+        .await;
+        driver
+            .find(By::Id("in-project"))
+            .await
+            .expect("project input")
+            .send_keys(path.to_str().expect("path"))
+            .await
+            .expect("open project");
+        wait_long(
+            driver,
+            "document.body.dataset.state === 'error'",
+            &format!("the refusal of {name}"),
+            10,
+        )
+        .await;
+        let status = js(
+            driver,
+            "return [document.getElementById('status').textContent, window.__video.state.source !== null, window.__errors];",
+            vec![],
+        )
+        .await;
+        assert!(
+            status[0].as_str().expect("text").contains(says),
+            "{name}: {status}"
+        );
+        assert_eq!(status[1], json!(true), "{name}: the clip stays open");
+        assert_eq!(status[2], json!([]), "{name}: uncaught errors");
+        println!("broken project {name}: {}", status[0]);
+    }
+}
+
 /// `dynlab fit`'s reader of the saved project (dynlab-analysis, Rust) gives the page's own
 /// CSV (JavaScript): the same frames, times, positions and angles.
 fn check_project_reader(m: &Measured) {
@@ -1164,6 +1308,7 @@ async fn video_page_recovers_drawn_motion() {
 
     driver.goto(format!("{base}/video")).await.expect("page");
     check_numerics(&driver).await;
+    check_broken_files(&driver, &base, &dir, &fall_webm).await;
 
     // The pendulum (VP9): positions, θ, L, the period, g.
     let pendulum_webm = Source::Video(pendulum_webm);
