@@ -351,6 +351,23 @@ proptest! {
                         prop_assert!(x.is_finite(), "{key} = {x}");
                     }
                 }
+                // No friction: the energy column stays at its start, to the solver's
+                // tolerance (1e-12) against the largest of its terms along the run.
+                let col = |n: &str| out.table.column(n).expect(n).values.clone();
+                let (r, th, rd, thd, e) =
+                    (col("R"), col("theta"), col("Rdot"), col("thetadot"), col("E"));
+                let g = DEFAULT.g;
+                let mut scale = 0.0f64;
+                for i in 0..r.len() {
+                    let kinetic = 0.5 * m * (rd[i].powi(2) + (r[i] * thd[i]).powi(2));
+                    let spring = 0.5 * k * (r[i] - l0).powi(2);
+                    scale = scale.max(kinetic + spring + m * g * r[i].abs());
+                    // The column is the energy of the state in its row.
+                    let want = kinetic + spring - m * g * r[i] * th[i].sin();
+                    prop_assert!((e[i] - want).abs() <= 1e-12 * scale.max(1e-300), "row {i}");
+                }
+                let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+                prop_assert!(drift <= 1e-9 * scale, "energy drift {drift} J against {scale} J");
             }
             // R can pass through 0 for wild launches: the solver says so, never NaN.
             Err(e) => prop_assert!(!e.to_string().is_empty()),

@@ -646,6 +646,15 @@ proptest! {
         for c in &out.table.columns {
             prop_assert!(c.values.iter().all(|v| v.is_finite()), "column {}", c.name);
         }
+        // The constraints in every row: the crank pin B on its circle of radius r about O,
+        // the rod BC of length l, the piston pin C on the x axis (x_C, 0).
+        let col = |n: &str| out.table.column(n).expect(n).values.clone();
+        let (xb, yb, xc) = (col("x_B"), col("y_B"), col("x_C"));
+        for i in 0..xb.len() {
+            prop_assert!((xb[i].hypot(yb[i]) - r).abs() <= 1e-12 * l, "row {i}: |OB| = {}", xb[i].hypot(yb[i]));
+            let bc = (xc[i] - xb[i]).hypot(yb[i]);
+            prop_assert!((bc - l).abs() <= 1e-12 * l, "row {i}: |BC| = {bc}, l = {l}");
+        }
         // Work per cycle is 4500 r whatever the masses (kinetic energy is periodic); the
         // constant term alone (fourier_terms = 1) does no work.
         let power = out.number("power").unwrap();

@@ -329,6 +329,20 @@ proptest! {
             }
         }
         prop_assert_eq!(speeds(&o).len(), n);
+        // Momentum through the impacts: the floor gives ball 1 its rebound, m₁ (1 + e₀) v₀,
+        // and every ball–ball impact conserves momentum, so the total after the sequence is
+        // m₁ e₀ v₀ − (m₂ + … + mₙ) v₀. Kinetic energy cannot grow in an impact.
+        let v0 = (2.0 * g * h).sqrt();
+        let mass: Vec<f64> = balls.iter().map(|b| b.0).collect();
+        let after = speeds(&o);
+        let p_after: f64 = mass.iter().zip(&after).map(|(m, v)| m * v).sum();
+        let p_want = mass[0] * balls[0].1 * v0 - mass[1..].iter().sum::<f64>() * v0;
+        let p_scale = mass.iter().sum::<f64>() * v0;
+        prop_assert!((p_after - p_want).abs() <= 1e-12 * p_scale, "momentum {p_after} against {p_want}");
+        let ke_after: f64 = mass.iter().zip(&after).map(|(m, v)| 0.5 * m * v * v).sum();
+        let ke_before = 0.5 * mass[0] * (balls[0].1 * v0).powi(2)
+            + 0.5 * mass[1..].iter().sum::<f64>() * v0 * v0;
+        prop_assert!(ke_after <= ke_before * (1.0 + 1e-12), "kinetic energy grew: {ke_after} > {ke_before}");
         prop_assert!(o.number("rebound_height").unwrap() >= 0.0);
         // Energy never grows: the top ball cannot rise above ideal (e ≤ 1).
         prop_assert!(o.number("rebound_height").unwrap()
