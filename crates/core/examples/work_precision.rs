@@ -13,6 +13,8 @@
 //! - default: the harness's `results.csv` format
 //!   `problem,solver,rtol,nfev,nsteps,err,time_s,cpu_s,dt,reps`
 //!   (err = largest absolute final-state error against `y_ref_float`);
+//! - `--once`: one solve per configuration, for the counts and errors only (its times are
+//!   a single noisy sample).
 //! - `--raw`: the harness's raw format `problem,solver,rtol,dt,nfev,nsteps,time_s,cpu_s,reps,y`
 //!   (y space-separated), which is what `py/collect.py` reads from `raw/*.csv` — it recomputes
 //!   err itself and rewrites `results.csv` from the raw files, so rows appended to
@@ -125,6 +127,8 @@ const DTS: [f64; 7] = [1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5];
 const MIN_REP: usize = 5;
 const MAX_REP: usize = 201;
 const MIN_TOTAL_S: f64 = 0.2;
+/// `--once`: a single solve per configuration.
+static ONCE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// CPU time of the calling thread in seconds (not inflated by other processes).
 fn cpu_now() -> f64 {
@@ -158,7 +162,8 @@ fn timed<R>(mut run: impl FnMut() -> R) -> (R, f64, f64, usize) {
         cpus.push(cpu_now() - c0);
         walls.push(el);
         total += el;
-        if walls.len() >= MIN_REP && (total >= MIN_TOTAL_S || walls.len() >= MAX_REP) {
+        let once = ONCE.load(std::sync::atomic::Ordering::Relaxed);
+        if once || walls.len() >= MIN_REP && (total >= MIN_TOTAL_S || walls.len() >= MAX_REP) {
             let n = walls.len();
             return (r, median(&mut walls), median(&mut cpus), n);
         }
@@ -341,9 +346,13 @@ fn main() {
         return;
     }
     let raw = args.iter().any(|a| a == "--raw");
+    ONCE.store(
+        args.iter().any(|a| a == "--once"),
+        std::sync::atomic::Ordering::Relaxed,
+    );
     let mut pos = args.iter().filter(|a| !a.starts_with("--"));
     let Some(ref_path) = pos.next() else {
-        eprintln!("usage: work_precision REFERENCE.json [--raw] [pendulum|arenstorf|pleiades...]");
+        eprintln!("usage: work_precision REFERENCE.json [--raw] [--once] [pendulum|arenstorf|pleiades...]");
         std::process::exit(2);
     };
     let wanted: Vec<&String> = pos.collect();

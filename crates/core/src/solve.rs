@@ -399,7 +399,7 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
                     return Err(SolveError::invalid(
                         "dt",
                         format!(
-                            "a fixed step of {dt:e} s over {:e} s takes {k:.3e} steps, more than the limit of {}: use a larger dt or a shorter time span",
+                            "a fixed step of {dt:.3e} s over {:.3e} s takes {k:.3e} steps, more than the limit of {}: use a larger dt or a shorter time span",
                             t_end - self.t0,
                             opts.max_steps
                         ),
