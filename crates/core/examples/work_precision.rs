@@ -352,7 +352,9 @@ fn main() {
     );
     let mut pos = args.iter().filter(|a| !a.starts_with("--"));
     let Some(ref_path) = pos.next() else {
-        eprintln!("usage: work_precision REFERENCE.json [--raw] [--once] [pendulum|arenstorf|pleiades...]");
+        eprintln!(
+            "usage: work_precision REFERENCE.json [--raw] [--once] [pendulum|arenstorf|pleiades...]"
+        );
         std::process::exit(2);
     };
     let wanted: Vec<&String> = pos.collect();
