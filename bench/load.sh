@@ -10,10 +10,15 @@ cd "$(dirname "$0")/.."
 port="${1:-8181}"
 command -v wrk >/dev/null || { export DEBIAN_FRONTEND=noninteractive; apt-get install -y -qq wrk; }
 cargo build --release -q -p dynlab
+if curl -s -o /dev/null "http://127.0.0.1:$port/"; then
+  echo "port $port already answers (another server?): stop it or pass another port" >&2
+  exit 1
+fi
 ./target/release/dynlab serve --addr "127.0.0.1:$port" > /tmp/dynlab-load-serve.log 2>&1 &
 server=$!
 trap 'kill $server 2>/dev/null || true' EXIT
 for _ in $(seq 50); do curl -s "http://127.0.0.1:$port/api/activities" >/dev/null && break; sleep 0.1; done
+kill -0 $server 2>/dev/null || { echo "dynlab serve did not start:" >&2; cat /tmp/dynlab-load-serve.log >&2; exit 1; }
 echo "== $(nproc) cores, $(date -u +%FT%TZ), dynlab $(git rev-parse --short HEAD)"
 echo "== 1. 64 connections, 30 s"
 wrk -t2 -c64 -d30s --latency -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"
@@ -21,6 +26,6 @@ echo "== 2. 1024 connections (4 × the 256-run limit), 15 s"
 ulimit -n 4096 || true
 wrk -t2 -c1024 -d15s -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"
 code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -d '{}' "http://127.0.0.1:$port/api/activities/pendulum-g/run")
-echo "   after the overload: a run answers $code; server alive: $(kill -0 $server && echo yes)"
+echo "   after the overload: a run answers $code; server alive: $(kill -0 $server 2>/dev/null && echo yes || echo NO)"
 echo "== 3. recovery: 64 connections, 10 s"
 wrk -t2 -c64 -d10s -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"

@@ -627,22 +627,24 @@ impl Model {
         (k, f)
     }
 
-    /// Largest |q| over a steady cycle and the crank angle (wrapped) where it happens.
-    pub fn cycle_max(&self, q: impl Fn(&Kinematics, &Kinetics) -> f64) -> (f64, f64) {
+    /// The steady cycle sampled once, for the largest values of several quantities.
+    pub fn steady_cycle(&self) -> SteadyCycle<'_> {
         let pieces = self.cycle_pieces();
         let periodic = pieces.len() == 1;
-        let mut best = (0.0, f64::NEG_INFINITY);
-        for (a, b, pp) in pieces {
-            let f = |theta: f64| {
-                let (k, kin) = self.steady(theta, pp);
-                q(&k, &kin).abs()
-            };
-            let (theta, v) = max_on_interval(&f, a, b, periodic);
-            if v > best.1 {
-                best = (theta, v);
-            }
+        let n = if periodic { SAMPLES } else { SAMPLES + 1 };
+        let pieces = pieces
+            .into_iter()
+            .map(|(a, b, p)| {
+                let h = (b - a) / SAMPLES as f64;
+                let states = (0..n).map(|i| self.steady(a + i as f64 * h, p)).collect();
+                SampledPiece { a, b, p, states }
+            })
+            .collect();
+        SteadyCycle {
+            model: self,
+            periodic,
+            pieces,
         }
-        (wrap_angle(best.0), best.1)
     }
 
     /// Mean of q over a steady cycle (mean over θ, which is uniform in time).
@@ -668,15 +670,57 @@ impl Model {
 /// Samples per smooth piece of the cycle before refinement.
 const SAMPLES: usize = 2048;
 
-/// Largest f over [a, b]: sample, then refine each sampled local maximum with Brent's
-/// minimiser on the bracket of its neighbours. `periodic`: f has period b − a, so the
-/// neighbours wrap around and brackets may extend past the ends; otherwise the ends are
-/// candidates in their own right (one-sided limits at a jump).
-fn max_on_interval(f: &impl Fn(f64) -> f64, a: f64, b: f64, periodic: bool) -> (f64, f64) {
+/// A steady cycle sampled at `SAMPLES` crank angles per smooth piece: each result scans
+/// the same samples, and only the refinement of its peaks evaluates the model again.
+pub struct SteadyCycle<'m> {
+    model: &'m Model,
+    periodic: bool,
+    pieces: Vec<SampledPiece>,
+}
+
+/// One smooth piece [a, b] of the cycle, its pressure (None: the Fourier force) and the
+/// states at a + i (b − a) / `SAMPLES`.
+struct SampledPiece {
+    a: f64,
+    b: f64,
+    p: Option<f64>,
+    states: Vec<(Kinematics, Kinetics)>,
+}
+
+impl SteadyCycle<'_> {
+    /// Largest |q| over the cycle and the crank angle (wrapped) where it happens.
+    pub fn max(&self, q: impl Fn(&Kinematics, &Kinetics) -> f64) -> (f64, f64) {
+        let mut best = (0.0, f64::NEG_INFINITY);
+        for piece in &self.pieces {
+            let f = |theta: f64| {
+                let (k, kin) = self.model.steady(theta, piece.p);
+                q(&k, &kin).abs()
+            };
+            let ys: Vec<f64> = piece.states.iter().map(|(k, f)| q(k, f).abs()).collect();
+            let (theta, v) = max_on_interval(&f, &ys, piece.a, piece.b, self.periodic);
+            if v > best.1 {
+                best = (theta, v);
+            }
+        }
+        (wrap_angle(best.0), best.1)
+    }
+}
+
+/// Largest f over [a, b] from its samples `ys` at a + i (b − a) / `SAMPLES`: each sampled
+/// local maximum is refined with Brent's minimiser on the bracket of its neighbours.
+/// `periodic`: f has period b − a, so the neighbours wrap around and brackets may extend
+/// past the ends; otherwise the ends are candidates in their own right (one-sided limits
+/// at a jump).
+fn max_on_interval(
+    f: &impl Fn(f64) -> f64,
+    ys: &[f64],
+    a: f64,
+    b: f64,
+    periodic: bool,
+) -> (f64, f64) {
     let h = (b - a) / SAMPLES as f64;
-    let n = if periodic { SAMPLES } else { SAMPLES + 1 };
+    let n = ys.len();
     let xs: Vec<f64> = (0..n).map(|i| a + i as f64 * h).collect();
-    let ys: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
     let mut best = (a, f64::NEG_INFINITY);
     for i in 0..n {
         let left = if i > 0 {
@@ -909,12 +953,13 @@ impl Activity for SliderCrank {
         let w0 = model.omega0;
 
         // Steady cycle: maxima (limiting positions) and the mean torque.
-        let (theta_ac, max_ac) = model.cycle_max(|k, _| k.a_c[0]);
-        let (theta_alpha, max_alpha) = model.cycle_max(|k, _| k.rod_alpha);
-        let (theta_ad, max_ad) = model.cycle_max(|k, _| norm(k.a_d));
-        let (_, max_fb) = model.cycle_max(|_, f| norm(f.f_b));
-        let (_, max_fc) = model.cycle_max(|_, f| norm(f.f_c));
-        let (_, max_torque) = model.cycle_max(|_, f| f.torque);
+        let cycle = model.steady_cycle();
+        let (theta_ac, max_ac) = cycle.max(|k, _| k.a_c[0]);
+        let (theta_alpha, max_alpha) = cycle.max(|k, _| k.rod_alpha);
+        let (theta_ad, max_ad) = cycle.max(|k, _| norm(k.a_d));
+        let (_, max_fb) = cycle.max(|_, f| norm(f.f_b));
+        let (_, max_fc) = cycle.max(|_, f| norm(f.f_c));
+        let (_, max_torque) = cycle.max(|_, f| f.torque);
         let mean_torque = model.cycle_mean(|_, f| f.torque);
         let power = mean_torque * w0;
 

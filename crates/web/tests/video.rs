@@ -462,8 +462,8 @@ async fn downloaded(driver: &WebDriver, name: &str) -> String {
     .to_string()
 }
 
-/// Opens a clip on a fresh page and waits for its first frame.
-async fn open(driver: &WebDriver, base: &str, source: &Source) {
+/// A fresh video page, waiting until it is ready for a file.
+async fn fresh_page(driver: &WebDriver, base: &str) {
     driver.goto(format!("{base}/video")).await.expect("page");
     wait_long(
         driver,
@@ -472,22 +472,31 @@ async fn open(driver: &WebDriver, base: &str, source: &Source) {
         10,
     )
     .await;
-    let (id, paths) = match source {
-        Source::Video(p) => ("in-video", vec![p.clone()]),
-        Source::Frames(f) => ("in-frames", f.clone()),
-    };
+}
+
+/// Picks files in the file input `id` (several for a `multiple` input: one path per
+/// line, WebDriver's convention).
+async fn pick_files(driver: &WebDriver, id: &str, paths: &[PathBuf]) {
     let list: Vec<&str> = paths
         .iter()
         .map(|p| p.to_str().expect("utf-8 path"))
         .collect();
-    // Several files for a `multiple` input: one path per line (WebDriver's convention).
     driver
         .find(By::Id(id))
         .await
-        .expect("input")
+        .expect("file input")
         .send_keys(list.join("\n"))
         .await
-        .expect("file");
+        .expect("pick file");
+}
+
+/// Opens a clip on a fresh page and waits for its first frame.
+async fn open(driver: &WebDriver, base: &str, source: &Source) {
+    fresh_page(driver, base).await;
+    match source {
+        Source::Video(p) => pick_files(driver, "in-video", std::slice::from_ref(p)).await,
+        Source::Frames(f) => pick_files(driver, "in-frames", f).await,
+    }
     wait_long(
         driver,
         "document.body.dataset.state === 'ready' && document.body.dataset.frame === '0'",
@@ -517,21 +526,8 @@ async fn check_broken_files(driver: &WebDriver, base: &str, dir: &Path, good: &P
         (&stub_path, "stub.webm"),
         (&half_path, "half.webm"),
     ] {
-        driver.goto(format!("{base}/video")).await.expect("page");
-        wait_long(
-            driver,
-            "document.body.dataset.state === 'empty'",
-            "the page",
-            10,
-        )
-        .await;
-        driver
-            .find(By::Id("in-video"))
-            .await
-            .expect("input")
-            .send_keys(path.to_str().expect("path"))
-            .await
-            .expect("file");
+        fresh_page(driver, base).await;
+        pick_files(driver, "in-video", std::slice::from_ref(path)).await;
         wait_long(
             driver,
             "['error', 'ready'].includes(document.body.dataset.state)",
@@ -611,13 +607,7 @@ async fn check_broken_files(driver: &WebDriver, base: &str, dir: &Path, good: &P
             vec![],
         )
         .await;
-        driver
-            .find(By::Id("in-project"))
-            .await
-            .expect("project input")
-            .send_keys(path.to_str().expect("path"))
-            .await
-            .expect("open project");
+        pick_files(driver, "in-project", std::slice::from_ref(&path)).await;
         wait_long(
             driver,
             "document.body.dataset.state === 'error'",
@@ -1325,13 +1315,7 @@ async fn video_page_recovers_drawn_motion() {
         Some(120)
     );
     open(&driver, &base, &pendulum_webm).await;
-    driver
-        .find(By::Id("in-project"))
-        .await
-        .expect("project input")
-        .send_keys(project_path.to_str().expect("path"))
-        .await
-        .expect("open project");
+    pick_files(&driver, "in-project", std::slice::from_ref(&project_path)).await;
     wait_long(
         &driver,
         "document.querySelectorAll('#table tbody tr').length === 120",
