@@ -24,7 +24,10 @@ echo "== 1. 64 connections, 30 s"
 wrk -t2 -c64 -d30s --latency -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"
 echo "== 2. 1024 connections (4 × the 256-run limit), 15 s"
 ulimit -n 4096 || true
-wrk -t2 -c1024 -d15s -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"
+# wrk waits 10 s for an answer here, the server's own limit per run: every request is
+# answered, 200 or 503, within it (with wrk's default 2 s, admitted runs slowed by the
+# flood of refusals would be counted as client timeouts).
+wrk -t2 -c1024 -d15s --timeout 10s --latency -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"
 code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -d '{}' "http://127.0.0.1:$port/api/activities/pendulum-g/run")
 echo "   after the overload: a run answers $code; server alive: $(kill -0 $server 2>/dev/null && echo yes || echo NO)"
 echo "== 3. recovery: 64 connections, 10 s"

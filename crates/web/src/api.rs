@@ -270,7 +270,7 @@ impl RunRequest {
             samples: Some(samples),
             max_steps: Some(MAX_STEPS),
             // The handlers put the server's own limit here (`Limits::run_timeout`).
-            max_seconds: Some(Limits::default().run_timeout.as_secs_f64()),
+            max_seconds: Some(RUN_TIMEOUT.as_secs_f64()),
         };
         numerics.check()?;
         Ok(Self { params, numerics })
@@ -391,6 +391,9 @@ pub(crate) async fn compute<T: Send + 'static>(
     }
 }
 
+/// The server's default wall-time limit per run, waiting for a worker included.
+const RUN_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// How much work the server takes on at once.
 #[derive(Debug, Clone)]
 pub struct Limits {
@@ -419,7 +422,7 @@ impl Default for Limits {
     /// 256 runs accepted at once, one worker per core, 10 s per run.
     fn default() -> Self {
         let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
-        Self::new(256, cores, std::time::Duration::from_secs(10))
+        Self::new(256, cores, RUN_TIMEOUT)
     }
 }
 

@@ -1,10 +1,11 @@
 //! The one error type of the API: a status, a sentence, and the field at fault.
 //!
 //! Every refusal the server gives is `{"error": message, "field": name | null}` with a 4xx
-//! status, so the page can put the message next to the control that caused it.
+//! status (503 when it is busy), so the page can put the message next to the control that
+//! caused it.
 
 use axum::Json;
-use axum::http::StatusCode;
+use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use dynlab_activities::{ActivityError, ParamError};
 use serde_json::json;
@@ -13,7 +14,8 @@ use serde_json::json;
 #[derive(Debug, Clone, PartialEq)]
 pub struct ApiError {
     /// 400 (malformed body), 404 (no such activity or page), 413 (body too large),
-    /// 422 (well-formed but not acceptable values), 500 (a defect).
+    /// 422 (well-formed but not acceptable values), 500 (a defect), 503 (busy or over
+    /// the time limit).
     pub status: StatusCode,
     /// What is wrong, in a sentence.
     pub message: String,
@@ -72,11 +74,14 @@ impl From<ActivityError> for ApiError {
 }
 
 impl IntoResponse for ApiError {
+    /// A 503 (busy, or over the time limit) carries `Retry-After: 1`: a client that
+    /// honours it waits a second instead of adding to the crowd at once.
     fn into_response(self) -> Response {
-        (
-            self.status,
-            Json(json!({"error": self.message, "field": self.field})),
-        )
-            .into_response()
+        let body = Json(json!({"error": self.message, "field": self.field}));
+        if self.status == StatusCode::SERVICE_UNAVAILABLE {
+            (self.status, [(header::RETRY_AFTER, "1")], body).into_response()
+        } else {
+            (self.status, body).into_response()
+        }
     }
 }

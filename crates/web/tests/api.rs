@@ -627,6 +627,7 @@ async fn beyond_the_concurrency_limit_the_server_says_it_is_busy() {
     assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
     assert_eq!(field, Value::Null);
     assert!(error.contains("busy"), "{error}");
+    assert_eq!(a.headers[header::RETRY_AFTER], "1");
     // The pages and the parameter tables do not wait for a worker.
     let full = app_with(Limits::new(0, 1, std::time::Duration::from_secs(10)));
     let d = call_on(full, "GET", "/api/activities/pendulum-g", Body::empty()).await;
@@ -640,6 +641,7 @@ async fn a_run_over_the_time_limit_is_answered_with_a_503() {
     let (status, _, error) = a.refusal();
     assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
     assert!(error.contains("longer than"), "{error}");
+    assert_eq!(a.headers[header::RETRY_AFTER], "1");
 }
 
 // ---- POST /api/fit and the video page ----
