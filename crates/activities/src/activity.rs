@@ -302,6 +302,11 @@ pub trait Activity: Sync {
     }
     /// The apparatus at the instant of one row of the motion table, back to front.
     fn scene(&self, p: &Params, row: Row) -> Vec<Shape>;
+    /// What stands still behind the apparatus (a reference orbit), drawn first in every
+    /// frame: computed once per animation rather than once per frame.
+    fn backdrop(&self, _p: &Params) -> Vec<Shape> {
+        Vec::new()
+    }
     /// The points whose paths the animation traces.
     fn trails(&self) -> &'static [TrailSpec] {
         &[]

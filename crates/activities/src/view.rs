@@ -425,12 +425,15 @@ impl<'a> Row<'a> {
 /// speed, run with `Numerics::samples` set so the rows are equally spaced in time.
 pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene {
     let motion = outcome.motion();
+    let backdrop = activity.backdrop(p);
     let frames: Vec<Frame> = (0..motion.rows())
         .map(|i| {
             let row = Row::new(motion, i);
+            let mut shapes = backdrop.clone();
+            shapes.extend(activity.scene(p, row));
             Frame {
                 t: row.get("t"),
-                shapes: activity.scene(p, row),
+                shapes,
             }
         })
         .collect();

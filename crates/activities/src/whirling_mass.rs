@@ -325,14 +325,17 @@ impl Activity for WhirlingMass {
         }
     }
 
+    fn backdrop(&self, p: &Params) -> Vec<Shape> {
+        let (steady_r, _) = Model::new(p).steady_state();
+        vec![Shape::Path {
+            points: circle([0.0, 0.0], steady_r, 180),
+        }]
+    }
+
     fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
         let mass = [row.get("x"), row.get("y")];
-        let (steady_r, _) = Model::new(p).steady_state();
         let l = p.num("L");
         vec![
-            Shape::Path {
-                points: circle([0.0, 0.0], steady_r, 180),
-            },
             Shape::Pivot {
                 c: [0.0, 0.0],
                 size: 0.04 * l,
