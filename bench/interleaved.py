@@ -6,6 +6,12 @@ err = largest absolute final-state error against reference.json's y_ref_float, a
 py/collect.py computes it. The cheapest run of a solver is its configuration with the fewest RHS
 evaluations reaching the target error; its time is the median over rounds of the per-round median
 CPU time. Overhead = cpu / (nfev x C chain RHS cost, median over rounds).
+
+The cheapest run depends on where a solver's tolerance grid happens to land (a run at
+err 1.1e-6 does not count for 1e-6, and the next tolerance is ten times tighter), so each
+table is followed by the time at *equal achieved error*: each adaptive solver's
+work-precision curve (log CPU time against log err, tolerance by tolerance) interpolated
+linearly at the target, between the loosest tolerance that reaches it and the one before.
 """
 import json
 import math
@@ -73,6 +79,27 @@ for prob in ("pendulum", "arenstorf", "pleiades"):
             o = ours[0]
             print("\nfastest dynlab %s: ÷ each peer " % o + ", ".join(
                 "%s %.2f" % (p, best[o][3] / best[p][3]) for p in peers))
+        at = {}
+        for s in best:
+            if s.endswith("_fixed"):
+                continue
+            pts = sorted(
+                ((float(setting.split()[1]), statistics.median(x[1] for x in v), v[0][2])
+                 for (p, s2, setting), v in runs.items()
+                 if p == prob and s2 == s and setting.startswith("rtol")),
+                reverse=True)
+            for (_, t0, e0), (_, t1, e1) in zip(pts, pts[1:]):
+                if e0 > target >= e1 and e1 > 0:
+                    w = (math.log(e0) - math.log(target)) / (math.log(e0) - math.log(e1))
+                    at[s] = math.exp((1 - w) * math.log(t0) + w * math.log(t1))
+                    break
+        ours_at = sorted((s for s in at if kind(s) == "ours"), key=at.get)
+        peers_at = sorted((s for s in at if kind(s) == "peer"), key=at.get)
+        if ours_at and peers_at:
+            o = ours_at[0]
+            print("\nat err = %.0e (interpolated): fastest dynlab %s %s; ÷ each peer " % (
+                target, o, ft(at[o])) + ", ".join(
+                "%s %.2f" % (p, at[o] / at[p]) for p in peers_at))
         after_before = ["%s %.2f" % (s, best[s][3] / best["before_" + s][3]) for s in ours if "before_" + s in best]
         if after_before:
             print("dynlab after ÷ before: " + ", ".join(after_before))

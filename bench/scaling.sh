@@ -26,16 +26,24 @@ for round in 1 2 3; do
   python3 -c "print(f'sweep, round $round: 1 core {2000/$s1:.0f} runs/s, 2 cores {2000/$s2:.0f} runs/s, ratio {$s1/$s2:.2f}')"
 done
 
-serve() { # SERVER_CORES WRK_CORES: requests/s
+serve() { # SERVER_CORES WRK_CORES: "requests server-CPU-seconds" of a 15 s run
   taskset -c "$1" "$bin" serve --addr "127.0.0.1:$port" > /tmp/dynlab-scaling-serve.log 2>&1 &
   local server=$!
   for _ in $(seq 50); do curl -s "http://127.0.0.1:$port/api/activities" >/dev/null && break; sleep 0.1; done
-  taskset -c "$2" wrk -t1 -c64 -d15s -s bench/load.lua "http://127.0.0.1:$port" \
-    | awk '/^requests/ {gsub(",", "", $2); print $2}'
+  local cpu0 cpu1 n
+  cpu0=$(awk '{print $14 + $15}' "/proc/$server/stat")
+  n=$(taskset -c "$2" wrk -t1 -c64 -d15s -s bench/load.lua "http://127.0.0.1:$port" \
+    | awk '/^requests/ {gsub(",", "", $2); print $2}')
+  cpu1=$(awk '{print $14 + $15}' "/proc/$server/stat")
+  echo "$n $(python3 -c "print(($cpu1 - $cpu0) / $(getconf CLK_TCK))")"
   kill "$server"
   wait "$server" 2>/dev/null || true
 }
+# With two cores wrk takes part of them, so the server's throughput is also given per
+# second of the server's own CPU time: equal per-CPU-second figures mean that the server
+# turns every core it gets into runs.
 for round in 1 2; do
-  r1=$(serve 0 1); r2=$(serve 0,1 0,1)
-  python3 -c "print(f'server, round $round: 1 core {$r1/15:.0f} req/s, 2 cores {$r2/15:.0f} req/s, ratio {$r2/$r1:.2f}')"
+  read -r n1 c1 <<< "$(serve 0 1)"
+  read -r n2 c2 <<< "$(serve 0,1 0,1)"
+  python3 -c "print(f'server, round $round: 1 core {$n1/15:.0f} req/s ({$c1:.1f} CPU s, {$n1/$c1:.0f} req per CPU s), 2 cores {$n2/15:.0f} req/s ({$c2:.1f} CPU s, {$n2/$c2:.0f} req per CPU s), ratio {$n2/$n1:.2f}')"
 done
