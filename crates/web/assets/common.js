@@ -71,9 +71,23 @@ dyn.el = function el(tag, attrs, ...children) {
   return e;
 };
 
-/** Reads a JSON answer; a refusal becomes an Error carrying the server's field. */
+/** Busy answers (503 with Retry-After) are tried again this many times. */
+dyn.BUSY_RETRIES = 3;
+
+/**
+ * Reads a JSON answer; a refusal becomes an Error carrying the server's field. A server
+ * that is busy (503 with Retry-After: a class all pressing Run at once) is asked again
+ * after the seconds it names, at most 5, up to BUSY_RETRIES times, so the student's run
+ * is not lost; only then is its message shown.
+ */
 dyn.fetchJson = async function fetchJson(url, options, onResponse) {
-  const r = await fetch(url, options);
+  let r = await fetch(url, options);
+  for (let k = 0; k < dyn.BUSY_RETRIES && r.status === 503; k++) {
+    const wait = Number(r.headers.get('Retry-After'));
+    if (!(wait >= 0)) break;
+    await new Promise((done) => setTimeout(done, 1000 * Math.min(wait, 5)));
+    r = await fetch(url, options);
+  }
   if (onResponse) onResponse(r);
   let body;
   try {
