@@ -239,7 +239,9 @@
         headers: { 'Content-Type': 'application/json' },
         body: JSON.stringify(source.body(body)),
         signal: controller.signal,
-      }, (r) => { state.serverTiming = r.headers.get('server-timing'); });
+      }, (r) => { state.serverTiming = r.headers.get('server-timing'); }, (s, k, n) => {
+        if (controller === state.controller) setState('loading', `The server is busy: trying again in ${s} s (${k} of ${n})…`);
+      });
       if (controller !== state.controller) return;
       const t1 = performance.now();
       clearErrors();

@@ -78,14 +78,17 @@ dyn.BUSY_RETRIES = 3;
  * Reads a JSON answer; a refusal becomes an Error carrying the server's field. A server
  * that is busy (503 with Retry-After: a class all pressing Run at once) is asked again
  * after the seconds it names, at most 5, up to BUSY_RETRIES times, so the student's run
- * is not lost; only then is its message shown.
+ * is not lost; only then is its message shown. `onBusy(seconds, try, tries)` is told
+ * before each wait, for the page to say so.
  */
-dyn.fetchJson = async function fetchJson(url, options, onResponse) {
+dyn.fetchJson = async function fetchJson(url, options, onResponse, onBusy) {
   let r = await fetch(url, options);
   for (let k = 0; k < dyn.BUSY_RETRIES && r.status === 503; k++) {
     const wait = Number(r.headers.get('Retry-After'));
     if (!(wait >= 0)) break;
-    await new Promise((done) => setTimeout(done, 1000 * Math.min(wait, 5)));
+    const seconds = Math.min(wait, 5);
+    if (onBusy) onBusy(seconds, k + 1, dyn.BUSY_RETRIES);
+    await new Promise((done) => setTimeout(done, 1000 * seconds));
     r = await fetch(url, options);
   }
   if (onResponse) onResponse(r);

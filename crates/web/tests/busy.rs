@@ -55,6 +55,13 @@ async fn the_page_asks_a_busy_server_again() {
         .goto(format!("{base}/activities/pendulum-g"))
         .await
         .expect("page");
+    // While it waits, the page says so.
+    wait_for(
+        &driver,
+        "document.getElementById('status').textContent.includes('busy: trying again in 1 s')",
+        "the page saying it will try again",
+    )
+    .await;
     wait_run(&driver, 0).await;
     let waited = t0.elapsed();
     assert_eq!(runs.load(Ordering::SeqCst), 3, "two refusals, then the run");
