@@ -462,7 +462,7 @@
     });
     const fileDownload = async (kind, type) => {
       try {
-        const r = await fetch(source.url(kind), {
+        const r = await dyn.fetchPatiently(source.url(kind), {
           method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(source.body(state.lastBody || {})),
         });
         if (!r.ok) throw new Error((await r.json()).error);

@@ -75,13 +75,12 @@ dyn.el = function el(tag, attrs, ...children) {
 dyn.BUSY_RETRIES = 3;
 
 /**
- * Reads a JSON answer; a refusal becomes an Error carrying the server's field. A server
- * that is busy (503 with Retry-After: a class all pressing Run at once) is asked again
- * after the seconds it names, at most 5, up to BUSY_RETRIES times, so the student's run
- * is not lost; only then is its message shown. `onBusy(seconds, try, tries)` is told
- * before each wait, for the page to say so.
+ * `fetch`, but a server that is busy (503 with Retry-After: a class all pressing Run at
+ * once) is asked again after the seconds it names, at most 5, up to BUSY_RETRIES times,
+ * so the student's request is not lost. `onBusy(seconds, try, tries)` is told before
+ * each wait, for the page to say so. The last answer is returned, busy or not.
  */
-dyn.fetchJson = async function fetchJson(url, options, onResponse, onBusy) {
+dyn.fetchPatiently = async function fetchPatiently(url, options, onBusy) {
   let r = await fetch(url, options);
   for (let k = 0; k < dyn.BUSY_RETRIES && r.status === 503; k++) {
     const wait = Number(r.headers.get('Retry-After'));
@@ -91,6 +90,15 @@ dyn.fetchJson = async function fetchJson(url, options, onResponse, onBusy) {
     await new Promise((done) => setTimeout(done, 1000 * seconds));
     r = await fetch(url, options);
   }
+  return r;
+};
+
+/**
+ * Reads a JSON answer (asking a busy server again, see fetchPatiently); a refusal becomes
+ * an Error carrying the server's field.
+ */
+dyn.fetchJson = async function fetchJson(url, options, onResponse, onBusy) {
+  const r = await dyn.fetchPatiently(url, options, onBusy);
   if (onResponse) onResponse(r);
   let body;
   try {

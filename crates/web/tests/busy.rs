@@ -1,8 +1,9 @@
 //! A busy server is asked again, so that a student's run is not lost when a class presses
-//! Run at once. The server here is the real app behind a switch: the first run requests
-//! go to an app with no room for runs (its real 503 answer, with `Retry-After: 1`), the
-//! rest to the normal one. The page (headless Chromium, as in tests/browser.rs) must show
-//! the run after its retries, and give the server's message when the server stays busy.
+//! Run at once. The server here is the real app behind a switch: the first `busy`
+//! computing requests (runs and CSV downloads) go to an app with no room for runs (its
+//! real 503 answer, with `Retry-After: 1`), the rest to the normal one. The page (headless
+//! Chromium, as in tests/browser.rs) must show the run and give the download after their
+//! retries, and give the server's message when the server stays busy.
 
 mod common;
 use common::*;
@@ -16,12 +17,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 use tower::ServiceExt;
 
-/// The app, with the first `busy` run requests answered by an app that is full.
+/// The app, with the first `busy` runs and CSV downloads answered by an app that is full;
+/// `runs` counts them.
 fn switch(busy: Arc<AtomicUsize>, runs: Arc<AtomicUsize>) -> Router {
     let full = dynlab_web::app_with(Limits::new(0, 1, Duration::from_secs(10)));
     let normal = dynlab_web::app();
     let service = tower::service_fn(move |req: Request<Body>| {
-        let is_run = req.uri().path().ends_with("/run");
+        let path = req.uri().path();
+        let is_run = path.ends_with("/run") || path.ends_with("/csv");
         let n = if is_run {
             runs.fetch_add(1, Ordering::SeqCst)
         } else {
@@ -77,6 +80,38 @@ async fn the_page_asks_a_busy_server_again() {
     .await;
     assert!(shown.as_u64().unwrap_or(0) > 0, "the results are shown");
     no_errors(&driver, "pendulum-g after two busy answers").await;
+
+    // A CSV download refused once is asked for again and arrives.
+    js(
+        &driver,
+        "window.__downloads = {};
+         dyn.download = (blob, name) => blob.text().then(t => { window.__downloads[name] = t; });",
+        vec![],
+    )
+    .await;
+    busy.store(4, Ordering::SeqCst);
+    click(&driver, "dl-csv").await;
+    wait_for(
+        &driver,
+        "window.__downloads['pendulum-g.csv'] !== undefined",
+        "the CSV after a busy answer",
+    )
+    .await;
+    assert_eq!(
+        runs.load(Ordering::SeqCst),
+        5,
+        "one refusal, then the download"
+    );
+    let csv = js(
+        &driver,
+        "return window.__downloads['pendulum-g.csv'];",
+        vec![],
+    )
+    .await;
+    assert!(
+        csv.as_str().unwrap_or("").starts_with("t [s],"),
+        "the table arrives: {csv}"
+    );
 
     // Busy for good: after three more tries the page says why it did not run.
     busy.store(usize::MAX, Ordering::SeqCst);
