@@ -566,7 +566,7 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
         }
 
         // Events: sign changes between the step's ends (most runs watch none, and skip
-        // this bookkeeping: 3 % of a fixed-step RK4 pendulum run).
+        // this bookkeeping: it was 8 % of a fixed-step RK4 pendulum run).
         let (stop, have_coef) = if self.events.is_empty() {
             (None, false)
         } else {

@@ -128,14 +128,9 @@ async fn the_page_asks_a_busy_server_again() {
         4,
         "one try and three retries"
     );
-    let status = js(
-        &driver,
-        "return document.getElementById('status').textContent;",
-        vec![],
-    )
-    .await;
+    let status = status_text(&driver).await;
     assert!(
-        status.as_str().unwrap_or("").contains("busy"),
+        status.contains("busy"),
         "the server's reason is shown: {status}"
     );
     println!("busy server: shown after {waited:?}; then refused with \"{status}\"");

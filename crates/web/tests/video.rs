@@ -535,20 +535,9 @@ async fn check_broken_files(driver: &WebDriver, base: &str, dir: &Path, good: &P
             20,
         )
         .await;
-        let status = || async {
-            js(
-                driver,
-                "return document.getElementById('status').textContent;",
-                vec![],
-            )
-            .await
-            .as_str()
-            .expect("text")
-            .to_string()
-        };
         let state = js(driver, "return document.body.dataset.state;", vec![]).await;
         if state == "error" {
-            let says = status().await;
+            let says = status_text(driver).await;
             assert!(
                 says.contains(&format!("cannot decode '{name}'")),
                 "{name}: {says}"
@@ -573,7 +562,7 @@ async fn check_broken_files(driver: &WebDriver, base: &str, dir: &Path, good: &P
         println!(
             "broken clip {name}: opened; frame {last} (the last of {}): \"{}\"",
             js(driver, "return window.__video.state.frames;", vec![]).await,
-            status().await
+            status_text(driver).await
         );
     }
     let errors = js(driver, "return window.__errors;", vec![]).await;
@@ -746,7 +735,7 @@ async fn analyse_opened(driver: &WebDriver, source: &Source, clip: &Clip, label:
     let t0 = Instant::now();
     let hidden = clip.hidden();
     let mut skipped = Vec::new();
-    let mut status = Value::Null;
+    let mut status = String::new();
     for _attempt in 0..3 {
         click(driver, "auto").await;
         wait_long(
@@ -756,14 +745,8 @@ async fn analyse_opened(driver: &WebDriver, source: &Source, clip: &Clip, label:
             120,
         )
         .await;
-        status = js(
-            driver,
-            "return document.getElementById('status').textContent;",
-            vec![],
-        )
-        .await;
-        let text = status.as_str().unwrap_or("").to_string();
-        if !text.starts_with("Lost") {
+        status = status_text(driver).await;
+        if !status.starts_with("Lost") {
             break;
         }
         // The page stops on the frame it lost, names it, and shows it.
@@ -775,14 +758,14 @@ async fn analyse_opened(driver: &WebDriver, source: &Source, clip: &Clip, label:
         .await
         .as_u64()
         .expect("frame") as usize;
-        println!("{label}: {text}");
+        println!("{label}: {status}");
         assert!(
             hidden.contains(&lost),
             "{label}: lost at frame {lost}, the post hides {hidden:?}"
         );
         assert!(
-            text.contains(&format!("frame {}", lost + 1)),
-            "{label}: {text}"
+            status.contains(&format!("frame {}", lost + 1)),
+            "{label}: {status}"
         );
         // Skip the hidden frames, then auto-track on from the first clear one.
         let clear = hidden.last().expect("hidden frames") + 1;
@@ -804,9 +787,7 @@ async fn analyse_opened(driver: &WebDriver, source: &Source, clip: &Clip, label:
         "{label}: {status} ({secs:.1} s from the click, {track_fps:.0} frames/s with seeking)"
     );
     assert!(
-        status
-            .as_str()
-            .is_some_and(|s| s.starts_with("Tracked to the last frame")),
+        status.starts_with("Tracked to the last frame"),
         "{label}: {status}"
     );
     assert_eq!(

@@ -159,6 +159,19 @@ pub async fn set_field(driver: &WebDriver, id: &str, text: &str) {
     .await;
 }
 
+/// The text of the page's status line (`#status`).
+pub async fn status_text(driver: &WebDriver) -> String {
+    js(
+        driver,
+        "return document.getElementById('status').textContent;",
+        vec![],
+    )
+    .await
+    .as_str()
+    .unwrap_or("")
+    .to_string()
+}
+
 /// Asserts that the page logged no error (uncaught, console.error, CSP refusal).
 pub async fn no_errors(driver: &WebDriver, page: &str) {
     let errors = js(
