@@ -67,15 +67,16 @@ pub(crate) enum Tols<'a> {
     PerComponent { atol: &'a [f64], rtol: &'a [f64] },
 }
 
-/// Components handled together by [`lane_sum`]: four f64 fill two SSE2 or one AVX register.
+/// Components handled together by [`combine`] and [`lane_sum`]: four f64 fill two SSE2 or
+/// one AVX register.
 const LANES: usize = 4;
 
 /// `Σ_j coef_j k_j[c + l]` for `l < L`, skipping zero coefficients.
 ///
 /// The sums live in a local array, not in the output, so that the compiler keeps them in
 /// registers across the (unrolled) stages and pairs the lanes into vector instructions.
-/// Each lane receives its terms in stage order, starting from 0, so the sums are bit for
-/// bit those of Hairer's `a_1 k_1 + a_2 k_2 + …` component by component.
+/// Each lane receives its terms in stage order, starting from 0, so the error estimates are
+/// bit for bit those of Hairer's `e_1 k_1 + e_2 k_2 + …` component by component.
 #[inline(always)]
 fn lane_sum<S: State, const L: usize>(coef: &[f64], k: &[S], c: usize) -> [f64; L] {
     let k = &k[..coef.len()];
@@ -110,12 +111,50 @@ fn for_each_sum<S: State>(n: usize, coef: &[f64], k: &[S], mut f: impl FnMut(usi
 }
 
 /// `out = y + h Σ_j coef_j k_j`, skipping zero coefficients.
+///
+/// Summed as `y + (h coef_1) k_1 + (h coef_2) k_2 + …` (as the ode_solvers crate does),
+/// not as Hairer's codes do, `y + h (coef_1 k_1 + coef_2 k_2 + …)`: every stage waits for
+/// the one before, and this way only a multiply and an add wait for the newest stage, where
+/// Hairer's form has four operations to do once it arrives. The two differ in rounding
+/// only; docs/performance.md has what that changes (two step counts in 72 against his
+/// Fortran) and what it gains.
 #[inline(always)]
 fn combine<S: State>(out: &mut S, y: &S, h: f64, coef: &[f64], k: &[S]) {
+    #[inline(always)]
+    fn lanes<S: State, const L: usize>(
+        out: &mut [f64],
+        y: &[f64],
+        h: f64,
+        coef: &[f64],
+        k: &[S],
+        c: usize,
+    ) {
+        let k = &k[..coef.len()];
+        let mut acc = [0.0; L];
+        acc.copy_from_slice(&y[c..c + L]);
+        for (j, &a) in coef.iter().enumerate() {
+            if a != 0.0 {
+                let ha = h * a;
+                let kj = &k[j].as_slice()[c..c + L];
+                for l in 0..L {
+                    acc[l] += ha * kj[l];
+                }
+            }
+        }
+        out[c..c + L].copy_from_slice(&acc);
+    }
     let out = out.as_mut_slice();
     let n = out.len();
     let y = &y.as_slice()[..n];
-    for_each_sum(n, coef, k, |c, acc| out[c] = y[c] + h * acc);
+    let mut c = 0;
+    while c + LANES <= n {
+        lanes::<S, LANES>(out, y, h, coef, k, c);
+        c += LANES;
+    }
+    while c < n {
+        lanes::<S, 1>(out, y, h, coef, k, c);
+        c += 1;
+    }
 }
 
 /// Σ_i (Σ_j e_j k_j[i] / sk_i)², the squared, unnormalised error norm (without the factor

@@ -505,14 +505,24 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
                     ErrorEstimate::None => 1.0,
                 };
                 let expo1 = 1.0 / (q + 1.0) - c.beta * 0.75;
-                let fac11 = err.powf(expo1);
-                // β = 0 (DOP853): facold^0 = 1 exactly, so the power is skipped.
-                let fac_old = if c.beta == 0.0 {
-                    1.0
+                // DOP853's err^(1/8) as three square roots: each is one instruction, where
+                // `powf` is a libm call, and this power stands between the error of one step
+                // and the first stage of the next. They round three times, so fac11 may
+                // differ from pow's in the last bit.
+                let fac11 = if expo1 == 0.125 {
+                    err.sqrt().sqrt().sqrt()
                 } else {
-                    facold.powf(c.beta)
+                    err.powf(expo1)
                 };
-                let fac = (fac11 / fac_old / c.safety).clamp(1.0 / c.fac_max, 1.0 / c.fac_min);
+                // β = 0 (DOP853): facold^0 = 1 exactly, so the power and the division by it
+                // are skipped (x / 1 = x: the same bits, one division less on the path from
+                // the error to the next step).
+                let fac = if c.beta == 0.0 {
+                    fac11 / c.safety
+                } else {
+                    fac11 / facold.powf(c.beta) / c.safety
+                };
+                let fac = fac.clamp(1.0 / c.fac_max, 1.0 / c.fac_min);
                 if err > 1.0 {
                     h /= (1.0 / c.fac_min).min(fac11 / c.safety);
                     reject = true;
