@@ -1,11 +1,16 @@
-"""Tables from bench/interleaved.sh output: median CPU time over the rounds per configuration.
+"""Tables from bench/interleaved.sh output: CPU time over the rounds per configuration.
 
-Usage: python3 bench/interleaved.py ROWS.csv REFERENCE.json   (prints Markdown)
+Usage: python3 bench/interleaved.py ROWS.csv REFERENCE.json [--min]   (prints Markdown)
+
+With --min, every time (and the C RHS cost) is the minimum over the rounds instead of the
+median: on a shared machine other processes only ever add time, so the best round is the
+estimate least disturbed by them. Counts and errors are the same in every round.
 
 err = largest absolute final-state error against reference.json's y_ref_float, as the harness's
 py/collect.py computes it. The cheapest run of a solver is its configuration with the fewest RHS
-evaluations reaching the target error; its time is the median over rounds of the per-round median
-CPU time. Overhead = cpu / (nfev x C chain RHS cost, median over rounds).
+evaluations reaching the target error; its time is the median (or, with --min, the minimum) over
+rounds of the per-round median CPU time. Overhead = cpu / (nfev x C chain RHS cost, the same
+statistic over rounds).
 
 The cheapest run depends on where a solver's tolerance grid happens to land (a run at
 err 1.1e-6 does not count for 1e-6, and the next tolerance is ten times tighter), so each
@@ -20,6 +25,7 @@ import sys
 from collections import defaultdict
 
 rows_path, ref_path = sys.argv[1], sys.argv[2]
+stat, stat_name = (min, "min") if "--min" in sys.argv[3:] else (statistics.median, "median")
 refs = json.load(open(ref_path))
 cost = defaultdict(list)
 runs = defaultdict(list)  # (problem, solver, setting) -> [(nfev, cpu, err)]
@@ -49,10 +55,10 @@ def kind(s):
     return "before" if s.startswith("before_dynlab") else ("ours" if s.startswith("dynlab") else "peer")
 
 
-print("%d rounds.\n" % len(rounds))
+print("%d rounds, %s over the rounds.\n" % (len(rounds), stat_name))
 for prob in ("pendulum", "arenstorf", "pleiades"):
-    c = statistics.median(cost[(prob, "c", "chain")])
-    print("### %s (C RHS cost %.1f ns/call, median of the rounds)\n" % (prob, c))
+    c = stat(cost[(prob, "c", "chain")])
+    print("### %s (C RHS cost %.1f ns/call, %s of the rounds)\n" % (prob, c, stat_name))
     for target in (1e-6, 1e-10):
         best = {}
         for (p, s, setting), v in runs.items():
@@ -61,11 +67,11 @@ for prob in ("pendulum", "arenstorf", "pleiades"):
             nfev, _, err = v[0]
             if err <= target and (s not in best or nfev < best[s][1]):
                 cpus = [x[1] for x in v]
-                best[s] = (setting, nfev, err, statistics.median(cpus), min(cpus), max(cpus))
+                best[s] = (setting, nfev, err, stat(cpus), min(cpus), max(cpus))
         if not best:
             print("err ≤ %.0e: no run reaches it\n" % target)
             continue
-        print("err ≤ %.0e | setting | nfev | err | cpu median (min–max) | overhead |" % target)
+        print("err ≤ %.0e | setting | nfev | err | cpu %s (min–max) | overhead |" % (target, stat_name))
         print("|---|---|---|---|---|---|")
         order = sorted(best, key=lambda s: best[s][3])
         for s in order:
@@ -84,7 +90,7 @@ for prob in ("pendulum", "arenstorf", "pleiades"):
             if s.endswith("_fixed"):
                 continue
             pts = sorted(
-                ((float(setting.split()[1]), statistics.median(x[1] for x in v), v[0][2])
+                ((float(setting.split()[1]), stat([x[1] for x in v]), v[0][2])
                  for (p, s2, setting), v in runs.items()
                  if p == prob and s2 == s and setting.startswith("rtol")),
                 reverse=True)
