@@ -28,92 +28,9 @@ use dynlab_core::{Method, Options, State, System, solve};
 use std::hint::black_box;
 use std::time::Instant;
 
-// ------------------------------------------------------------------ problems (c/problems.h)
-
-const PEND_G: f64 = 9.81;
-const PEND_KM: f64 = 10.0 / 0.25; // k/m = 40
-const PEND_L0: f64 = 0.5;
-
-struct Pendulum;
-impl System for Pendulum {
-    fn dim(&self) -> usize {
-        4
-    }
-    #[inline]
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        let (r, th, rd, thd) = (y[0], y[1], y[2], y[3]);
-        dy[0] = rd;
-        dy[1] = thd;
-        dy[2] = r * thd * thd + PEND_G * th.sin() - PEND_KM * (r - PEND_L0);
-        dy[3] = (PEND_G * th.cos() - 2.0 * rd * thd) / r;
-    }
-}
-
-const AR_MU: f64 = 0.012277471;
-const AR_MUP: f64 = 1.0 - 0.012277471;
-
-struct Arenstorf;
-impl System for Arenstorf {
-    fn dim(&self) -> usize {
-        4
-    }
-    #[inline]
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        let (y1, y2, y1d, y2d) = (y[0], y[1], y[2], y[3]);
-        let a = y1 + AR_MU;
-        let b = y1 - AR_MUP;
-        let mut d1 = a * a + y2 * y2;
-        d1 *= d1.sqrt();
-        let mut d2 = b * b + y2 * y2;
-        d2 *= d2.sqrt();
-        dy[0] = y1d;
-        dy[1] = y2d;
-        dy[2] = y1 + 2.0 * y2d - AR_MUP * a / d1 - AR_MU * b / d2;
-        dy[3] = y2 - 2.0 * y1d - AR_MUP * y2 / d1 - AR_MU * y2 / d2;
-    }
-}
-
-struct Pleiades;
-impl System for Pleiades {
-    fn dim(&self) -> usize {
-        28
-    }
-    #[inline]
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        let (x, yy) = (&y[0..7], &y[7..14]);
-        let mut ax = [0.0f64; 7];
-        let mut ay = [0.0f64; 7];
-        for i in 0..7 {
-            for j in i + 1..7 {
-                let dx = x[j] - x[i];
-                let dyy = yy[j] - yy[i];
-                let r2 = dx * dx + dyy * dyy;
-                let r3 = r2 * r2.sqrt();
-                let inv = 1.0 / r3;
-                let (cx, cy) = (dx * inv, dyy * inv);
-                ax[i] += (j + 1) as f64 * cx;
-                ay[i] += (j + 1) as f64 * cy;
-                ax[j] -= (i + 1) as f64 * cx;
-                ay[j] -= (i + 1) as f64 * cy;
-            }
-        }
-        dy[..14].copy_from_slice(&y[14..28]);
-        dy[14..21].copy_from_slice(&ax);
-        dy[21..28].copy_from_slice(&ay);
-    }
-}
-
-const PEND_Y0: [f64; 4] = [0.75, 0.0, 0.0, 0.0];
-const PEND_T: f64 = 10.0;
-#[allow(clippy::excessive_precision)]
-const AR_T: f64 = 17.0652165601579625588917206249;
-#[allow(clippy::excessive_precision)]
-const AR_Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
-const PL_T: f64 = 3.0;
-const PL_Y0: [f64; 28] = [
-    3.0, 3.0, -1.0, -3.0, 2.0, -2.0, 2.0, 3.0, -3.0, 2.0, 0.0, 0.0, -4.0, 4.0, 0.0, 0.0, 0.0, 0.0,
-    0.0, 1.75, -1.5, 0.0, 0.0, 0.0, -1.25, 1.0, 0.0, 0.0,
-];
+#[path = "../tests/anchors/mod.rs"]
+mod anchors;
+use anchors::{AR_T, AR_Y0, Arenstorf, PEND_T, PEND_Y0, PL_T, PL_Y0, Pendulum, Pleiades};
 
 /// rtol = atol sweep of the harness (TOLS in c/problems.h).
 const TOLS: [f64; 12] = [
@@ -213,17 +130,7 @@ impl Out {
             );
         } else {
             assert_eq!(y.len(), self.y_ref.len(), "{prob}: state length");
-            let err = y
-                .iter()
-                .zip(&self.y_ref)
-                .map(|(a, b)| {
-                    if a.is_finite() {
-                        (a - b).abs()
-                    } else {
-                        f64::INFINITY
-                    }
-                })
-                .fold(0.0, f64::max);
+            let err = anchors::max_abs_error(y, &self.y_ref);
             let r = rtol.map(|v| c_exp(v, 0)).unwrap_or_default();
             let d = dt.map(|v| c_exp(v, 0)).unwrap_or_default();
             println!(
