@@ -1,6 +1,7 @@
 """Tables from bench/interleaved.sh output: CPU time over the rounds per configuration.
 
-Usage: python3 bench/interleaved.py ROWS.csv REFERENCE.json [--min]   (prints Markdown)
+Usage: python3 bench/interleaved.py ROWS.csv REFERENCE.json [--min] [--targets 1e-6,1e-10]
+(prints Markdown; the targets are the achieved errors compared, 1e-6 and 1e-10 by default)
 
 With --min, every time (and the C RHS cost) is the minimum over the rounds instead of the
 median: on a shared machine other processes only ever add time, so the best round is the
@@ -26,6 +27,9 @@ from collections import defaultdict
 
 rows_path, ref_path = sys.argv[1], sys.argv[2]
 stat, stat_name = (min, "min") if "--min" in sys.argv[3:] else (statistics.median, "median")
+targets = (1e-6, 1e-10)
+if "--targets" in sys.argv[3:]:
+    targets = tuple(float(v) for v in sys.argv[sys.argv.index("--targets") + 1].split(","))
 refs = json.load(open(ref_path))
 cost = defaultdict(list)
 runs = defaultdict(list)  # (problem, solver, setting) -> [(nfev, cpu, err)]
@@ -59,7 +63,7 @@ print("%d rounds, %s over the rounds.\n" % (len(rounds), stat_name))
 for prob in ("pendulum", "arenstorf", "pleiades"):
     c = stat(cost[(prob, "c", "chain")])
     print("### %s (C RHS cost %.1f ns/call, %s of the rounds)\n" % (prob, c, stat_name))
-    for target in (1e-6, 1e-10):
+    for target in targets:
         best = {}
         for (p, s, setting), v in runs.items():
             if p != prob:
