@@ -173,7 +173,16 @@ fn error_sum<S: State>(e: &[f64], k: &[S], y: &S, ynew: &S, tol: Tols<'_>) -> f6
         let ynew = &ynew[..n];
         let mut sum = 0.0;
         for_each_sum(n, e, k, |i, err| {
-            let sk = sk(i, y[i].abs().max(ynew[i].abs())).max(f64::MIN_POSITIVE);
+            // Compare-and-select rather than `f64::max`, whose NaN rule costs instructions
+            // on the path from the last stage to the next step (a NaN here has already made
+            // the error non-finite, which the controller handles).
+            let (a, b) = (y[i].abs(), ynew[i].abs());
+            let sk = sk(i, if a > b { a } else { b });
+            let sk = if sk > f64::MIN_POSITIVE {
+                sk
+            } else {
+                f64::MIN_POSITIVE
+            };
             let r = err / sk;
             sum += r * r;
         });
