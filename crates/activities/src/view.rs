@@ -388,6 +388,8 @@ pub struct Frame {
 pub struct Scene {
     /// The view that holds every frame: [x_min, x_max, y_min, y_max] (m).
     pub bounds: [f64; 4],
+    /// What stands still behind every frame ([`Activity::backdrop`]), drawn before it.
+    pub backdrop: Vec<Shape>,
     /// The frames, in time order.
     pub frames: Vec<Frame>,
     /// Traced paths, one point per frame.
@@ -425,15 +427,13 @@ impl<'a> Row<'a> {
 /// speed, run with `Numerics::samples` set so the rows are equally spaced in time.
 pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene {
     let motion = outcome.motion();
-    let backdrop = activity.backdrop(p);
-    let frames: Vec<Frame> = (0..motion.rows())
+    let mut backdrop = activity.backdrop(p);
+    let mut frames: Vec<Frame> = (0..motion.rows())
         .map(|i| {
             let row = Row::new(motion, i);
-            let mut shapes = backdrop.clone();
-            shapes.extend(activity.scene(p, row));
             Frame {
                 t: row.get("t"),
-                shapes,
+                shapes: activity.scene(p, row),
             }
         })
         .collect();
@@ -451,10 +451,10 @@ pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene 
                 .collect(),
         })
         .collect();
-    let bounds = bounds_of(&frames, &trails);
+    let bounds = bounds_of(&backdrop, &frames, &trails);
     // The ground runs across the whole view, however far the motion goes.
-    let mut frames = frames;
-    for shape in frames.iter_mut().flat_map(|f| f.shapes.iter_mut()) {
+    let frame_shapes = frames.iter_mut().flat_map(|f| f.shapes.iter_mut());
+    for shape in backdrop.iter_mut().chain(frame_shapes) {
         if let Shape::Ground { x0, x1, .. } = shape {
             *x0 = x0.min(bounds[0]);
             *x1 = x1.max(bounds[1]);
@@ -462,6 +462,7 @@ pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene 
     }
     Scene {
         bounds,
+        backdrop,
         frames,
         trails,
         speed: activity.playback_speed(),
@@ -469,7 +470,7 @@ pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene 
 }
 
 /// The smallest box holding every shape and trail, with a 5 % margin.
-fn bounds_of(frames: &[Frame], trails: &[Trail]) -> [f64; 4] {
+fn bounds_of(backdrop: &[Shape], frames: &[Frame], trails: &[Trail]) -> [f64; 4] {
     let mut b = [
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -484,10 +485,8 @@ fn bounds_of(frames: &[Frame], trails: &[Trail]) -> [f64; 4] {
             b[3] = b[3].max(q[1]);
         }
     };
-    for f in frames {
-        for s in &f.shapes {
-            s.extent().into_iter().for_each(&mut take);
-        }
+    for s in backdrop.iter().chain(frames.iter().flat_map(|f| &f.shapes)) {
+        s.extent().into_iter().for_each(&mut take);
     }
     for t in trails {
         t.points.iter().copied().for_each(&mut take);

@@ -370,9 +370,9 @@ impl View {
                     &format!(r#"stroke="{c}" stroke-width="1.6" stroke-opacity="0.55""#),
                 );
             }
-            let shapes = &scene.frames[i].shapes;
-            for shape in shapes {
-                self.shape(&mut s, shape, r, shapes);
+            let all = [&scene.backdrop[..], &scene.frames[i].shapes[..]];
+            for shape in all.iter().flat_map(|part| part.iter()) {
+                self.shape(&mut s, shape, r, &all);
             }
         }
         let _ = write!(
@@ -395,7 +395,9 @@ impl View {
         s
     }
 
-    fn shape(&self, s: &mut String, shape: &Shape, run: usize, all: &[Shape]) {
+    /// Draws `shape`, one of `all` (the backdrop and the frame's shapes), which labels
+    /// look at to stay clear of the rods and springs that meet at their point.
+    fn shape(&self, s: &mut String, shape: &Shape, run: usize, all: &[&[Shape]; 2]) {
         const INK: &str = "#333333";
         match shape {
             Shape::Ground { y, .. } => {
@@ -543,10 +545,10 @@ impl View {
 
 /// The direction (scene axes, unit length) in which to write a mass's label: away from
 /// the rods and springs attached to it, up and to the right when it is free.
-fn label_side(c: Point, shapes: &[Shape]) -> (f64, f64) {
+fn label_side(c: Point, shapes: &[&[Shape]; 2]) -> (f64, f64) {
     let (mut dx, mut dy) = (0.0, 0.0);
     let near = |p: &Point| (p[0] - c[0]).hypot(p[1] - c[1]) < 1e-9 * (1.0 + c[0].hypot(c[1]));
-    for shape in shapes {
+    for shape in shapes.iter().flat_map(|part| part.iter()) {
         if let Shape::Rod { a, b, .. } | Shape::Spring { a, b, .. } = shape {
             let other = if near(a) {
                 b
@@ -716,6 +718,7 @@ mod tests {
         use dynlab_activities::view::Frame;
         let scene = Scene {
             bounds: [0.0, 1.0, 0.0, 1.0],
+            backdrop: Vec::new(),
             frames: [0.0, 0.1, 0.2, 0.35]
                 .iter()
                 .map(|&t| Frame {

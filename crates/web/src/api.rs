@@ -476,15 +476,15 @@ struct RunAnswer<'a> {
     scene: SceneOut<'a>,
 }
 
-/// The scene as sent: `view::Scene` with the shapes that open every frame identically
-/// (the ground, the pivot, a reference orbit) sent once as `"fixed"` and left out of each
-/// frame. They are drawn first, as they were, so the picture is the same; the answer is
+/// The scene as sent: `view::Scene` with its backdrop (a reference orbit) and the shapes
+/// that open every frame identically (the ground, the pivot) sent once as `"fixed"` and
+/// left out of each frame. They are drawn first, as they were, so the picture is the same; the answer is
 /// up to 15 times smaller (the whirling mass's 181-point orbit in each of 400 frames was
 /// 3 MB).
 #[derive(serde::Serialize)]
 struct SceneOut<'a> {
     bounds: &'a [f64; 4],
-    fixed: &'a [view::Shape],
+    fixed: Vec<&'a view::Shape>,
     frames: Vec<FrameOut<'a>>,
     trails: &'a [view::Trail],
     speed: f64,
@@ -509,7 +509,7 @@ impl<'a> SceneOut<'a> {
             .count();
         SceneOut {
             bounds: &scene.bounds,
-            fixed: &first[..fixed],
+            fixed: scene.backdrop.iter().chain(&first[..fixed]).collect(),
             frames: scene
                 .frames
                 .iter()

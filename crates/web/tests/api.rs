@@ -173,7 +173,8 @@ async fn default_runs_equal_report_json_and_the_clis_numbers() {
             scene.frames.len()
         );
         assert!(!scene.frames.is_empty(), "{}", act.id());
-        // The fixed shapes followed by each frame's own are the library's frame.
+        // The fixed shapes followed by each frame's own are the library's backdrop and
+        // frame.
         let fixed = v["scene"]["fixed"].as_array().expect("fixed").clone();
         for (sent, want) in v["scene"]["frames"]
             .as_array()
@@ -183,9 +184,10 @@ async fn default_runs_equal_report_json_and_the_clis_numbers() {
         {
             let mut shapes = fixed.clone();
             shapes.extend(sent["shapes"].as_array().expect("shapes").iter().cloned());
+            let library: Vec<&view::Shape> = scene.backdrop.iter().chain(&want.shapes).collect();
             assert_eq!(
                 Value::Array(shapes),
-                serde_json::to_value(&want.shapes).unwrap(),
+                serde_json::to_value(&library).unwrap(),
                 "{}",
                 act.id()
             );
