@@ -19,7 +19,7 @@
 //! w' = [m_i u + m_{i+1} w + e m_i     (u − w)] / (m_i + m_{i+1})
 //! ```
 //!
-//! With e = 1 and m[i+1]/m[i] → 0 each collision doubles the approach speed and adds it:
+//! With e = 1 and `m[i+1]/m[i]` → 0 each collision doubles the approach speed and adds it:
 //! w' = 2u + V, so ball k leaves at (2^k − 1) V and the top ball rises (2ⁿ − 1)² h.
 //!
 //! ## What this model leaves out (documented interpretation)

@@ -126,7 +126,7 @@ pub struct Heatmap {
     pub x: Vec<f64>,
     /// Cell centres along y (increasing).
     pub y: Vec<f64>,
-    /// z[j][i] is the value at (x[i], y[j]); NaN where there is none (drawn blank).
+    /// `z[j][i]` is the value at (`x[i]`, `y[j]`); NaN where there is none (drawn blank).
     pub z: Vec<Vec<f64>>,
     /// The colour bar's label with its unit.
     pub z_label: String,

@@ -491,3 +491,82 @@ fn a_default_gif_stays_small_and_long_motions_are_capped() {
     assert_eq!(centis - 100, 6000);
     assert_eq!(timeline.last().unwrap().0, 60.0);
 }
+
+/// A frame SVG's dashed paths (their points) and filled discs (their centres), in drawing
+/// order: ("path", points) or ("circle", [centre]).
+fn dashed_paths_and_discs(svg: &str) -> Vec<(&'static str, Vec<(f64, f64)>)> {
+    let doc = roxmltree::Document::parse(svg).expect("the SVG is well-formed XML");
+    let num = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+    doc.descendants()
+        .filter_map(|n| match n.tag_name().name() {
+            "path" if n.attribute("stroke-dasharray").is_some() => {
+                let pts = n
+                    .attribute("d")
+                    .unwrap()
+                    .split_whitespace()
+                    .map(|p| {
+                        let (x, y) = p[1..].split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect();
+                Some(("path", pts))
+            }
+            "circle" if n.attribute("fill") != Some("none") => {
+                Some(("circle", vec![(num(&n, "cx"), num(&n, "cy"))]))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_whirling_mass_settles_on_the_steady_circle_drawn_behind_it() {
+    // Long enough to settle within 1 % of the analytic steady radius (settle_t ≈ 5.6 s).
+    let w = dynlab_activities::find("whirling-mass").unwrap();
+    let mut p = w.defaults();
+    p.set_text("t_end", "20 s").unwrap();
+    let numerics = Numerics {
+        samples: Some(201),
+        ..Numerics::default()
+    };
+    let scene = view::animate(w, &p, &w.run(&p, &numerics).unwrap());
+    let opts = GifOptions::default();
+    for t in [0.0, 20.0] {
+        let svg = anim::frame_svg(std::slice::from_ref(&scene), &[], &opts, t).unwrap();
+        let drawn = dashed_paths_and_discs(&svg);
+        // One dashed path, the steady circle, drawn before the mass.
+        let orbit = drawn.iter().position(|(k, _)| *k == "path");
+        let mass = drawn.iter().rposition(|(k, _)| *k == "circle");
+        let (Some(orbit), Some(mass)) = (orbit, mass) else {
+            panic!("t = {t}: orbit {orbit:?}, mass {mass:?} in {drawn:?}");
+        };
+        assert!(orbit < mass, "t = {t}: the orbit is drawn over the mass");
+        assert_eq!(drawn.iter().filter(|(k, _)| *k == "path").count(), 1);
+        // A closed circle: its distinct points all at one distance from their mean.
+        let pts = &drawn[orbit].1[1..];
+        let n = pts.len() as f64;
+        let c = (
+            pts.iter().map(|q| q.0).sum::<f64>() / n,
+            pts.iter().map(|q| q.1).sum::<f64>() / n,
+        );
+        let dist = |q: &(f64, f64)| (q.0 - c.0).hypot(q.1 - c.1);
+        let r = dist(&pts[0]);
+        assert!(r > 50.0, "t = {t}: radius {r} px");
+        for q in pts {
+            assert!(
+                (dist(q) - r).abs() < 0.2,
+                "t = {t}: {q:?} is {} px out",
+                dist(q) - r
+            );
+        }
+        if t > 0.0 {
+            // Settled: the mass (the last disc) sits on the circle, within 1 %.
+            let m = drawn[mass].1[0];
+            assert!(
+                (dist(&m) / r - 1.0).abs() < 0.01,
+                "mass {} px from the centre, circle {r} px",
+                dist(&m)
+            );
+        }
+    }
+}
