@@ -247,7 +247,7 @@ impl<M: Rk, S: State> Scheme<S> for RkScheme<M, S> {
         &self.fnew
     }
 
-    #[inline]
+    #[inline(always)]
     fn attempt<Sys: System>(
         &mut self,
         sys: &Sys,
@@ -293,6 +293,7 @@ impl<M: Rk, S: State> Scheme<S> for RkScheme<M, S> {
         })
     }
 
+    #[inline(always)]
     fn finish<Sys: System>(&mut self, sys: &Sys, t_new: f64, ynew: &S, n_rhs: &mut usize) {
         if M::T.fsal {
             self.fnew.clone_from(&self.k[M::T.stages() - 1]);
@@ -383,4 +384,8 @@ impl<M: Rk, S: State> Scheme<S> for RkScheme<M, S> {
     fn advance(&mut self) {
         std::mem::swap(&mut self.k[0], &mut self.fnew);
     }
+
+    /// The Dormand–Prince pairs (7 and 12 stages): their stage sums are most of the
+    /// solver's own work.
+    const WIDE: bool = M::T.stages() >= 7;
 }

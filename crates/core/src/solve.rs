@@ -54,6 +54,9 @@ pub(crate) trait Scheme<S: State> {
     );
     /// f(t_{n+1}, y_{n+1}) becomes the next step's f(t_n, y_n).
     fn advance(&mut self);
+    /// True when the stage sums are a large part of the solver's own work, so that the
+    /// step loop gains from a copy compiled for wider vectors (see [`Ctx::run`]).
+    const WIDE: bool = false;
 }
 
 /// Solves `y' = f(t, y)`, `y(t0) = y0` on `[t0, t_end]`, watching `events`.
@@ -69,10 +72,22 @@ pub(crate) trait Scheme<S: State> {
 /// ```
 pub fn solve<Sys: System, S: State>(
     sys: &Sys,
+    span: (f64, f64),
+    y0: S,
+    opts: &Options,
+    events: &[Event<'_>],
+) -> Result<Solution, SolveError> {
+    solve_on(sys, span, y0, opts, events, true)
+}
+
+/// [`solve`], with `allow_wide` saying whether the step loop may run its AVX2 copy.
+fn solve_on<Sys: System, S: State>(
+    sys: &Sys,
     (t0, t_end): (f64, f64),
     y0: S,
     opts: &Options,
     events: &[Event<'_>],
+    allow_wide: bool,
 ) -> Result<Solution, SolveError> {
     let n = validate(sys, t0, t_end, y0.as_slice(), opts)?;
     let atol = opts.atol.expand(n);
@@ -93,6 +108,7 @@ pub fn solve<Sys: System, S: State>(
         atol: &atol,
         rtol: &rtol,
         tols,
+        allow_wide,
     };
     match opts.method {
         Method::Euler => ctx.run(
@@ -254,6 +270,13 @@ fn validate<Sys: System>(
     Ok(n)
 }
 
+/// Fewest components for which the AVX2 step loop is used. Below it a stage is one or
+/// two vectors, and assembling the right-hand side's scalar results into a 4-wide vector
+/// costs more on the path from one stage to the next than the wider sums save: with
+/// 4 components the AVX2 loop was 3 % faster on the Arenstorf orbit but 29 % slower on
+/// the elastic pendulum; with 28 (Pleiades) it was 8 % faster.
+const WIDE_MIN_DIM: usize = 8;
+
 struct Ctx<'a, 'e, Sys> {
     sys: &'a Sys,
     t0: f64,
@@ -264,6 +287,8 @@ struct Ctx<'a, 'e, Sys> {
     rtol: &'a [f64],
     /// The same tolerances as the error norm reads them (scalar when both are).
     tols: Tols<'a>,
+    /// May the step loop run its AVX2 copy (tests turn it off to compare the two)?
+    allow_wide: bool,
 }
 
 /// Hairer's `HINIT` (HNW I §II.4, "Starting step size"), `order` = the method's order.
@@ -338,7 +363,47 @@ struct Work<S> {
 }
 
 impl<Sys: System> Ctx<'_, '_, Sys> {
+    /// Runs the step loop. For the many-stage methods on states of at least
+    /// [`WIDE_MIN_DIM`] components, on an x86-64 CPU with AVX2, it runs a copy of the loop
+    /// compiled for AVX2: four components per instruction in the stage sums instead of two.
+    /// AVX2 without FMA rounds every operation as SSE2 does, so the results are the same
+    /// bits (`tests::the_avx2_loop_gives_the_same_bits`); only the time differs
+    /// (docs/performance.md, session 8).
     fn run<S: State, Sc: Scheme<S>>(
+        &self,
+        scheme: Sc,
+        control: Control,
+        y0: S,
+    ) -> Result<Solution, SolveError> {
+        #[cfg(target_arch = "x86_64")]
+        if const { Sc::WIDE && S::MAX_LEN >= WIDE_MIN_DIM }
+            && self.allow_wide
+            && y0.as_slice().len() >= WIDE_MIN_DIM
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.step_loop_avx2(scheme, control, y0) };
+        }
+        self.step_loop(scheme, control, y0)
+    }
+
+    /// [`Ctx::step_loop`] compiled with AVX2 enabled (everything it inlines included).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_loop_avx2<S: State, Sc: Scheme<S>>(
+        &self,
+        scheme: Sc,
+        control: Control,
+        y0: S,
+    ) -> Result<Solution, SolveError> {
+        self.step_loop(scheme, control, y0)
+    }
+
+    #[inline(always)]
+    fn step_loop<S: State, Sc: Scheme<S>>(
         &self,
         mut scheme: Sc,
         control: Control,
@@ -549,6 +614,7 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
 
     /// Bookkeeping of an accepted step from (t, y) to (t_next, ynew): f at the new point,
     /// finiteness, events, dense coefficients, the stored step point. Leaves y = y_{n+1}.
+    #[inline(always)]
     fn accept<S: State, Sc: Scheme<S>>(
         &self,
         scheme: &mut Sc,
@@ -671,5 +737,94 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
         w.sol.events.extend(w.hits.iter().cloned());
         w.g_prev.copy_from_slice(&w.g_new);
         (stop, have_coef)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::events::Direction;
+    use crate::system::FnSystem;
+
+    /// A chain of `m` pendulums joined by springs (the Frenkel–Kontorova chain), with
+    /// `y = [q_0 … q_{m-1}, p_0 … p_{m-1}]`: nonlinear, coupled and wide enough for the
+    /// AVX2 loop.
+    fn chain(m: usize) -> impl System {
+        FnSystem::new(2 * m, move |_t, y: &[f64], dy: &mut [f64]| {
+            let (q, p) = y.split_at(m);
+            for i in 0..m {
+                let left = if i > 0 { q[i - 1] } else { 0.0 };
+                let right = if i + 1 < m { q[i + 1] } else { 0.0 };
+                dy[i] = p[i];
+                dy[m + i] = -q[i].sin() + 0.7 * (left - 2.0 * q[i] + right);
+            }
+        })
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// Everything a solve returns, as bits: step times, states, dense coefficients and
+    /// events (index, time, state).
+    fn fingerprint(sol: &Solution) -> [Vec<u64>; 4] {
+        let events = sol.events.iter().flat_map(|e| {
+            [e.index as u64, e.t.to_bits()]
+                .into_iter()
+                .chain(e.y.iter().map(|x| x.to_bits()))
+        });
+        [
+            bits(&sol.t),
+            bits(&sol.y),
+            bits(sol.dense.as_ref().map_or(&[][..], |d| &d.coef[..])),
+            events.collect(),
+        ]
+    }
+
+    #[test]
+    fn the_avx2_loop_gives_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("this CPU has no AVX2: both runs take the SSE2 loop");
+        }
+        let m = 7;
+        let sys = chain(m);
+        let y0: Vec<f64> = (0..2 * m)
+            .map(|i| if i < m { 0.3 + 0.2 * i as f64 } else { 0.0 })
+            .collect();
+        let mut y0_array = [0.0; 14];
+        y0_array.copy_from_slice(&y0);
+        for method in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
+            for (tol, per_component) in [(1e-5, false), (1e-10, false), (1e-8, true)] {
+                let mut opts = Options::method(method).with_tol(tol, tol);
+                if per_component {
+                    opts.atol = Tolerance::PerComponent(
+                        (0..2 * m).map(|i| tol * (1.0 + i as f64)).collect(),
+                    );
+                }
+                let events = || {
+                    [Event::record(
+                        "q0 up",
+                        Direction::Rising,
+                        |_t, y: &[f64]| y[0],
+                    )]
+                };
+                let wide = solve_on(&sys, (0.0, 20.0), y0.clone(), &opts, &events(), true).unwrap();
+                let narrow =
+                    solve_on(&sys, (0.0, 20.0), y0.clone(), &opts, &events(), false).unwrap();
+                let array = solve_on(&sys, (0.0, 20.0), y0_array, &opts, &events(), true).unwrap();
+                assert!(
+                    !wide.events.is_empty(),
+                    "{method} {tol:e}: no event to compare"
+                );
+                assert_eq!(wide.stats, narrow.stats, "{method} {tol:e}");
+                assert_eq!(fingerprint(&wide), fingerprint(&narrow), "{method} {tol:e}");
+                assert_eq!(
+                    fingerprint(&array),
+                    fingerprint(&narrow),
+                    "{method} {tol:e} [f64; 14]"
+                );
+            }
+        }
     }
 }

@@ -99,9 +99,13 @@ pub trait State: Clone + std::fmt::Debug {
     fn as_slice(&self) -> &[f64];
     /// The components, mutably.
     fn as_mut_slice(&mut self) -> &mut [f64];
+    /// The most components a state of this type can have, when the type says
+    /// (`[f64; N]`: N); lets the solver skip code that only serves larger states.
+    const MAX_LEN: usize = usize::MAX;
 }
 
 impl<const N: usize> State for [f64; N] {
+    const MAX_LEN: usize = N;
     #[inline(always)]
     fn zeros_like(&self) -> Self {
         [0.0; N]
