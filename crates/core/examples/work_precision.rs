@@ -201,12 +201,20 @@ fn sweep<Sys: System, S: State + Copy>(out: &Out, prob: &str, sys: &Sys, y0: S, 
 
 /// `--repeat METHOD TOL N`: N untimed-by-the-harness solves of each chosen problem, printing
 /// the median thread-CPU time per solve; for profiling the hot loop (callgrind, perf) and
-/// quick before/after checks without the whole sweep.
+/// quick before/after checks without the whole sweep. TOL is the step of a fixed-step
+/// method; written `dt=H` it makes any method take fixed steps of about H (an adaptive
+/// pair then runs its tableau and error estimate without step control).
 fn repeat<Sys: System, S: State + Copy>(prob: &str, sys: &Sys, y0: S, t_end: f64, spec: &[String]) {
     let method: Method = spec[0].parse().expect("--repeat METHOD");
-    let tol: f64 = spec[1].parse().expect("--repeat TOL");
+    let (fixed, tol) = match spec[1].strip_prefix("dt=") {
+        Some(dt) => (true, dt.parse().expect("--repeat dt=H")),
+        None => (
+            !method.is_adaptive(),
+            spec[1].parse().expect("--repeat TOL"),
+        ),
+    };
     let reps: usize = spec[2].parse().expect("--repeat N");
-    let opts = if method.is_adaptive() {
+    let opts = if !fixed {
         Options {
             dense: false,
             ..Options::method(method).with_tol(tol, tol)
@@ -220,16 +228,23 @@ fn repeat<Sys: System, S: State + Copy>(prob: &str, sys: &Sys, y0: S, t_end: f64
         }
     };
     let mut cpus = Vec::with_capacity(reps);
-    let mut nfev = 0;
+    let mut stats = Default::default();
     for _ in 0..reps {
         let c0 = cpu_now();
         let sol = black_box(solve(sys, (0.0, t_end), y0, &opts, &[])).expect("solve");
         cpus.push(cpu_now() - c0);
-        nfev = sol.stats.n_rhs;
+        stats = sol.stats;
     }
     let cpu = median(&mut cpus);
+    let dynlab_core::Stats {
+        n_rhs: nfev,
+        n_accepted,
+        n_rejected,
+        ..
+    } = stats;
     println!(
-        "{prob} {method} {tol:e}: nfev {nfev}, cpu {:.2} us/solve, {:.2} ns/eval",
+        "{prob} {method} {}: nfev {nfev}, cpu {:.2} us/solve, {:.2} ns/eval, {n_accepted} steps accepted, {n_rejected} rejected",
+        spec[1],
         cpu * 1e6,
         cpu * 1e9 / nfev as f64
     );
