@@ -277,6 +277,18 @@ fn validate<Sys: System>(
 /// the elastic pendulum; with 28 (Pleiades) it was 8 % faster.
 const WIDE_MIN_DIM: usize = 8;
 
+/// True when the CPU can run the AVX2 step loop (never off x86-64).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 struct Ctx<'a, 'e, Sys> {
     sys: &'a Sys,
     t0: f64,
@@ -375,12 +387,12 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
         control: Control,
         y0: S,
     ) -> Result<Solution, SolveError> {
-        #[cfg(target_arch = "x86_64")]
         if const { Sc::WIDE && S::MAX_LEN >= WIDE_MIN_DIM }
             && self.allow_wide
             && y0.as_slice().len() >= WIDE_MIN_DIM
-            && std::arch::is_x86_feature_detected!("avx2")
+            && has_avx2()
         {
+            #[cfg(target_arch = "x86_64")]
             // SAFETY: the CPU has AVX2, checked just above.
             return unsafe { self.step_loop_avx2(scheme, control, y0) };
         }
@@ -783,9 +795,8 @@ mod tests {
 
     #[test]
     fn the_avx2_loop_gives_the_same_bits() {
-        #[cfg(target_arch = "x86_64")]
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            eprintln!("this CPU has no AVX2: both runs take the SSE2 loop");
+        if !has_avx2() {
+            eprintln!("this CPU has no AVX2: both runs take the same loop");
         }
         let m = 7;
         let sys = chain(m);
