@@ -289,8 +289,8 @@ impl VideoProject {
         }
     }
 
-    /// One track as a measurement table: frame (counted from 1, as on the page), t [s],
-    /// x and y [m] (or [px] without calibration) and, with a pivot, theta [rad] from the
+    /// One track as a measurement table: frame (counted from 1, as on the page), t \[s\],
+    /// x and y \[m\] (or \[px\] without calibration) and, with a pivot, theta \[rad\] from the
     /// downward vertical, unwrapped so that it is continuous.
     pub fn table(&self, name: Option<&str>) -> Result<Table, AnalysisError> {
         let tr = self.track(name)?;

@@ -1,5 +1,10 @@
 //! `dynlab`: the command line of the dynamics lab. A thin layer over the library crates:
 //! parse arguments, call [`dynlab_activities`], print.
+//!
+//! The doc comments of the argument types are clap's `--help` text, written for the
+//! terminal: `[lagrangian]` there names a section of a model file, and `<name>` a
+//! placeholder, not a link or an HTML tag.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod analyze;
 mod output;

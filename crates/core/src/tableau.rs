@@ -1,7 +1,7 @@
 //! Butcher tableaus of the explicit Runge–Kutta methods, as data.
 //!
-//! Every method dynlab integrates with (except velocity Verlet, see [`crate::verlet`]) is one
-//! of these tableaus fed to the single stage loop in [`crate::rk`]. A tableau is
+//! Every method dynlab integrates with (except velocity Verlet, see `verlet.rs`) is one
+//! of these tableaus fed to the single stage loop in `rk.rs`. A tableau is
 //!
 //! ```text
 //!   c | A            y_{n+1} = y_n + h Σ b_i k_i,

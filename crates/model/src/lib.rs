@@ -9,7 +9,7 @@
 //!
 //! The pipeline:
 //!
-//! 1. [`file`]: the TOML is read with the byte range of every value.
+//! 1. [`file`](mod@file): the TOML is read with the byte range of every value.
 //! 2. [`expr`]: every expression is parsed by a small recursive-descent parser that keeps
 //!    source positions; [`model`] resolves every name (with "did you mean"), matches
 //!    equations to states, and reports every error at a line and column of the file.

@@ -122,7 +122,7 @@ pub fn gif(scenes: &[Scene], opts: &GifOptions, out: impl Write) -> Result<usize
     gif_named(scenes, &[], opts, out)
 }
 
-/// [`gif`], with the runs' names written in their colours in the top-right corner (for
+/// [`gif()`], with the runs' names written in their colours in the top-right corner (for
 /// several runs overlaid; at most 8 are listed).
 pub fn gif_named(
     scenes: &[Scene],
