@@ -356,6 +356,7 @@ impl View {
             w = self.width,
             h = self.height
         );
+        let mut labels = Labels::default();
         for (r, scene) in scenes.iter().enumerate().rev() {
             let Some(i) = nearest_frame(scene, t) else {
                 continue;
@@ -372,8 +373,18 @@ impl View {
             }
             let all = [&scene.backdrop[..], &scene.frames[i].shapes[..]];
             for shape in all.iter().flat_map(|part| part.iter()) {
-                self.shape(&mut s, shape, r, &all);
+                self.shape(&mut s, shape, r, &all, &mut labels);
             }
+        }
+        // Labels beside masses go last, on top, wherever they read clearly.
+        let room = [0.0, HEADER, self.width as f64, self.height as f64 - HEADER];
+        for ((text, ..), [x, y, _, h]) in labels.beside.iter().zip(labels.place(room)) {
+            let _ = write!(
+                s,
+                r#"<text x="{x:.1}" y="{:.1}" font-size="{LABEL_SIZE}" fill="{INK}">{}</text>"#,
+                y + h - 3.0,
+                xml_escape(text)
+            );
         }
         let _ = write!(
             s,
@@ -396,9 +407,16 @@ impl View {
     }
 
     /// Draws `shape`, one of `all` (the backdrop and the frame's shapes), which labels
-    /// look at to stay clear of the rods and springs that meet at their point.
-    fn shape(&self, s: &mut String, shape: &Shape, run: usize, all: &[&[Shape]; 2]) {
-        const INK: &str = "#333333";
+    /// look at to stay clear of the rods and springs that meet at their point. A mass's
+    /// disc goes into `labels`, and so does its label unless it is written inside.
+    fn shape(
+        &self,
+        s: &mut String,
+        shape: &Shape,
+        run: usize,
+        all: &[&[Shape]; 2],
+        labels: &mut Labels,
+    ) {
         match shape {
             Shape::Ground { y, .. } => {
                 // The ground of these problems is unbounded: draw it across the picture
@@ -485,16 +503,13 @@ impl View {
                             xml_escape(label)
                         );
                     } else {
+                        // Written once every shape is drawn (Labels::place).
                         let (ux, uy) = label_side(*c, all);
-                        let (lx, ly) = (x + ux * (rpx + 9.0), y - uy * (rpx + 9.0));
-                        let _ = write!(
-                            s,
-                            r#"<text x="{lx:.1}" y="{:.1}" font-size="12" text-anchor="middle" fill="{INK}">{}</text>"#,
-                            ly + 4.0,
-                            xml_escape(label)
-                        );
+                        let disc = labels.discs.len();
+                        labels.beside.push((label.clone(), disc, (ux, -uy)));
                     }
                 }
+                labels.discs.push((x, y, rpx));
             }
             Shape::Block {
                 c,
@@ -541,6 +556,111 @@ impl View {
             }
         }
     }
+}
+
+/// The colour of lines and labels.
+const INK: &str = "#333333";
+
+/// The font size of the labels written beside masses (px).
+const LABEL_SIZE: f64 = 12.0;
+
+/// The width of `text` at [`LABEL_SIZE`] in DejaVu Sans, from its advance widths in five
+/// classes (digits and most lower-case letters are 0.61–0.64 em).
+fn label_width(text: &str) -> f64 {
+    let em: f64 = text
+        .chars()
+        .map(|c| match c {
+            'i' | 'j' | 'l' | '.' | ',' | ':' | ';' | '\'' | '|' | ' ' => 0.3,
+            'f' | 'r' | 't' | '(' | ')' | '-' | '[' | ']' => 0.42,
+            'm' | 'w' | 'M' | 'W' => 0.98,
+            c if c.is_ascii_uppercase() => 0.74,
+            _ => 0.64,
+        })
+        .sum();
+    em * LABEL_SIZE
+}
+
+/// A frame's masses, and the labels to write beside them once every shape is drawn.
+#[derive(Default)]
+struct Labels {
+    /// Discs in pixels: centre x, centre y, radius.
+    discs: Vec<(f64, f64, f64)>,
+    /// A label's text, the index of its disc, and the side it prefers (a unit vector in
+    /// pixel axes, y down).
+    beside: Vec<(String, usize, (f64, f64))>,
+}
+
+impl Labels {
+    /// Where to write each label of `beside`, as boxes [x, y, w, h] (pixels, y down). A
+    /// place is good when the label covers no disc and no label placed before it, stays
+    /// inside the box `room` (the picture below its header), and has its centre nearer
+    /// the centre of its own disc than of any other (so that it is read as that mass's
+    /// label). The first good place is taken of: the preferred side, right, left, above
+    /// left, below right, below left, above, below, above right; else the least bad.
+    fn place(&self, room: [f64; 4]) -> Vec<[f64; 4]> {
+        let d = std::f64::consts::FRAC_1_SQRT_2;
+        let mut placed: Vec<[f64; 4]> = Vec::with_capacity(self.beside.len());
+        for (text, disc, preferred) in &self.beside {
+            let (cx, cy, r) = self.discs[*disc];
+            let (w, h) = (label_width(text), LABEL_SIZE);
+            let area = w * h;
+            let sides = [
+                *preferred,
+                (1.0, 0.0),
+                (-1.0, 0.0),
+                (-d, -d),
+                (d, d),
+                (-d, d),
+                (0.0, -1.0),
+                (0.0, 1.0),
+                (d, -d),
+            ];
+            let mut best = [0.0; 4];
+            let mut best_cost = f64::INFINITY;
+            for (ux, uy) in sides {
+                // Far enough along the side for the box to clear the disc by 3 px.
+                let far = r + 3.0 + ux.abs() * w / 2.0 + uy.abs() * h / 2.0;
+                let (x, y) = (cx + ux * far, cy + uy * far);
+                let b = [x - w / 2.0, y - h / 2.0, w, h];
+                // A label cut off by the edge is worse than one a little ambiguous.
+                let mut cost = 4.0 * (area - overlap(b, room));
+                cost += placed.iter().map(|&o| overlap(b, o)).sum::<f64>();
+                let own = (x - cx).hypot(y - cy);
+                for (k, &(ox, oy, or)) in self.discs.iter().enumerate() {
+                    if k == *disc {
+                        continue;
+                    }
+                    if gap(b, (ox, oy, or)) < 0.0 {
+                        cost += area;
+                    } else if (x - ox).hypot(y - oy) < own {
+                        cost += area / 4.0;
+                    }
+                }
+                if cost < best_cost {
+                    (best, best_cost) = (b, cost);
+                }
+                if cost == 0.0 {
+                    break;
+                }
+            }
+            placed.push(best);
+        }
+        placed
+    }
+}
+
+/// The area two boxes [x, y, w, h] share.
+fn overlap(a: [f64; 4], b: [f64; 4]) -> f64 {
+    let w = (a[0] + a[2]).min(b[0] + b[2]) - a[0].max(b[0]);
+    let h = (a[1] + a[3]).min(b[1] + b[3]) - a[1].max(b[1]);
+    if w > 0.0 && h > 0.0 { w * h } else { 0.0 }
+}
+
+/// How far the box [x, y, w, h] is from the disc (cx, cy, r): negative when they meet.
+fn gap(b: [f64; 4], (cx, cy, r): (f64, f64, f64)) -> f64 {
+    let dx = (b[0] - cx).max(cx - b[0] - b[2]).max(0.0);
+    let dy = (b[1] - cy).max(cy - b[1] - b[3]).max(0.0);
+    dx.hypot(dy) - r
 }
 
 /// The direction (scene axes, unit length) in which to write a mass's label: away from
@@ -711,6 +831,66 @@ mod tests {
         }
         // Squeezed to 20 px it keeps zigs at least 3 px apart: fewer of them.
         assert!(zigzag((0.0, 0.0), (20.0, 0.0), 8, 5.0).len() < 20);
+    }
+
+    /// Labels placed for `discs` (each labelled, preferring above right) in a 640 × 480
+    /// picture with a 40 px header: none covers a disc or another label or leaves the
+    /// room below the header, and each has its centre nearest its own disc's.
+    fn assert_labels_read_clearly(discs: &[(f64, f64, f64)], texts: &[&str]) {
+        let d = std::f64::consts::FRAC_1_SQRT_2;
+        let labels = Labels {
+            discs: discs.to_vec(),
+            beside: texts
+                .iter()
+                .enumerate()
+                .map(|(k, t)| (t.to_string(), k, (d, -d)))
+                .collect(),
+        };
+        let boxes = labels.place([0.0, 40.0, 640.0, 440.0]);
+        for (i, b) in boxes.iter().enumerate() {
+            assert!(b[0] >= 0.0 && b[1] >= 40.0 && b[0] + b[2] <= 640.0 && b[1] + b[3] <= 480.0);
+            for (j, o) in boxes.iter().enumerate() {
+                assert!(
+                    i == j || overlap(*b, *o) == 0.0,
+                    "labels {i} and {j} meet: {boxes:?}"
+                );
+            }
+            let centre = (b[0] + b[2] / 2.0, b[1] + b[3] / 2.0);
+            let own = (centre.0 - discs[i].0).hypot(centre.1 - discs[i].1);
+            for (k, &disc) in discs.iter().enumerate() {
+                assert!(gap(*b, disc) >= 0.0, "label {i} covers disc {k}: {boxes:?}");
+                let other = (centre.0 - disc.0).hypot(centre.1 - disc.1);
+                assert!(
+                    k == i || own < other,
+                    "label {i} reads as disc {k}'s: {boxes:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn labels_beside_crowded_masses_read_as_theirs() {
+        // A lone mass keeps its label on the side it prefers, here up and right: above
+        // the disc, right of its centre.
+        let lone = Labels {
+            discs: vec![(100.0, 100.0, 5.0)],
+            beside: vec![("m".into(), 0, (0.6, -0.8))],
+        };
+        let b = lone.place([0.0, 40.0, 640.0, 440.0])[0];
+        assert!(b[0] + b[2] / 2.0 > 105.0 && b[1] + b[3] < 95.0, "{b:?}");
+        // Three small balls stacked and touching (the stacked-balls drop, far away).
+        assert_labels_read_clearly(
+            &[
+                (320.0, 410.0, 8.0),
+                (320.0, 397.0, 5.0),
+                (320.0, 387.0, 5.0),
+            ],
+            &["1", "2", "3"],
+        );
+        // Two masses 6 px apart (the spring throw at its start), and a long label.
+        assert_labels_read_clearly(&[(66.0, 306.0, 5.0), (72.0, 306.0, 5.0)], &["m1", "m2"]);
+        // A long label at the right edge, just below the header, with a mass to its left.
+        assert_labels_read_clearly(&[(630.0, 50.0, 5.0), (590.0, 52.0, 5.0)], &["bullet", "D"]);
     }
 
     #[test]

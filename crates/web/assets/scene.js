@@ -33,6 +33,83 @@ dyn.scene = (function () {
     return `rgb(${c[0]},${c[1]},${c[2]})`;
   }
 
+  const LABEL_FONT = '12px system-ui, sans-serif';
+  const LABEL_H = 12;
+
+  /** The area of the intersection of two boxes [x, y, w, h]. */
+  function overlap(a, b) {
+    const w = Math.min(a[0] + a[2], b[0] + b[2]) - Math.max(a[0], b[0]);
+    const h = Math.min(a[1] + a[3], b[1] + b[3]) - Math.max(a[1], b[1]);
+    return w > 0 && h > 0 ? w * h : 0;
+  }
+
+  /** How far the box [x, y, w, h] is from the circle [cx, cy, r]: negative when they meet. */
+  function gap(box, c) {
+    const dx = Math.max(box[0] - c[0], 0, c[0] - box[0] - box[2]);
+    const dy = Math.max(box[1] - c[1], 0, c[1] - box[1] - box[3]);
+    return Math.hypot(dx, dy) - c[2];
+  }
+
+  /** From the centre of the box [x, y, w, h] to that of the circle [cx, cy, r]. */
+  function centreDistance(box, c) {
+    return Math.hypot(box[0] + box[2] / 2 - c[0], box[1] + box[3] / 2 - c[1]);
+  }
+
+  /**
+   * Writes each mass's label beside it. A place is good when the label covers no mass, no
+   * label already written and no box of `reserved`, stays on the canvas, and has its
+   * centre nearer the centre of its own mass than of any other (so that it is read as that
+   * mass's label). The first good place of above right, right, left, above left, below
+   * right, below left, above and below is taken, else the least bad one. `masses` are
+   * circles [cx, cy, r] in CSS pixels; returns the labels written as
+   * [x, y, w, h, index of their mass].
+   */
+  function placeLabels(ctx, labels, masses, w, h, reserved) {
+    ctx.font = LABEL_FONT;
+    ctx.textBaseline = 'top';
+    ctx.fillStyle = INK;
+    const written = reserved.slice();
+    const placed = [];
+    for (const { text, mass } of labels) {
+      const [cx, cy, r] = mass;
+      const tw = ctx.measureText(text).width;
+      const th = LABEL_H;
+      const right = cx + r + 3;
+      const left = cx - r - 3 - tw;
+      const up = cy - r - 2 - th / 2;
+      const down = cy + r + 2 - th / 2;
+      const level = cy - th / 2;
+      const places = [
+        [right, up], [right, level], [left, level], [left, up], [right, down], [left, down],
+        [cx - tw / 2, cy - r - 3 - th], [cx - tw / 2, cy + r + 3],
+      ];
+      let best = null;
+      let bestCost = Infinity;
+      for (const [x, y] of places) {
+        const box = [x, y, tw, th];
+        const area = tw * th;
+        // A label cut off by the edge is worse than one a little ambiguous.
+        let cost = 4 * (area - overlap(box, [0, 0, w, h]));
+        for (const o of written) cost += overlap(box, o);
+        const own = centreDistance(box, mass);
+        for (const m of masses) {
+          if (m === mass) continue;
+          if (gap(box, m) < 0) cost += area;
+          else if (centreDistance(box, m) < own) cost += area / 4;
+        }
+        if (cost < bestCost) {
+          best = box;
+          bestCost = cost;
+        }
+        if (cost === 0) break;
+      }
+      ctx.fillText(text, best[0], best[1]);
+      written.push(best);
+      placed.push([...best, masses.indexOf(mass)]);
+    }
+    return placed;
+  }
+
   const draw = {
     rod(ctx, v, s) {
       ctx.strokeStyle = '#5b6370';
@@ -80,12 +157,10 @@ dyn.scene = (function () {
       ctx.arc(cx, cy, r, 0, 2 * Math.PI);
       ctx.fill();
       ctx.stroke();
-      if (s.label) {
-        ctx.fillStyle = INK;
-        ctx.font = '12px system-ui, sans-serif';
-        ctx.textBaseline = 'middle';
-        ctx.fillText(s.label, cx + r + 3, cy - r - 2);
-      }
+      // Labels are written after all shapes, beside their masses (placeLabels).
+      const mass = [cx, cy, r];
+      v.masses.push(mass);
+      if (s.label) v.labels.push({ text: s.label, mass });
     },
     block(ctx, v, s) {
       const w = Math.max(s.w * v.s, MIN.block);
@@ -167,6 +242,8 @@ dyn.scene = (function () {
     ctx.fillRect(0, 0, w, h);
     if (!scene || !scene.frames || !scene.frames.length) return;
     const v = viewOf(scene.bounds, w, h, 14);
+    v.masses = [];
+    v.labels = [];
     const frame = scene.frames[Math.max(0, Math.min(i, scene.frames.length - 1))];
     if (trail) {
       for (const t of scene.trails || []) {
@@ -191,6 +268,11 @@ dyn.scene = (function () {
       const f = draw[s.kind];
       if (f) f(ctx, v, s);
     }
+    // The clock's corner is kept free. dynDrawn is read by the browser tests: where the
+    // frame's masses and labels are, in CSS pixels.
+    const corner = clock ? [[0, 0, 100, 26]] : [];
+    const labels = placeLabels(ctx, v.labels, v.masses, w, h, corner);
+    canvas.dynDrawn = { masses: v.masses, labels };
     if (clock) {
       ctx.fillStyle = INK;
       ctx.font = '13px system-ui, sans-serif';

@@ -48,6 +48,21 @@ fn sampled(act: &dyn Activity, method: Method, dt: Option<f64>) -> Numerics {
     }
 }
 
+/// For each canvas matching arguments[0]: [labels written, labels that cover another label
+/// or a mass, or have their centre nearer another mass's centre than their own's], from what `dyn.scene.render`
+/// left on the canvas (masses as circles [cx, cy, r], labels as [x, y, w, h, their mass]).
+const LABELS: &str = "return [...document.querySelectorAll(arguments[0])].map(c => {
+    const { masses, labels } = c.dynDrawn;
+    const hit = (a, b) => a[0] < b[0] + b[2] && b[0] < a[0] + a[2]
+                       && a[1] < b[1] + b[3] && b[1] < a[1] + a[3];
+    const gap = (b, m) => Math.hypot(Math.max(b[0] - m[0], 0, m[0] - b[0] - b[2]),
+                                     Math.max(b[1] - m[1], 0, m[1] - b[1] - b[3])) - m[2];
+    const far = (b, m) => Math.hypot(b[0] + b[2] / 2 - m[0], b[1] + b[3] / 2 - m[1]);
+    const bad = labels.filter((l, i) =>
+        labels.some((o, j) => j !== i && hit(l, o))
+        || masses.some((m, k) => gap(l, m) < 0 || (k !== l[4] && far(l, m) < far(l, masses[l[4]]))));
+    return [labels.length, bad.length]; });";
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn pages_in_headless_chromium() {
     let t0 = Instant::now();
@@ -83,8 +98,15 @@ async fn pages_in_headless_chromium() {
         let f = inked(&driver, &format!(".activity-card[data-id='{id}'] canvas")).await;
         assert!(f > 0.002, "{id}'s diagram is blank ({f})");
     }
-    no_errors(&driver, "/").await;
     full_screenshot(&driver, "index").await;
+    // Each labelled mass has its label, each label is read as its mass's.
+    let labels = js(&driver, LABELS, vec![json!(".activity-card canvas")]).await;
+    assert_eq!(
+        labels,
+        json!([[1, 0], [1, 0], [2, 0], [0, 0], [3, 0], [1, 0], [1, 0]]),
+        "[labels, misplaced labels] per card"
+    );
+    no_errors(&driver, "/").await;
 
     // Every activity: the default run's numbers, every chart, the animation.
     for act in all() {
