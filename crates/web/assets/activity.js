@@ -255,6 +255,7 @@
       state.runs += 1;
       document.body.dataset.runs = String(state.runs);
       const s = answer.stats;
+      $('#numerics').classList.toggle('closed-form', !s);
       const how = s ? `${answer.method.name}: ${s.n_accepted} steps, ${s.n_rhs} RHS evaluations` : 'closed-form model: nothing to integrate';
       const ms = `server ${server ? Number(server[1]).toFixed(1) : '?'} ms, shown in ${(t2 - t0).toFixed(0)} ms`;
       setState('ready', `${how} · ${ms}`);

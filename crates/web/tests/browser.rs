@@ -128,6 +128,25 @@ async fn pages_in_headless_chromium() {
             .await
             .expect("charts");
         assert_eq!(charts.len(), act.plots().len(), "{id}: one chart per plot");
+        // A method and tolerances to set where the library integrates, a note where not.
+        let defaults = params_from_text(*act, std::iter::empty()).expect("defaults");
+        let integrates = act
+            .run(&defaults, &Numerics::default())
+            .expect("run")
+            .solution
+            .is_some();
+        let shown = js(
+            &driver,
+            "return ['in-method', 'in-atol', 'closed-form-note', 'in-samples']
+               .map(id => document.getElementById(id).offsetParent !== null);",
+            vec![],
+        )
+        .await;
+        assert_eq!(
+            shown,
+            json!([integrates, integrates, !integrates, true]),
+            "{id}: method, atol, the closed-form note, samples shown"
+        );
         let f = inked(&driver, "#scene").await;
         // A few hundred pixels at least: small balls on a tall scene ink little.
         assert!(
