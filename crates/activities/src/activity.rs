@@ -303,7 +303,8 @@ pub trait Activity: Sync {
     /// The apparatus at the instant of one row of the motion table, back to front.
     fn scene(&self, p: &Params, row: Row) -> Vec<Shape>;
     /// What stands still behind the apparatus (a reference orbit): computed once per
-    /// animation and kept once in its [`Scene`](crate::view::Scene), which draws it behind every frame.
+    /// animation and kept once in its [`Scene`](crate::view::Scene), which draws it
+    /// behind every frame.
     fn backdrop(&self, _p: &Params) -> Vec<Shape> {
         Vec::new()
     }

@@ -849,17 +849,23 @@ mod tests {
         let boxes = labels.place([0.0, 40.0, 640.0, 440.0]);
         for (i, b) in boxes.iter().enumerate() {
             assert!(b[0] >= 0.0 && b[1] >= 40.0 && b[0] + b[2] <= 640.0 && b[1] + b[3] <= 480.0);
+            // Checked here without the placement's own helpers: two boxes meet when
+            // both their x and their y intervals do; a disc meets a box when the box's
+            // point nearest its centre lies within its radius.
             for (j, o) in boxes.iter().enumerate() {
-                assert!(
-                    i == j || overlap(*b, *o) == 0.0,
-                    "labels {i} and {j} meet: {boxes:?}"
-                );
+                let meet = b[0] < o[0] + o[2]
+                    && o[0] < b[0] + b[2]
+                    && b[1] < o[1] + o[3]
+                    && o[1] < b[1] + b[3];
+                assert!(i == j || !meet, "labels {i} and {j} meet: {boxes:?}");
             }
             let centre = (b[0] + b[2] / 2.0, b[1] + b[3] / 2.0);
             let own = (centre.0 - discs[i].0).hypot(centre.1 - discs[i].1);
-            for (k, &disc) in discs.iter().enumerate() {
-                assert!(gap(*b, disc) >= 0.0, "label {i} covers disc {k}: {boxes:?}");
-                let other = (centre.0 - disc.0).hypot(centre.1 - disc.1);
+            for (k, &(cx, cy, r)) in discs.iter().enumerate() {
+                let near = (cx.clamp(b[0], b[0] + b[2]), cy.clamp(b[1], b[1] + b[3]));
+                let covered = (near.0 - cx).hypot(near.1 - cy) < r;
+                assert!(!covered, "label {i} covers disc {k}: {boxes:?}");
+                let other = (centre.0 - cx).hypot(centre.1 - cy);
                 assert!(
                     k == i || own < other,
                     "label {i} reads as disc {k}'s: {boxes:?}"
@@ -889,6 +895,9 @@ mod tests {
         );
         // Two masses 6 px apart (the spring throw at its start), and a long label.
         assert_labels_read_clearly(&[(66.0, 306.0, 5.0), (72.0, 306.0, 5.0)], &["m1", "m2"]);
+        // A small mass against a big one on its right, whose disc reaches over the small
+        // one's preferred place.
+        assert_labels_read_clearly(&[(100.0, 100.0, 5.0), (125.0, 100.0, 15.0)], &["m", "M"]);
         // A long label at the right edge, just below the header, with a mass to its left.
         assert_labels_read_clearly(&[(630.0, 50.0, 5.0), (590.0, 52.0, 5.0)], &["bullet", "D"]);
     }

@@ -478,9 +478,9 @@ struct RunAnswer<'a> {
 
 /// The scene as sent: `view::Scene` with its backdrop (a reference orbit) and the shapes
 /// that open every frame identically (the ground, the pivot) sent once as `"fixed"` and
-/// left out of each frame. They are drawn first, as they were, so the picture is the same; the answer is
-/// up to 15 times smaller (the whirling mass's 181-point orbit in each of 400 frames was
-/// 3 MB).
+/// left out of each frame. They are drawn first, as they were, so the picture is the
+/// same; the answer is up to 15 times smaller (the whirling mass's 181-point orbit in
+/// each of 400 frames was 3 MB).
 #[derive(serde::Serialize)]
 struct SceneOut<'a> {
     bounds: &'a [f64; 4],
