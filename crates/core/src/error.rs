@@ -41,6 +41,13 @@ pub enum SolveError {
         /// How far the run got.
         t: f64,
     },
+    /// The run was cancelled through its [`crate::budget::Budget`]: its answer is no
+    /// longer wanted (the request timed out, or its client went away).
+    #[error("the run was cancelled at t = {t:.6e} s: its answer is no longer wanted")]
+    Cancelled {
+        /// How far the run got.
+        t: f64,
+    },
     /// The state or its derivative stopped being finite: the solution diverged.
     #[error(
         "the solution is not finite at t = {t:.6e} s (component {component}): it diverges there, or dt is too large"

@@ -18,6 +18,7 @@
 //! assert!((sol.at(0.5).unwrap()[0] - 0.5f64.exp()).abs() < 1e-11);
 //! ```
 
+pub mod budget;
 mod error;
 pub mod events;
 mod options;

@@ -524,11 +524,23 @@ impl<Sys: System> Ctx<'_, '_, Sys> {
 
         loop {
             let stats = &mut w.sol.stats;
-            if let Some((deadline, seconds)) = opts.deadline
-                && stats.n_steps % 256 == 0
-                && std::time::Instant::now() >= deadline
-            {
-                return Err(SolveError::TimeLimitExceeded { seconds, t });
+            if stats.n_steps % 256 == 0 {
+                if let Some((deadline, seconds)) = opts.deadline
+                    && std::time::Instant::now() >= deadline
+                {
+                    return Err(SolveError::TimeLimitExceeded { seconds, t });
+                }
+                // The request's budget, shared by every run it causes (crate::budget).
+                if let Err(e) = crate::budget::check() {
+                    return Err(if e.cancelled {
+                        SolveError::Cancelled { t }
+                    } else {
+                        SolveError::TimeLimitExceeded {
+                            seconds: e.seconds,
+                            t,
+                        }
+                    });
+                }
             }
             let last;
             let t_next;

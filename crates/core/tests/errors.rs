@@ -171,3 +171,31 @@ fn a_run_past_its_wall_time_budget_stops_with_the_reason() {
     assert_eq!(a.stats, b.stats);
     assert_eq!(a.final_state(), b.final_state());
 }
+
+#[test]
+fn a_run_under_a_cancelled_or_spent_request_budget_stops_and_says_which() {
+    use dynlab_core::budget::Budget;
+    let sys = exp_sin();
+    let cancelled = Budget::new(3600.0);
+    cancelled.cancel();
+    let run = |b: &Budget| b.run(|| solve(&sys, (0.0, 10.0), [1.0], &Options::default(), &[]));
+    match run(&cancelled) {
+        Err(e @ SolveError::Cancelled { .. }) => {
+            assert!(e.to_string().contains("cancelled at t = 0"), "{e}")
+        }
+        other => panic!("expected a cancelled run, got {other:?}"),
+    }
+    match run(&Budget::new(0.0)) {
+        Err(SolveError::TimeLimitExceeded { seconds, t }) => {
+            assert_eq!((seconds, t), (0.0, 0.0))
+        }
+        other => panic!("expected the time limit, got {other:?}"),
+    }
+    // A budget with time left changes nothing.
+    let (a, b) = (
+        solve(&sys, (0.0, 10.0), [1.0], &Options::default(), &[]).unwrap(),
+        run(&Budget::new(3600.0)).unwrap(),
+    );
+    assert_eq!(a.stats, b.stats);
+    assert_eq!(a.final_state(), b.final_state());
+}
