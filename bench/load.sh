@@ -28,7 +28,7 @@ ulimit -n 4096 || true
 # answered, 200 or 503, within it (with wrk's default 2 s, admitted runs slowed by the
 # flood of refusals would be counted as client timeouts).
 wrk -t2 -c1024 -d15s --timeout 10s --latency -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"
-code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -d '{}' "http://127.0.0.1:$port/api/activities/pendulum-g/run")
+code=$(curl -s -o /dev/null -w '%{http_code}' -H 'Content-Type: application/json' -d '{}' "http://127.0.0.1:$port/api/activities/pendulum-g/run")
 echo "   after the overload: a run answers $code; server alive: $(kill -0 $server 2>/dev/null && echo yes || echo NO)"
 echo "== 3. recovery: 64 connections, 10 s"
 wrk -t2 -c64 -d10s -s bench/load.lua "http://127.0.0.1:$port" | grep -E "^(requests|throughput|statuses)"

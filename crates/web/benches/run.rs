@@ -25,7 +25,10 @@ fn default_runs(c: &mut Criterion) {
         group.bench_function(a.id(), |b| {
             b.iter(|| {
                 rt.block_on(async {
-                    let req = Request::post(&uri).body(Body::from("{}")).expect("request");
+                    let req = Request::post(&uri)
+                        .header("content-type", "application/json")
+                        .body(Body::from("{}"))
+                        .expect("request");
                     let resp = dynlab_web::app().oneshot(req).await.expect("response");
                     assert!(resp.status().is_success());
                     resp.into_body()

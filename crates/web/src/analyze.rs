@@ -18,12 +18,10 @@
 //!
 //! Numbers are SI (a `units` object names each); the body limit is the server's.
 
-use crate::api::{body, compute};
+use crate::api::{JsonBody, compute};
 use crate::error::ApiError;
 use axum::Json;
-use axum::body::Bytes;
 use axum::extract::Extension;
-use axum::extract::rejection::BytesRejection;
 use dynlab_activities::pendulum_g::elliptic_k;
 use dynlab_activities::units::Dimension;
 use dynlab_analysis::AnalysisError;
@@ -208,9 +206,8 @@ fn table_json(table: &Table) -> Value {
 /// `POST /api/analyze/pendulum-g`.
 pub async fn pendulum_g(
     Extension(limits): Extension<Arc<crate::Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let raw = body(raw)?;
     Ok(Json(
         compute(&limits, move || pendulum_json(&table(&raw)?)).await?,
     ))
@@ -219,9 +216,8 @@ pub async fn pendulum_g(
 /// `POST /api/analyze/restitution`.
 pub async fn restitution_route(
     Extension(limits): Extension<Arc<crate::Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let raw = body(raw)?;
     Ok(Json(
         compute(&limits, move || restitution_json(&table(&raw)?)).await?,
     ))
@@ -230,9 +226,8 @@ pub async fn restitution_route(
 /// `POST /api/table`.
 pub async fn columns(
     Extension(limits): Extension<Arc<crate::Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let raw = body(raw)?;
     Ok(Json(
         compute(&limits, move || Ok(table_json(&table(&raw)?))).await?,
     ))

@@ -12,10 +12,13 @@ use axum::extract::rejection::BytesRejection;
 use axum::extract::{Extension, Path};
 use axum::http::{StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
+use dynlab_activities::param::Value as ParamValue;
 use dynlab_activities::param::{Bound, Default as ParamDefault, Kind, closest};
 use dynlab_activities::units::{Dimension, parse_quantity};
-use dynlab_activities::{Activity, Numerics, Params, all, find, report, view};
+use dynlab_activities::{Activity, ActivityError, Numerics, Params, all, find, report, view};
 use dynlab_core::Method;
+use dynlab_core::SolveError;
+use dynlab_core::budget::Budget;
 use serde_json::{Map, Value, json};
 use std::sync::Arc;
 use tokio::sync::Semaphore;
@@ -324,27 +327,93 @@ fn set_params(params: &mut Params, map: &Map<String, Value>) -> Result<(), ApiEr
     Ok(())
 }
 
-pub(crate) fn body(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
-    body.map_err(|r| ApiError {
-        status: r.status(),
-        message: if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
-            format!(
-                "the body is larger than the limit of {} bytes",
-                crate::BODY_LIMIT
-            )
-        } else {
-            r.body_text()
-        },
-        field: None,
-    })
+/// A request body that says it is JSON, read within [`crate::BODY_LIMIT`]: the one way
+/// the API's handlers take a body.
+///
+/// A form or a `text/plain` post is what another site's page can send from a student's
+/// browser without asking (a "simple" cross-origin request); a JSON post cannot be sent
+/// that way without the browser first asking this server, which never allows it. So no
+/// page elsewhere can make a student's browser start expensive work here, or, once the
+/// classroom has cookies, act in their name. Other content types are refused with 415.
+pub(crate) struct JsonBody(pub Bytes);
+
+impl<S: Send + Sync> axum::extract::FromRequest<S> for JsonBody {
+    type Rejection = ApiError;
+
+    async fn from_request(req: axum::extract::Request, state: &S) -> Result<Self, ApiError> {
+        let content_type = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .map(|v| String::from_utf8_lossy(v.as_bytes()).into_owned())
+            .unwrap_or_default();
+        let essence = content_type.split(';').next().unwrap_or("").trim();
+        if !essence.eq_ignore_ascii_case("application/json") {
+            let got = if content_type.is_empty() {
+                "none".to_string()
+            } else {
+                format!("'{content_type}'")
+            };
+            return Err(ApiError {
+                status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                message: format!(
+                    "the API reads JSON: send the body with Content-Type: application/json (got {got})"
+                ),
+                field: Some("Content-Type".into()),
+            });
+        }
+        let bytes = Bytes::from_request(req, state)
+            .await
+            .map_err(|r: BytesRejection| {
+                let timed_out =
+                    std::iter::successors(Some(&r as &(dyn std::error::Error + 'static)), |e| {
+                        e.source()
+                    })
+                    .any(|e| e.is::<tower_http::timeout::TimeoutError>());
+                let (status, message) = if timed_out {
+                    (
+                        StatusCode::REQUEST_TIMEOUT,
+                        format!(
+                            "the body did not arrive within the limit of {} s",
+                            crate::server::BODY_TIMEOUT.as_secs()
+                        ),
+                    )
+                } else if r.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    (
+                        r.status(),
+                        format!(
+                            "the body is larger than the limit of {} bytes",
+                            crate::BODY_LIMIT
+                        ),
+                    )
+                } else {
+                    (r.status(), r.body_text())
+                };
+                ApiError {
+                    status,
+                    message,
+                    field: None,
+                }
+            })?;
+        Ok(JsonBody(bytes))
+    }
 }
 
-/// Runs the solve off the async threads, within the server's [`Limits`]: a run is
+/// Runs a request's work off the async threads, within the server's [`Limits`]: a run is
 /// milliseconds of pure computation, and a class of clients must not stall each other's
-/// I/O. Beyond `max_in_flight` runs a request is turned away at once (503); the others
-/// take turns on `workers` threads, and one that has not finished within `run_timeout`
-/// (queueing included) is answered with a 503. The abandoned computation still holds its
-/// worker until it ends, so overload cannot pile up work: `MAX_STEPS` bounds every run.
+/// I/O. Beyond `max_in_flight` requests one is turned away at once (503); the others take
+/// turns on `workers` threads.
+///
+/// Every request's work runs under one [`Budget`] of `run_timeout` (queueing included):
+/// every solve, fit, derivation and check it causes checks it and stops once it is spent,
+/// so the worker is freed at the limit rather than when the work would have ended. If the
+/// answer is no longer wanted (the client went away, or the work did not stop in time and
+/// the request was answered with a 503), the budget is cancelled and the work stops at its
+/// next check.
+///
+/// A request whose work ran out of its budget is refused with the work's own message
+/// (which names how far it got): 422 when the request itself is too costly (it ran out
+/// having waited less than half its budget for a worker), 503 with `Retry-After` when it
+/// was the waiting (the server is busy).
 pub(crate) async fn compute<T: Send + 'static>(
     limits: &Limits,
     f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
@@ -362,13 +431,25 @@ pub(crate) async fn compute<T: Send + 'static>(
         .clone()
         .try_acquire_owned()
         .map_err(|_| busy())?;
+    let budget = Budget::new(limits.run_timeout.as_secs_f64());
+    // Dropped with this future: on a timeout, or when the client goes away.
+    let _cancel = budget.cancel_on_drop();
     let workers = limits.workers.clone();
+    let queued = std::time::Instant::now();
+    let limit = limits.run_timeout;
     let work = async move {
         let worker = workers.acquire_owned().await.map_err(|_| busy())?;
+        let waited = queued.elapsed();
+        if budget.check().is_err() {
+            return Err(over_time(limit, waited, None));
+        }
         tokio::task::spawn_blocking(move || {
-            let result = f();
+            let result = budget.run(f);
             drop((worker, admitted));
-            result
+            match result {
+                Err(e) if budget.check().is_err() => Err(over_time(limit, waited, Some(e))),
+                other => other,
+            }
         })
         .await
         .map_err(|e| ApiError {
@@ -377,17 +458,53 @@ pub(crate) async fn compute<T: Send + 'static>(
             field: None,
         })?
     };
-    match tokio::time::timeout(limits.run_timeout, work).await {
+    // The budget stops the work at `run_timeout`; the grace lets its own error, which
+    // says how far it got, be the answer.
+    match tokio::time::timeout(limits.run_timeout + STOP_GRACE, work).await {
         Ok(result) => result,
-        Err(_) => Err(ApiError {
+        Err(_) => Err(over_time(limit, limit, None)),
+    }
+}
+
+/// How long past its budget a request's work may take to notice and stop.
+const STOP_GRACE: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// The refusal of a request whose work ran out of its budget of `limit`, having waited
+/// `waited` for a worker; `cause` is the work's own error, when it stopped with one.
+fn over_time(
+    limit: std::time::Duration,
+    waited: std::time::Duration,
+    cause: Option<ApiError>,
+) -> ApiError {
+    let seconds = limit.as_secs_f64();
+    if waited * 2 >= limit {
+        return ApiError {
             status: StatusCode::SERVICE_UNAVAILABLE,
             message: format!(
-                "the run took longer than the server's limit of {} s; ask for fewer steps or \
-                 samples, or try again when the server is less busy",
-                limits.run_timeout.as_secs_f64()
+                "the server is busy: this request waited {:.1} s of its {seconds} s limit for \
+                 a free worker; try again in a moment",
+                waited.as_secs_f64()
             ),
             field: None,
-        }),
+        };
+    }
+    match cause {
+        // The solver's own message says the limit and how far the run got.
+        Some(e) if e.message.contains("time limit") => ApiError {
+            status: StatusCode::UNPROCESSABLE_ENTITY,
+            ..e
+        },
+        cause => ApiError {
+            status: StatusCode::UNPROCESSABLE_ENTITY,
+            message: format!(
+                "this request needs more than the server's limit of {seconds} s of computation{}: \
+                 ask for a shorter time span, fewer steps or samples, or a simpler model",
+                cause
+                    .as_ref()
+                    .map_or(String::new(), |e| format!(" ({})", e.message))
+            ),
+            field: cause.and_then(|e| e.field),
+        },
     }
 }
 
@@ -426,13 +543,105 @@ impl Default for Limits {
     }
 }
 
+/// A failed run as a refusal that names the field to change. A refused parameter names
+/// itself; a run that needed too many steps or too long names `dt` (fixed steps) or
+/// `t_end` (its time span); one whose numbers overflowed names the parameter furthest
+/// (by orders of magnitude, at least six) from its default, else `dt` or the tolerance.
+pub(crate) fn run_error(
+    a: &dyn Activity,
+    params: &Params,
+    numerics: &Numerics,
+    e: ActivityError,
+) -> ApiError {
+    let mut refusal = ApiError::from(e.clone());
+    if refusal.field.is_some() {
+        return refusal;
+    }
+    let fixed = numerics.is_fixed_step();
+    let span = || {
+        a.params()
+            .iter()
+            .any(|p| p.name == "t_end")
+            .then(|| "t_end".to_string())
+    };
+    let extreme = || {
+        params
+            .iter()
+            .filter_map(|(spec, value)| match (spec.default, value) {
+                (ParamDefault::Number(d), ParamValue::Number(v)) if d != 0.0 && *v != 0.0 => {
+                    Some((spec.name, (v.abs() / d.abs()).log10().abs()))
+                }
+                (ParamDefault::Number(_), ParamValue::Number(v)) if *v != 0.0 => {
+                    Some((spec.name, v.abs().log10().abs()))
+                }
+                _ => None,
+            })
+            .filter(|&(_, orders)| orders >= 6.0)
+            .max_by(|x, y| x.1.total_cmp(&y.1))
+            .map(|(name, _)| name.to_string())
+    };
+    let tolerance = || Some(if fixed { "dt" } else { "rtol" }.to_string());
+    refusal.field = match &e {
+        ActivityError::Solve(
+            SolveError::MaxStepsExceeded { .. } | SolveError::TimeLimitExceeded { .. },
+        ) => {
+            if fixed {
+                Some("dt".into())
+            } else {
+                span().or_else(tolerance)
+            }
+        }
+        ActivityError::Solve(
+            SolveError::NonFinite { .. } | SolveError::StepSizeUnderflow { .. },
+        ) => extreme().or_else(tolerance),
+        _ => None,
+    };
+    refusal
+}
+
 /// The answer to a run: `report::json` plus the plots and the scene, as JSON bytes.
 ///
 /// Serialized straight from the library's structures: building a `serde_json::Value`
 /// of the plots and frames first cost as much as the solve itself (a tree of small
 /// allocations per point and per shape) and was half of a request's time under load.
+///
+/// Its size is bounded before it is built: at most [`MAX_PLOT_POINTS`] points in its
+/// plots (checked before the run), [`MAX_SCENE_SHAPES`] shapes in its animation (checked
+/// on the first frame, before the others are drawn) and [`MAX_ANSWER_BYTES`] in all;
+/// beyond them the request is refused naming `samples` and the most it may ask for.
 pub fn run_json_bytes(activity: &dyn Activity, req: &RunRequest) -> Result<Vec<u8>, ApiError> {
-    let outcome = activity.run(&req.params, &req.numerics)?;
+    let samples = req.numerics.samples.unwrap_or(DEFAULT_SAMPLES).max(2);
+    let curves: usize = activity.plots().iter().map(|p| p.series.len()).sum();
+    if curves.saturating_mul(samples) > MAX_PLOT_POINTS {
+        return Err(too_big(
+            samples,
+            format!("its {curves} plot curves × {samples} samples"),
+            curves * samples,
+            MAX_PLOT_POINTS,
+            "points",
+        ));
+    }
+    let outcome = activity
+        .run(&req.params, &req.numerics)
+        .map_err(|e| run_error(activity, &req.params, &req.numerics, e))?;
+    let motion = outcome.motion();
+    if motion.rows() > 0 {
+        let per_frame =
+            activity.scene(&req.params, view::Row::new(motion, 0)).len() + activity.trails().len();
+        let shapes = per_frame.saturating_mul(motion.rows());
+        if shapes > MAX_SCENE_SHAPES {
+            return Err(too_big(
+                motion.rows(),
+                format!(
+                    "its animation ({per_frame} shapes × {} frames)",
+                    motion.rows()
+                ),
+                shapes,
+                MAX_SCENE_SHAPES,
+                "shapes",
+            ));
+        }
+    }
     let report = report::json(activity, &req.params, &req.numerics, &outcome);
     let plots = view::plots(activity, &req.params, &outcome);
     let scene = view::animate(activity, &req.params, &outcome);
@@ -450,11 +659,51 @@ pub fn run_json_bytes(activity: &dyn Activity, req: &RunRequest) -> Result<Vec<u
         scene: SceneOut::of(&scene),
     };
     // Non-finite numbers are written as null, as report::json does.
-    serde_json::to_vec(&answer).map_err(|e| ApiError {
+    let bytes = serde_json::to_vec(&answer).map_err(|e| ApiError {
         status: StatusCode::INTERNAL_SERVER_ERROR,
         message: format!("cannot write the answer: {e}"),
         field: None,
-    })
+    })?;
+    if bytes.len() > MAX_ANSWER_BYTES {
+        return Err(too_big(
+            samples,
+            "its answer".to_string(),
+            bytes.len(),
+            MAX_ANSWER_BYTES,
+            "bytes",
+        ));
+    }
+    Ok(bytes)
+}
+
+/// The most points (x, y pairs) the plots of one run answer may hold. The largest of the
+/// built-in activities' answers at [`MAX_SAMPLES`] holds 40,000 (slider-crank).
+pub const MAX_PLOT_POINTS: usize = 200_000;
+
+/// The most shapes the frames of one run answer's animation may hold, fixed shapes
+/// excepted. The largest of the built-in activities' at [`MAX_SAMPLES`]: 25,000
+/// (slider-crank).
+pub const MAX_SCENE_SHAPES: usize = 100_000;
+
+/// The most bytes of JSON one run answer may be: four times the largest built-in
+/// activity's at [`MAX_SAMPLES`] (slider-crank, 4.2 MB).
+pub const MAX_ANSWER_BYTES: usize = 16 << 20;
+
+/// The refusal of an answer too big: `what` (at `samples` samples) comes to `amount`
+/// `unit`, over `limit`; it says how many samples would fit.
+fn too_big(samples: usize, what: String, amount: usize, limit: usize, unit: &str) -> ApiError {
+    let fits = (samples as f64 * limit as f64 / amount as f64).floor() as usize;
+    let advice = if fits >= 2 {
+        format!("ask for at most {fits} samples")
+    } else {
+        "draw fewer curves or shapes".to_string()
+    };
+    ApiError::invalid(
+        "samples",
+        format!(
+            "{what} would be {amount} {unit}, more than the limit of {limit} {unit} for one answer: {advice}"
+        ),
+    )
 }
 
 /// [`run_json_bytes`] as a `Value` (tests compare it field by field).
@@ -546,10 +795,10 @@ pub(crate) fn json_response(bytes: Vec<u8>, timing: String) -> Response {
 pub async fn run(
     Extension(limits): Extension<Arc<Limits>>,
     Path(id): Path<String>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &body(raw)?)?.within(limits.run_timeout);
+    let req = RunRequest::parse(a, &raw)?.within(limits.run_timeout);
     let (bytes, seconds) = compute(&limits, move || {
         let t0 = std::time::Instant::now();
         let v = run_json_bytes(a, &req)?;
@@ -567,12 +816,14 @@ pub async fn run(
 pub async fn csv(
     Extension(limits): Extension<Arc<Limits>>,
     Path(id): Path<String>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &body(raw)?)?.within(limits.run_timeout);
+    let req = RunRequest::parse(a, &raw)?.within(limits.run_timeout);
     let bytes = compute(&limits, move || {
-        let outcome = a.run(&req.params, &req.numerics)?;
+        let outcome = a
+            .run(&req.params, &req.numerics)
+            .map_err(|e| run_error(a, &req.params, &req.numerics, e))?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
             status: StatusCode::INTERNAL_SERVER_ERROR,
@@ -605,12 +856,14 @@ pub(crate) fn csv_response(name: &str, bytes: Vec<u8>) -> Response {
 pub async fn xlsx(
     Extension(limits): Extension<Arc<Limits>>,
     Path(id): Path<String>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &body(raw)?)?.within(limits.run_timeout);
+    let req = RunRequest::parse(a, &raw)?.within(limits.run_timeout);
     let bytes = compute(&limits, move || {
-        let outcome = a.run(&req.params, &req.numerics)?;
+        let outcome = a
+            .run(&req.params, &req.numerics)
+            .map_err(|e| run_error(a, &req.params, &req.numerics, e))?;
         let run = dynlab_render::xlsx::Run {
             name: "",
             params: &req.params,
@@ -644,4 +897,38 @@ pub async fn fallback(uri: Uri) -> Response {
     } else {
         crate::assets::not_found_page()
     }
+}
+
+/// A 405 (a route asked with the wrong method) as the API's JSON refusal, naming the
+/// methods the route takes; axum's `Allow` header is kept.
+pub(crate) fn method_not_allowed(
+    method: &axum::http::Method,
+    path: &str,
+    response: Response,
+) -> Response {
+    let allowed: Vec<&str> = response
+        .headers()
+        .get_all(header::ALLOW)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .map(str::trim)
+        .filter(|m| !m.is_empty())
+        .collect();
+    let allowed = allowed.join(", ");
+    let e = ApiError {
+        status: StatusCode::METHOD_NOT_ALLOWED,
+        message: format!("{path} does not take {method}; it takes {allowed}"),
+        field: None,
+    };
+    let mut answer = e.into_response();
+    for (name, value) in response.headers() {
+        if name != header::CONTENT_TYPE && name != header::CONTENT_LENGTH && name != header::ALLOW {
+            answer.headers_mut().append(name.clone(), value.clone());
+        }
+    }
+    if let Ok(v) = header::HeaderValue::from_str(&allowed) {
+        answer.headers_mut().insert(header::ALLOW, v);
+    }
+    answer
 }

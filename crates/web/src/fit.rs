@@ -15,12 +15,10 @@
 //! Refusals are `{"error", "field"}` like every other endpoint; the body limit is the
 //! server's ([`crate::BODY_LIMIT`]), which bounds the number of points.
 
-use crate::api::{body, compute};
+use crate::api::{JsonBody, compute};
 use crate::error::ApiError;
 use axum::Json;
-use axum::body::Bytes;
 use axum::extract::Extension;
-use axum::extract::rejection::BytesRejection;
 use dynlab_activities::units::{Dimension, parse_quantity};
 use dynlab_analysis::fit::{Model, fit as fit_curve};
 use serde_json::{Map, Value, json};
@@ -170,9 +168,8 @@ fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
 /// `POST /api/fit`.
 pub async fn fit(
     Extension(limits): Extension<Arc<crate::Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let raw = body(raw)?;
     let value = compute(&limits, move || fit_json(&raw)).await?;
     Ok(Json(value))
 }
@@ -357,9 +354,8 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
 /// of the activity's column, with each estimate ± σ.
 pub async fn fit_activity(
     Extension(limits): Extension<Arc<crate::Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let raw = body(raw)?;
     let value = compute(&limits, move || activity_fit_json(&raw)).await?;
     Ok(Json(value))
 }

@@ -52,6 +52,7 @@ mod assets;
 mod error;
 mod fit;
 mod models;
+pub mod server;
 
 pub use api::{
     DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, run_json,
@@ -87,7 +88,7 @@ pub fn app() -> Router {
 
 /// The service with the given limits on concurrent work.
 pub fn app_with(limits: Limits) -> Router {
-    Router::new()
+    let routes = Router::new()
         .route("/", get(assets::index_page))
         .route("/activities/{id}", get(assets::activity_page))
         .route("/video", get(assets::video_page))
@@ -113,8 +114,31 @@ pub fn app_with(limits: Limits) -> Router {
         .fallback(api::fallback)
         .layer(axum::Extension(std::sync::Arc::new(limits)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .layer(tower_http::timeout::RequestBodyTimeoutLayer::new(
+            server::BODY_TIMEOUT,
+        ));
+    // The routes as one service, so the layers below see its finished answers (with the
+    // `Allow` header of a 405).
+    Router::new()
+        .fallback_service(routes)
+        .layer(axum::middleware::from_fn(method_not_allowed))
         .layer(axum::middleware::map_response(security_headers))
         .layer(CompressionLayer::new())
+}
+
+/// A wrong method is answered in JSON like every other refusal of the API (axum's own
+/// 405 has an empty body). This layer wraps the whole router, so axum's `Allow` header
+/// is there to read.
+async fn method_not_allowed(
+    request: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> Response {
+    let (method, path) = (request.method().clone(), request.uri().path().to_string());
+    let response = next.run(request).await;
+    if response.status() == axum::http::StatusCode::METHOD_NOT_ALLOWED {
+        return api::method_not_allowed(&method, &path, response);
+    }
+    response
 }
 
 async fn security_headers(mut response: Response) -> Response {
@@ -143,9 +167,7 @@ pub async fn serve(addr: SocketAddr) -> std::io::Result<()> {
 /// Serves [`app`] on a bound listener (tests bind `127.0.0.1:0` and read the port back)
 /// until Ctrl-C or SIGTERM.
 pub async fn serve_on(listener: tokio::net::TcpListener) -> std::io::Result<()> {
-    axum::serve(listener, app())
-        .with_graceful_shutdown(shutdown_signal())
-        .await
+    server::serve(listener, app()).await
 }
 
 async fn shutdown_signal() {

@@ -21,13 +21,13 @@
 
 use crate::Limits;
 use crate::api::{
-    RunRequest, body, compute, csv_response, detail_json, json_response, run_json_bytes,
+    JsonBody, RunRequest, compute, csv_response, detail_json, json_response, run_error,
+    run_json_bytes,
 };
 use crate::error::ApiError;
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::Extension;
-use axum::extract::rejection::BytesRejection;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use dynlab_activities::{Activity, report};
@@ -94,8 +94,7 @@ impl IntoResponse for ModelFailure {
 }
 
 /// The request body as an object, and its model text taken out of it.
-fn split(raw: Result<Bytes, BytesRejection>) -> Result<(String, Map<String, Value>), ApiError> {
-    let bytes = body(raw)?;
+fn split(bytes: Bytes) -> Result<(String, Map<String, Value>), ApiError> {
     let value: Value = serde_json::from_slice(&bytes)
         .map_err(|e| ApiError::bad_request(format!("the body is not JSON: {e}"), None))?;
     let Value::Object(mut fields) = value else {
@@ -166,7 +165,7 @@ pub async fn examples() -> Json<Value> {
 /// `POST /api/models/detail`.
 pub async fn detail(
     Extension(limits): Extension<Arc<Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ModelFailure> {
     let (text, _) = split(raw)?;
     let value = with_model(&limits, text, |a| {
@@ -211,7 +210,7 @@ fn run_request(a: &ModelActivity, fields: Map<String, Value>) -> Result<RunReque
 /// `POST /api/models/run`.
 pub async fn run(
     Extension(limits): Extension<Arc<Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
     let timeout = limits.run_timeout;
@@ -232,13 +231,15 @@ pub async fn run(
 /// `POST /api/models/csv`.
 pub async fn csv(
     Extension(limits): Extension<Arc<Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
     let timeout = limits.run_timeout;
     let (id, bytes) = with_model(&limits, text, move |a| {
         let req = run_request(&a, fields)?.within(timeout);
-        let outcome = a.run(&req.params, &req.numerics)?;
+        let outcome = a
+            .run(&req.params, &req.numerics)
+            .map_err(|e| run_error(&a, &req.params, &req.numerics, e))?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
             status: StatusCode::INTERNAL_SERVER_ERROR,
@@ -255,7 +256,7 @@ pub async fn csv(
 /// model text or a built-in activity's id.
 pub async fn check(
     Extension(limits): Extension<Arc<Limits>>,
-    raw: Result<Bytes, BytesRejection>,
+    JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ModelFailure> {
     let (text, mut fields) = split(raw)?;
     let against = match fields.remove("against") {

@@ -637,13 +637,98 @@ async fn beyond_the_concurrency_limit_the_server_says_it_is_busy() {
 }
 
 #[tokio::test]
-async fn a_run_over_the_time_limit_is_answered_with_a_503() {
+async fn a_run_that_waited_out_its_time_limit_is_told_the_server_is_busy() {
     let hasty = app_with(Limits::new(8, 1, std::time::Duration::ZERO));
     let a = call_on(hasty, "POST", "/api/activities/slider-crank/run", "{}").await;
     let (status, _, error) = a.refusal();
     assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
-    assert!(error.contains("longer than"), "{error}");
+    assert!(error.contains("busy") && error.contains("limit"), "{error}");
     assert_eq!(a.headers[header::RETRY_AFTER], "1");
+}
+
+/// Issue 18, findings 2 and 3: a request whose work outlasts the time limit is refused at
+/// the limit, and its work stops there, so the worker is free for the next request. The
+/// costly request is a fit whose every run goes to t_end = 9000 s: before, the fit kept
+/// its worker for about 100 s and, with one worker, the next run was refused.
+#[tokio::test]
+async fn work_past_the_time_limit_stops_and_frees_its_worker() {
+    let limit = std::time::Duration::from_secs(1);
+    let one_worker = app_with(Limits::new(8, 1, limit));
+    let costly = json!({
+        "columns": [
+            {"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
+            {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]},
+        ],
+        "x": "t", "y": "R",
+        "activity": "elastic-pendulum", "estimate": ["k"], "params": {"t_end": 9000},
+    });
+    let t0 = std::time::Instant::now();
+    let a = call_on(
+        one_worker.clone(),
+        "POST",
+        "/api/fit/activity",
+        costly.to_string(),
+    )
+    .await;
+    let took = t0.elapsed();
+    let (status, _, error) = a.refusal();
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
+    assert!(error.contains("time limit of 1 s"), "{error}");
+    assert!(
+        took < std::time::Duration::from_secs(5),
+        "answered after {took:?}"
+    );
+    // The worker is free at once: a run right after is computed, not refused as busy.
+    let b = call_on(one_worker, "POST", "/api/activities/pendulum-g/run", "{}").await;
+    assert_eq!(
+        b.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&b.bytes)
+    );
+}
+
+/// A request whose client goes away (its future is dropped) cancels its work.
+#[tokio::test]
+async fn a_request_dropped_before_its_answer_stops_its_work() {
+    let one_worker = app_with(Limits::new(8, 1, std::time::Duration::from_secs(30)));
+    // A fit whose runs go to t_end = 9000 s, dropped after 200 ms.
+    let fit = json!({
+        "columns": [
+            {"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
+            {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]},
+        ],
+        "x": "t", "y": "R",
+        "activity": "elastic-pendulum", "estimate": ["k"], "params": {"t_end": 9000},
+    });
+    let dropped = tokio::time::timeout(
+        std::time::Duration::from_millis(200),
+        call_on(
+            one_worker.clone(),
+            "POST",
+            "/api/fit/activity",
+            fit.to_string(),
+        ),
+    )
+    .await;
+    assert!(
+        dropped.is_err(),
+        "the costly request should still be running"
+    );
+    // Its worker comes free within a moment (the solver checks every 256 steps).
+    let t0 = std::time::Instant::now();
+    let b = call_on(one_worker, "POST", "/api/activities/pendulum-g/run", "{}").await;
+    assert_eq!(
+        b.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&b.bytes)
+    );
+    assert!(
+        t0.elapsed() < std::time::Duration::from_secs(5),
+        "the next run waited {:?} for the dropped request's worker",
+        t0.elapsed()
+    );
 }
 
 // ---- POST /api/fit and the video page ----
@@ -848,4 +933,109 @@ fn every_server_run_carries_the_servers_time_limit() {
     let (deadline, seconds) = opts.deadline.expect("a deadline");
     assert_eq!(seconds, 3.0);
     assert!(deadline > std::time::Instant::now());
+}
+
+// ---- Issue 18: budgets and refusals that name their field ----
+
+/// Finding 7: a run that cannot be computed names the field to change, never null.
+#[tokio::test]
+async fn a_run_that_overflows_or_needs_too_many_steps_names_its_field() {
+    let uri = "/api/activities/elastic-pendulum/run";
+    let cases = [
+        // The time span: more steps than the server allows at any tolerance.
+        (json!({"params": {"t_end": 1e300}}), "t_end", "200000 steps"),
+        // k·x/m overflows at the first step: k is 10^307 times its default.
+        (json!({"params": {"k": 1e308}}), "k", "not finite"),
+        // Euler at a large step diverges: the step is at fault.
+        (
+            json!({"method": "euler", "dt": 0.05, "params": {"t_end": 1000}}),
+            "dt",
+            "not finite",
+        ),
+    ];
+    for (body, field, says) in cases {
+        let (status, f, error) = post(uri, body.clone()).await.refusal();
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}: {error}");
+        assert_eq!(f, field, "{body}: {error}");
+        assert!(error.contains(says), "{body}: {error}");
+    }
+}
+
+/// Finding 7: a 405 is a JSON refusal naming the methods the route takes.
+#[tokio::test]
+async fn a_wrong_method_is_a_json_refusal_with_the_allowed_methods() {
+    for (method, uri, allowed) in [
+        ("GET", "/api/activities/elastic-pendulum/run", "POST"),
+        ("DELETE", "/api/activities", "GET, HEAD"),
+        ("PUT", "/api/fit", "POST"),
+    ] {
+        let a = call(method, uri, Body::empty()).await;
+        let (status, _, error) = a.refusal();
+        assert_eq!(status, StatusCode::METHOD_NOT_ALLOWED, "{method} {uri}");
+        assert!(error.contains(&format!("takes {allowed}")), "{error}");
+        assert_eq!(a.headers[header::ALLOW], allowed);
+    }
+}
+
+/// Finding 9: a body that is not declared JSON is refused before anything is read or
+/// computed (a form post from another site's page cannot start work here).
+#[tokio::test]
+async fn a_body_not_declared_json_is_refused_on_every_api_route() {
+    let routes = [
+        "/api/activities/elastic-pendulum/run",
+        "/api/activities/elastic-pendulum/csv",
+        "/api/activities/elastic-pendulum/xlsx",
+        "/api/models/detail",
+        "/api/models/run",
+        "/api/models/csv",
+        "/api/models/check",
+        "/api/fit",
+        "/api/fit/activity",
+        "/api/analyze/pendulum-g",
+        "/api/analyze/restitution",
+        "/api/table",
+    ];
+    for uri in routes {
+        for content_type in [
+            None,
+            Some("text/plain"),
+            Some("application/x-www-form-urlencoded"),
+            Some("multipart/form-data; boundary=x"),
+        ] {
+            let mut request = Request::builder().method("POST").uri(uri);
+            if let Some(t) = content_type {
+                request = request.header(header::CONTENT_TYPE, t);
+            }
+            let response = app()
+                .oneshot(request.body(Body::from("{}")).expect("request"))
+                .await
+                .expect("infallible");
+            assert_eq!(
+                response.status(),
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "{uri} with {content_type:?}"
+            );
+            let bytes = response
+                .into_body()
+                .collect()
+                .await
+                .expect("body")
+                .to_bytes();
+            let v: Value = serde_json::from_slice(&bytes).expect("json");
+            assert_eq!(v["field"], "Content-Type");
+            assert!(
+                v["error"]
+                    .as_str()
+                    .unwrap_or("")
+                    .contains("application/json")
+            );
+        }
+    }
+    // A charset parameter is fine.
+    let request = Request::post("/api/activities/pendulum-g/run")
+        .header(header::CONTENT_TYPE, "Application/JSON; charset=utf-8")
+        .body(Body::from("{}"))
+        .expect("request");
+    let response = app().oneshot(request).await.expect("infallible");
+    assert_eq!(response.status(), StatusCode::OK);
 }

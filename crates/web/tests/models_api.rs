@@ -264,3 +264,36 @@ async fn the_model_page_is_the_activity_page_with_the_editor() {
     // model.js is loaded before activity.js (it sets the page's source).
     assert!(html.find("/assets/model.js") < html.find("/assets/activity.js"));
 }
+
+/// Issue 18, finding 4: an answer is bounded before it is computed. A 58 kB model with
+/// 2000 plots asked for 5000 samples answered 398 MB; now it is refused naming
+/// `samples`, with the most that fit, and the same model at that many samples runs. (500
+/// plots of 4 curves: 2000 curves.)
+#[tokio::test]
+async fn an_answer_too_big_is_refused_before_it_is_computed() {
+    let _serial = SERIAL.lock().await;
+    let mut model = String::from(
+        "[model]\nid = \"many-plots\"\nt_end = \"1 s\"\n[params]\nk = \"1 N/m\"\nm = \"1 kg\"\n\
+         [state]\nx = \"1 m\"\nv = \"0 m/s\"\n[equations]\n\"x'\" = \"v\"\n\"v'\" = \"-k*x/m\"\n",
+    );
+    for i in 0..500 {
+        model.push_str(&format!(
+            "[[plots]]\nid = \"p{i}\"\nx = \"t\"\ny = [\"x\", \"v\", \"x\", \"v\"]\n"
+        ));
+    }
+    assert!(model.len() < 64 * 1024, "{} bytes", model.len());
+    let t0 = std::time::Instant::now();
+    let (status, v) = post("/api/models/run", json!({"model": model, "samples": 5000})).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["field"], "samples", "{v}");
+    let error = v["error"].as_str().unwrap_or("");
+    assert!(
+        error.contains("2000 plot curves") && error.contains("limit of 200000 points"),
+        "{error}"
+    );
+    assert!(error.contains("at most 100 samples"), "{error}");
+    assert!(t0.elapsed() < std::time::Duration::from_secs(5));
+    let (status, v) = post("/api/models/run", json!({"model": model, "samples": 100})).await;
+    assert_eq!(status, StatusCode::OK, "{v}");
+    assert_eq!(v["plots"].as_array().map(Vec::len), Some(500));
+}

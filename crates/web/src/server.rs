@@ -1,0 +1,216 @@
+//! The HTTP server: the [`app`](crate::app) router on hyper's HTTP/1.1 connections, with
+//! the budgets a server for a class needs against slow and hostile clients.
+//!
+//! `axum::serve` sets no timeouts, so a client that sends its headers a byte a second,
+//! or opens connections and sends nothing, holds a connection (an open file) for as long
+//! as it likes, and a thousand of them lock everyone else out. Here:
+//!
+//! - the request head must arrive within [`HEADER_TIMEOUT`] (hyper's own timer), the
+//!   body within [`BODY_TIMEOUT`] (a layer of the router, [`crate::app_with`]);
+//! - a connection on which nothing is read or written for [`IDLE_TIMEOUT`] is closed (a
+//!   keep-alive connection left open, a client that stopped reading its answer);
+//! - at most [`MAX_CONNECTIONS`] connections are open at once; beyond that a new one is
+//!   closed at once, so the server keeps its file descriptors and memory for the others;
+//! - the process's soft limit on open files is raised to its hard limit at start, so the
+//!   connection cap, not the default of 1024 files, is what limits connections.
+//!
+//! Ctrl-C or SIGTERM stops accepting, lets every connection finish the request it is
+//! answering (for at most [`SHUTDOWN_GRACE`]), then returns.
+
+use std::pin::{Pin, pin};
+use std::sync::Arc;
+use std::task::{Context, Poll};
+use std::time::Duration;
+use tokio::io::{AsyncRead, AsyncWrite, ReadBuf};
+use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::{Semaphore, watch};
+use tokio::time::{Instant, Sleep};
+
+/// The time a client has to send a request's line and headers.
+pub const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The time a client has to send a request's body (at most [`crate::BODY_LIMIT`]).
+pub const BODY_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// A connection with nothing read or written for this long is closed. Longer than the
+/// longest a request may compute (its budget, 10 s, and a second to stop), so a client
+/// waiting for its answer is never cut off.
+pub const IDLE_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// The most connections open at once.
+pub const MAX_CONNECTIONS: usize = 4096;
+
+/// How long a stopping server waits for the answers in flight.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(30);
+
+/// Serves `app` on a bound listener until Ctrl-C or SIGTERM (see the module notes).
+pub async fn serve(listener: TcpListener, app: axum::Router) -> std::io::Result<()> {
+    raise_open_file_limit();
+    let connections = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    // Closed (every receiver sees it) when the server is told to stop.
+    let (stop_tx, stop_rx) = watch::channel(());
+    let mut stopping = pin!(crate::shutdown_signal());
+    loop {
+        let stream = tokio::select! {
+            accepted = listener.accept() => match accepted {
+                Ok((stream, _peer)) => stream,
+                // Out of file descriptors, or a connection reset before it was taken:
+                // wait a moment rather than spin, and go on.
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(20)).await;
+                    continue;
+                }
+            },
+            () = &mut stopping => break,
+        };
+        let Ok(permit) = connections.clone().try_acquire_owned() else {
+            drop(stream);
+            continue;
+        };
+        let _ = stream.set_nodelay(true);
+        let io = hyper_util::rt::TokioIo::new(Idle::new(stream, IDLE_TIMEOUT));
+        let service = hyper_util::service::TowerToHyperService::new(app.clone());
+        let mut stop = stop_rx.clone();
+        tokio::spawn(async move {
+            let mut builder = hyper::server::conn::http1::Builder::new();
+            builder
+                .timer(hyper_util::rt::TokioTimer::new())
+                .header_read_timeout(HEADER_TIMEOUT);
+            let mut conn = pin!(builder.serve_connection(io, service).with_upgrades());
+            tokio::select! {
+                _ = conn.as_mut() => {}
+                _ = stop.changed() => {
+                    conn.as_mut().graceful_shutdown();
+                    let _ = conn.as_mut().await;
+                }
+            }
+            drop(permit);
+        });
+    }
+    drop(listener);
+    drop(stop_tx);
+    // Every connection holds a permit until it ends: wait for all of them to come back.
+    let all = u32::try_from(MAX_CONNECTIONS).unwrap_or(u32::MAX);
+    let _ = tokio::time::timeout(SHUTDOWN_GRACE, connections.acquire_many(all)).await;
+    Ok(())
+}
+
+/// Raises the soft limit on open files to the hard limit (Unix), so that connections
+/// are limited by [`MAX_CONNECTIONS`] rather than by a default of 1024 files.
+fn raise_open_file_limit() {
+    #[cfg(unix)]
+    {
+        let mut limit = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit and setrlimit read and write the struct given, nothing else.
+        unsafe {
+            if libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) == 0
+                && limit.rlim_cur < limit.rlim_max
+            {
+                limit.rlim_cur = limit.rlim_max;
+                libc::setrlimit(libc::RLIMIT_NOFILE, &limit);
+            }
+        }
+    }
+}
+
+/// A TCP stream closed with an error once nothing has been read or written on it for its
+/// timeout: a reader or writer waiting longer than that gets `TimedOut`.
+struct Idle {
+    stream: TcpStream,
+    timeout: Duration,
+    timer: Pin<Box<Sleep>>,
+}
+
+impl Idle {
+    fn new(stream: TcpStream, timeout: Duration) -> Self {
+        Self {
+            stream,
+            timeout,
+            timer: Box::pin(tokio::time::sleep(timeout)),
+        }
+    }
+
+    /// Restarts the clock after progress.
+    fn progressed(&mut self) {
+        self.timer.as_mut().reset(Instant::now() + self.timeout);
+    }
+
+    /// `Pending` from the stream: an error once the connection has been idle too long.
+    fn check_idle(&mut self, cx: &mut Context<'_>) -> Poll<std::io::Error> {
+        match self.timer.as_mut().poll(cx) {
+            Poll::Ready(()) => Poll::Ready(std::io::Error::new(
+                std::io::ErrorKind::TimedOut,
+                "the connection was idle too long",
+            )),
+            Poll::Pending => Poll::Pending,
+        }
+    }
+}
+
+impl AsyncRead for Idle {
+    fn poll_read(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &mut ReadBuf<'_>,
+    ) -> Poll<std::io::Result<()>> {
+        let this = &mut *self;
+        match Pin::new(&mut this.stream).poll_read(cx, buf) {
+            Poll::Ready(r) => {
+                this.progressed();
+                Poll::Ready(r)
+            }
+            Poll::Pending => this.check_idle(cx).map(Err),
+        }
+    }
+}
+
+impl AsyncWrite for Idle {
+    fn poll_write(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        buf: &[u8],
+    ) -> Poll<std::io::Result<usize>> {
+        let this = &mut *self;
+        match Pin::new(&mut this.stream).poll_write(cx, buf) {
+            Poll::Ready(r) => {
+                this.progressed();
+                Poll::Ready(r)
+            }
+            Poll::Pending => this.check_idle(cx).map(Err),
+        }
+    }
+
+    fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
+        let this = &mut *self;
+        match Pin::new(&mut this.stream).poll_flush(cx) {
+            Poll::Ready(r) => Poll::Ready(r),
+            Poll::Pending => this.check_idle(cx).map(Err),
+        }
+    }
+
+    fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
+        Pin::new(&mut self.stream).poll_shutdown(cx)
+    }
+
+    fn poll_write_vectored(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        bufs: &[std::io::IoSlice<'_>],
+    ) -> Poll<std::io::Result<usize>> {
+        let this = &mut *self;
+        match Pin::new(&mut this.stream).poll_write_vectored(cx, bufs) {
+            Poll::Ready(r) => {
+                this.progressed();
+                Poll::Ready(r)
+            }
+            Poll::Pending => this.check_idle(cx).map(Err),
+        }
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        self.stream.is_write_vectored()
+    }
+}
