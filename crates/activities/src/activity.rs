@@ -7,13 +7,13 @@ use dynlab_core::{Method, Options, Solution, SolveError, Stats};
 
 /// One answer an activity gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ResultSpec {
+pub struct ResultSpec<'a> {
     /// The key in `--json` output (the public contract of ACTIVITIES.md).
-    pub key: &'static str,
+    pub key: &'a str,
     /// SI unit ("" for pure numbers).
-    pub unit: &'static str,
+    pub unit: &'a str,
     /// One line of meaning.
-    pub meaning: &'static str,
+    pub meaning: &'a str,
 }
 
 /// A result's value.
@@ -47,25 +47,25 @@ impl From<Vec<f64>> for ResultValue {
 
 /// A column of a table: a name, an SI unit, values.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Column {
+pub struct Column<'a> {
     /// Header without unit (`t`, `R`, `theta`).
-    pub name: &'static str,
+    pub name: &'a str,
     /// SI unit ("" for pure numbers).
-    pub unit: &'static str,
+    pub unit: &'a str,
     /// The values.
     pub values: Vec<f64>,
 }
 
 /// A table of numbers: an activity's time series, or its per-body table.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Table {
+pub struct Table<'a> {
     /// The columns, all of one length.
-    pub columns: Vec<Column>,
+    pub columns: Vec<Column<'a>>,
 }
 
-impl Table {
+impl<'a> Table<'a> {
     /// A table with these column headers (name, unit) and no rows.
-    pub fn with_columns(headers: &[(&'static str, &'static str)]) -> Self {
+    pub fn with_columns(headers: &[(&'a str, &'a str)]) -> Self {
         Self {
             columns: headers
                 .iter()
@@ -92,7 +92,7 @@ impl Table {
     }
 
     /// The column named `name`.
-    pub fn column(&self, name: &str) -> Option<&Column> {
+    pub fn column(&self, name: &str) -> Option<&Column<'a>> {
         self.columns.iter().find(|c| c.name == name)
     }
 }
@@ -233,24 +233,26 @@ impl ActivityError {
 
 /// What a run produces.
 #[derive(Debug, Clone)]
-pub struct Outcome {
+///
+/// Its names (result keys, column headers) are its activity's: it borrows them for `'a`.
+pub struct Outcome<'a> {
     /// One value per [`ResultSpec`], in the same order.
-    pub results: Vec<(&'static str, ResultValue)>,
+    pub results: Vec<(&'a str, ResultValue)>,
     /// Integration counters (None for the activities that integrate nothing).
     pub stats: Option<Stats>,
     /// The time series at the step points (or the activity's table).
-    pub table: Table,
+    pub table: Table<'a>,
     /// The time series of the motion when `table` is not one (the stacked balls' drop and
     /// rebound, the ballistic pendulum's swing); `None` when `table` is the motion.
-    pub motion: Option<Table>,
+    pub motion: Option<Table<'a>>,
     /// The integration behind the motion, with its dense output (None for the activities
     /// that integrate nothing): what method comparisons measure errors on.
     pub solution: Option<Solution>,
 }
 
-impl Outcome {
+impl<'a> Outcome<'a> {
     /// The time series of the motion: what plots over time and animations read.
-    pub fn motion(&self) -> &Table {
+    pub fn motion(&self) -> &Table<'a> {
         self.motion.as_ref().unwrap_or(&self.table)
     }
 
@@ -271,31 +273,31 @@ impl Outcome {
 /// An activity of the course.
 pub trait Activity: Sync {
     /// The id users type (`elastic-pendulum`).
-    fn id(&self) -> &'static str;
+    fn id(&self) -> &str;
     /// A title.
-    fn title(&self) -> &'static str;
+    fn title(&self) -> &str;
     /// One line.
-    fn summary(&self) -> &'static str;
+    fn summary(&self) -> &str;
     /// The problem in a few lines: model, coordinates, equations.
     fn statement(&self) -> &str;
     /// The parameter table.
-    fn params(&self) -> &'static [ParamSpec];
+    fn params(&self) -> &[ParamSpec<'_>];
     /// The results it answers.
-    fn results(&self) -> &'static [ResultSpec];
+    fn results(&self) -> &[ResultSpec<'_>];
     /// Checks that involve several parameters (after each was checked on its own).
     fn check(&self, _p: &Params) -> Result<(), ParamError> {
         Ok(())
     }
     /// Computes every result.
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError>;
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError>;
 
     /// The default parameters.
-    fn defaults(&self) -> Params {
+    fn defaults(&self) -> Params<'_> {
         Params::defaults(self.params())
     }
 
     /// The plots it offers (ACTIVITIES.md's list), the first being the main one.
-    fn plots(&self) -> &'static [PlotSpec];
+    fn plots(&self) -> &[PlotSpec<'_>];
     /// Reference curves drawn over plot `plot_id` (an analytic limit, a steady state).
     fn reference_series(&self, _plot_id: &str, _p: &Params, _outcome: &Outcome) -> Vec<Series> {
         Vec::new()
@@ -309,7 +311,7 @@ pub trait Activity: Sync {
         Vec::new()
     }
     /// The points whose paths the animation traces.
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[]
     }
     /// The playback speed that shows the motion best (1 = real time).
@@ -334,7 +336,7 @@ pub fn polar_table(
     sol: &Solution,
     sense: PolarSense,
     samples: Option<usize>,
-) -> Result<Table, SolveError> {
+) -> Result<Table<'static>, SolveError> {
     let mut table = Table::with_columns(&[
         ("t", "s"),
         ("R", "m"),

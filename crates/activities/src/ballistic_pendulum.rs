@@ -258,7 +258,11 @@ impl Model {
     /// I_O φ̈ = −g S sin φ (S the first moment of mass about O), from φ = 0 with
     /// φ̇ = ω just after the impact. It reaches φ_max by construction of ω, which the
     /// tests check on the integrated motion.
-    pub fn swing(&self, omega: f64, numerics: &Numerics) -> Result<Table, dynlab_core::SolveError> {
+    pub fn swing(
+        &self,
+        omega: f64,
+        numerics: &Numerics,
+    ) -> Result<Table<'static>, dynlab_core::SolveError> {
         let w2 = self.g * self.first_moment() / self.i_o();
         // One period, 4 K(sin(φ_max/2)) / √(gS/I_O); it grows without bound as φ_max → π
         // (the swing creeps up to the top), so the time shown stops at three small-angle
@@ -349,10 +353,10 @@ impl Activity for BallisticPendulum {
          (m_rod l_rod/2 + M d_G + m_b r_b). Particle model: block + bullet as one particle at r_b.\n\
          Find the bullet's speed both ways and the fraction of its energy lost in the impact."
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
@@ -375,7 +379,7 @@ impl Activity for BallisticPendulum {
         Ok(())
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         self.check(p)?;
         numerics.check()?;
         let model = Model::new(p);
@@ -419,7 +423,7 @@ impl Activity for BallisticPendulum {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 
@@ -479,7 +483,7 @@ impl Activity for BallisticPendulum {
         ]
     }
 
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[TrailSpec {
             label: "block centre",
             x: "x_G",

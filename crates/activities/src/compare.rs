@@ -76,9 +76,9 @@ impl Plan {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResultError {
     /// The result key.
-    pub key: &'static str,
+    pub key: String,
     /// Its SI unit.
-    pub unit: &'static str,
+    pub unit: String,
     /// The run's value (None when the run has none, e.g. an event it missed).
     pub value: Option<f64>,
     /// |value − reference| (None when either is missing).
@@ -127,7 +127,7 @@ pub struct Measured {
 #[derive(Debug, Clone)]
 pub struct Comparison {
     /// The reference's results.
-    pub reference: Vec<(&'static str, ResultValue)>,
+    pub reference: Vec<(String, ResultValue)>,
     /// Every method at every step, methods in the order given.
     pub runs: Vec<Run>,
     /// The reference's own global error, estimated as a tenth of its difference from a
@@ -241,7 +241,7 @@ pub fn compare(
     let mut plots = vec![error_plot(&runs, &slopes)];
     if !drift_series.is_empty() {
         plots.push(Plot {
-            id: "energy_drift",
+            id: "energy_drift".to_string(),
             title: "Energy drift |E(t) − E(0)| / |E(0)| at the largest step".into(),
             x_label: axis_label("t", "s"),
             y_label: "relative energy drift".into(),
@@ -253,7 +253,11 @@ pub fn compare(
         });
     }
     Ok(Comparison {
-        reference: reference.results,
+        reference: reference
+            .results
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
         reference_error,
         runs,
         slopes,
@@ -315,8 +319,8 @@ fn result_errors(activity: &dyn Activity, run: &Outcome, reference: &Outcome) ->
             };
             let value = run.number(spec.key);
             Some(ResultError {
-                key: spec.key,
-                unit: spec.unit,
+                key: spec.key.to_string(),
+                unit: spec.unit.to_string(),
                 value,
                 error: value.zip(r).map(|(v, r)| (v - r).abs()),
             })
@@ -391,7 +395,7 @@ fn error_plot(runs: &[Run], slopes: &[(Method, Option<f64>)]) -> Plot {
         })
         .collect();
     Plot {
-        id: "error_dt",
+        id: "error_dt".to_string(),
         title: "Global error against step size (slope = observed order)".into(),
         x_label: axis_label("dt", "s"),
         y_label: "global error at the last step".into(),

@@ -223,14 +223,14 @@ impl Activity for ElasticPendulum {
          Equations of motion:\n  R̈ = R θ̇² + g sin θ − (k/m)(R − L0)\n  θ̈ = (g cos θ − 2 Ṙ θ̇) / R\n\
          Find the largest speed and the largest R over 0 ≤ t ≤ t_end, and θ when the rod first goes slack."
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         let model = Model::new(p);
         let y0 = [
             p.num("R0"),
@@ -294,7 +294,7 @@ impl Activity for ElasticPendulum {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 
@@ -349,7 +349,7 @@ impl Activity for ElasticPendulum {
         ]
     }
 
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[TrailSpec {
             label: "mass",
             x: "x",

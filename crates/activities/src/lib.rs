@@ -57,7 +57,7 @@ pub fn find(id: &str) -> Option<&'static dyn Activity> {
 pub fn params_from_text<'a>(
     activity: &dyn Activity,
     assignments: impl IntoIterator<Item = &'a str>,
-) -> Result<Params, ParamError> {
+) -> Result<Params<'_>, ParamError> {
     let mut p = activity.defaults();
     for a in assignments {
         let (name, value) = a.split_once('=').ok_or_else(|| {

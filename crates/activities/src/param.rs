@@ -49,11 +49,11 @@ pub enum Bound {
 
 /// A row of an activity's parameter table.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ParamSpec {
+pub struct ParamSpec<'a> {
     /// The name users type (`--set NAME=...`, JSON keys, URL query).
-    pub name: &'static str,
+    pub name: &'a str,
     /// The paper's symbol.
-    pub symbol: &'static str,
+    pub symbol: &'a str,
     /// The kind of value.
     pub kind: Kind,
     /// The default.
@@ -63,10 +63,10 @@ pub struct ParamSpec {
     /// Largest allowed value.
     pub max: Bound,
     /// One line of meaning.
-    pub meaning: &'static str,
+    pub meaning: &'a str,
 }
 
-impl ParamSpec {
+impl ParamSpec<'_> {
     /// The SI unit values are given in ("" for pure numbers).
     pub fn unit(&self) -> &'static str {
         match self.kind {
@@ -220,15 +220,15 @@ impl ParamError {
 
 /// The values of an activity's parameters, all in SI units, defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Params {
-    specs: &'static [ParamSpec],
+pub struct Params<'a> {
+    specs: &'a [ParamSpec<'a>],
     values: Vec<Value>,
     set_by_user: Vec<bool>,
 }
 
-impl Params {
+impl<'a> Params<'a> {
     /// The defaults of a parameter table.
-    pub fn defaults(specs: &'static [ParamSpec]) -> Self {
+    pub fn defaults(specs: &'a [ParamSpec<'a>]) -> Self {
         let values = specs
             .iter()
             .map(|s| match s.default {
@@ -246,7 +246,7 @@ impl Params {
     }
 
     /// The parameter table.
-    pub fn specs(&self) -> &'static [ParamSpec] {
+    pub fn specs(&self) -> &'a [ParamSpec<'a>] {
         self.specs
     }
 
@@ -418,7 +418,7 @@ impl Params {
     }
 
     /// `(name, value)` for every parameter, in table order.
-    pub fn iter(&self) -> impl Iterator<Item = (&'static ParamSpec, &Value)> + '_ {
+    pub fn iter(&self) -> impl Iterator<Item = (&'a ParamSpec<'a>, &Value)> + '_ {
         self.specs.iter().zip(&self.values)
     }
 }

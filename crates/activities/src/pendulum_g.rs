@@ -231,14 +231,14 @@ impl Activity for PendulumG {
          compare it with the small-angle and the exact period 4 √(L/g) K(sin(θ0/2)),\n\
          and find g from your measured period with and without the amplitude correction."
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         let (l, theta0, g) = (p.num("L"), p.num("theta0"), p.num("g"));
         // K(sin(θ0/2)), from k' = cos(θ0/2) for accuracy near θ0 = π.
         let kk = elliptic_k_from_complement((0.5 * theta0).cos());
@@ -298,7 +298,7 @@ impl Activity for PendulumG {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 
@@ -348,7 +348,7 @@ impl Activity for PendulumG {
         ]
     }
 
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[TrailSpec {
             label: "bob",
             x: "x",

@@ -916,10 +916,10 @@ impl Activity for SliderCrank {
          at steady state, the crank angles of the largest accelerations, the largest forces and torque,\n\
          and the engine's power from the mean torque over a cycle."
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
@@ -946,7 +946,7 @@ impl Activity for SliderCrank {
         Ok(())
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         self.check(p)?;
         numerics.check()?;
         let model = Model::new(p);
@@ -1042,7 +1042,7 @@ impl Activity for SliderCrank {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 
@@ -1095,7 +1095,7 @@ impl Activity for SliderCrank {
         ]
     }
 
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[TrailSpec {
             label: "crank pin B",
             x: "x_B",

@@ -64,7 +64,7 @@ const fn quantity(
     default: f64,
     min: Bound,
     meaning: &'static str,
-) -> ParamSpec {
+) -> ParamSpec<'static> {
     ParamSpec {
         name,
         symbol,
@@ -336,10 +336,10 @@ impl Activity for SpringThrow {
          plot kinetic, potential and total energy, and the angular momentum about the origin;\n\
          then set g = 0 and plot the angular momentum again. How far does the centre of mass go?"
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
@@ -363,7 +363,7 @@ impl Activity for SpringThrow {
         Ok(())
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         self.check(p)?;
         let model = Model::new(p);
         let y0 = [
@@ -480,7 +480,7 @@ impl Activity for SpringThrow {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 
@@ -517,7 +517,7 @@ impl Activity for SpringThrow {
         ]
     }
 
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[
             TrailSpec {
                 label: "mass 1",

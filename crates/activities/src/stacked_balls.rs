@@ -196,7 +196,7 @@ impl Model {
     /// the floor at t = √(2h/g) with its velocity after the impact sequence, and flies
     /// freely until it is back on the floor, where it stays (the model's balls are points:
     /// they pass through each other in flight). Until the top ball lands again.
-    pub fn motion(&self, balls: &[Ball], numerics: &Numerics) -> Table {
+    pub fn motion(&self, balls: &[Ball], numerics: &Numerics) -> Table<'static> {
         let (g, t_fall) = (self.g, self.fall_time());
         let flight = |v: f64| if v > 0.0 { 2.0 * v / g } else { 0.0 };
         let longest = balls.iter().map(|b| flight(b.v_final)).fold(0.0, f64::max);
@@ -280,10 +280,10 @@ impl Activity for StackedBalls {
          compare with the ideal (2ⁿ − 1)² h of e = 1 and m[i+1] ≪ m[i].\n\
          A ball's e from a drop test: e = √(h_rebound / h_drop)."
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
@@ -319,7 +319,7 @@ impl Activity for StackedBalls {
         Ok(())
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         self.check(p)?;
         numerics.check()?;
         let model = Model::new(p);
@@ -367,7 +367,7 @@ impl Activity for StackedBalls {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 

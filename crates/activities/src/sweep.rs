@@ -37,9 +37,9 @@ pub const MAX_POINTS: usize = 1_000_000;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
     /// The parameter.
-    pub name: &'static str,
+    pub name: String,
     /// Its SI unit.
-    pub unit: &'static str,
+    pub unit: String,
     /// The grid, from FROM to TO in equal steps.
     pub values: Vec<f64>,
 }
@@ -109,8 +109,8 @@ impl Axis {
             })
             .collect();
         Ok(Axis {
-            name: spec.name,
-            unit: spec.unit(),
+            name: spec.name.to_string(),
+            unit: spec.unit().to_string(),
             values,
         })
     }
@@ -128,7 +128,7 @@ pub struct Plan {
 }
 
 impl Plan {
-    fn check(&self, activity: &dyn Activity) -> Result<&'static str, ParamError> {
+    fn check(&self, activity: &dyn Activity) -> Result<String, ParamError> {
         if !(1..=2).contains(&self.axes.len()) {
             return Err(ParamError::new(
                 "vary",
@@ -165,7 +165,7 @@ impl Plan {
                 )
             })?;
         self.numerics.check()?;
-        Ok(spec.unit)
+        Ok(spec.unit.to_string())
     }
 }
 
@@ -177,7 +177,7 @@ pub struct Grid {
     /// The result key.
     pub result: String,
     /// Its SI unit.
-    pub unit: &'static str,
+    pub unit: String,
     /// The result at every point, first axis fastest: point (i, j) is at `i + n0 * j`.
     /// None where the result does not exist (an event that never happens) or the run
     /// failed.
@@ -248,7 +248,7 @@ fn evaluate(
 ) -> Result<Option<f64>, ActivityError> {
     let mut p = base.clone();
     for (axis, &v) in axes.iter().zip(point) {
-        p.set_number(axis.name, v)?;
+        p.set_number(&axis.name, v)?;
     }
     activity.check(&p)?;
     let outcome = activity.run(&p, numerics)?;
@@ -322,7 +322,7 @@ pub struct Optimum {
 /// swept box or without a result made worse than any real value.
 struct Cost<'a> {
     activity: &'a dyn Activity,
-    base: &'a Params,
+    base: &'a Params<'a>,
     plan: &'a Plan,
     goal: Goal,
     /// Runs made so far.
@@ -470,9 +470,9 @@ pub fn optimize(
 /// The sweep as a plot: the result against the parameter (one axis), or a heat map over
 /// the two parameters; the optimum, when given, as a marker.
 pub fn plot(grid: &Grid, optimum: Option<&Optimum>) -> Plot {
-    let result_label = axis_label(display_name(&grid.result), grid.unit);
+    let result_label = axis_label(display_name(&grid.result), &grid.unit);
     let axis0 = &grid.axes[0];
-    let x_label = axis_label(display_name(axis0.name), axis0.unit);
+    let x_label = axis_label(display_name(&axis0.name), &axis0.unit);
     let mark = |label: String, x: f64, y: f64| Series {
         label,
         x: vec![x],
@@ -499,7 +499,7 @@ pub fn plot(grid: &Grid, optimum: Option<&Optimum>) -> Plot {
             ));
         }
         return Plot {
-            id: "sweep",
+            id: "sweep".to_string(),
             title: format!("{} against {}", grid.result, axis0.name),
             x_label,
             y_label: result_label,
@@ -548,10 +548,10 @@ pub fn plot(grid: &Grid, optimum: Option<&Optimum>) -> Plot {
         })
         .unwrap_or_default();
     Plot {
-        id: "sweep",
+        id: "sweep".to_string(),
         title: format!("{} over {} and {}", grid.result, axis0.name, axis1.name),
         x_label,
-        y_label: axis_label(display_name(axis1.name), axis1.unit),
+        y_label: axis_label(display_name(&axis1.name), &axis1.unit),
         equal_aspect: false,
         x_log: false,
         y_log: false,

@@ -38,20 +38,20 @@ pub enum Source {
 
 /// A plot an activity offers: columns of one of its tables against others.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct PlotSpec {
+pub struct PlotSpec<'a> {
     /// A stable id (`R_theta`), used in file names and URLs.
-    pub id: &'static str,
+    pub id: &'a str,
     /// The title.
-    pub title: &'static str,
+    pub title: &'a str,
     /// The table it reads.
     pub source: Source,
     /// The curves: (x column, y column, legend label) each; an empty label means the y
     /// column's name. All x columns share one unit, and all y columns another.
-    pub series: &'static [(&'static str, &'static str, &'static str)],
+    pub series: &'a [(&'a str, &'a str, &'a str)],
     /// The x-axis quantity; empty: the first curve's x column.
-    pub x_name: &'static str,
+    pub x_name: &'a str,
     /// The y-axis quantity ("energy"); empty: the first curve's y column.
-    pub y_name: &'static str,
+    pub y_name: &'a str,
     /// Draw x and y to the same scale (trajectories).
     pub equal_aspect: bool,
     /// How the curves are drawn: lines, or markers for values that jump (angles wrapped
@@ -100,7 +100,7 @@ impl Series {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plot {
     /// The [`PlotSpec::id`].
-    pub id: &'static str,
+    pub id: String,
     /// The title.
     pub title: String,
     /// The x-axis label with its unit (`t [s]`).
@@ -184,11 +184,11 @@ pub fn plot_from(spec: &PlotSpec, outcome: &Outcome) -> Plot {
         })
     };
     let (x0, y0, _) = spec.series[0];
-    let name_or = |name: &'static str, fallback: &'static str| {
+    fn name_or<'s>(name: &'s str, fallback: &'s str) -> &'s str {
         display_name(if name.is_empty() { fallback } else { name })
-    };
+    }
     Plot {
-        id: spec.id,
+        id: spec.id.to_string(),
         title: spec.title.to_string(),
         x_label: axis_label(name_or(spec.x_name, x0), column(x0).unit),
         y_label: axis_label(name_or(spec.y_name, y0), column(y0).unit),
@@ -352,13 +352,13 @@ impl Shape {
 
 /// A point traced over the motion (the mass's path), drawn up to the current frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TrailSpec {
+pub struct TrailSpec<'a> {
     /// The legend entry.
-    pub label: &'static str,
+    pub label: &'a str,
     /// The motion-table column of its x.
-    pub x: &'static str,
+    pub x: &'a str,
     /// The motion-table column of its y.
-    pub y: &'static str,
+    pub y: &'a str,
     /// Palette index (that of the body it follows).
     pub tone: usize,
 }
@@ -367,7 +367,7 @@ pub struct TrailSpec {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Trail {
     /// The legend entry.
-    pub label: &'static str,
+    pub label: String,
     /// Palette index.
     pub tone: usize,
     /// One point per frame.
@@ -401,7 +401,7 @@ pub struct Scene {
 /// One row of a table, read by column name.
 #[derive(Debug, Clone, Copy)]
 pub struct Row<'a> {
-    table: &'a Table,
+    table: &'a Table<'a>,
     index: usize,
 }
 
@@ -441,7 +441,7 @@ pub fn animate(activity: &dyn Activity, p: &Params, outcome: &Outcome) -> Scene 
         .trails()
         .iter()
         .map(|spec| Trail {
-            label: spec.label,
+            label: spec.label.to_string(),
             tone: spec.tone,
             points: (0..motion.rows())
                 .map(|i| {

@@ -232,14 +232,14 @@ impl Activity for WhirlingMass {
          Equations of motion:\n  m (R̈ − R θ̇²) = −k (R − L) − c Ṙ\n  m (R θ̈ + 2 Ṙ θ̇) = M/R − c R θ̇\n\
          Find the steady circle analytically, integrate to t_end, and check the motion converges to it."
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         PARAMS
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         RESULTS
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         let model = Model::new(p);
         let (steady_r, steady_omega) = model.steady_state();
         let band = 0.01 * steady_r;
@@ -293,7 +293,7 @@ impl Activity for WhirlingMass {
         })
     }
 
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         PLOTS
     }
 
@@ -355,7 +355,7 @@ impl Activity for WhirlingMass {
         ]
     }
 
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         &[TrailSpec {
             label: "mass",
             x: "x",

@@ -30,7 +30,7 @@ const DEFAULT: Case = Case {
     t_end: 10.0,
 };
 
-fn run(sets: &[String], numerics: &Numerics) -> Outcome {
+fn run(sets: &[String], numerics: &Numerics) -> Outcome<'static> {
     let a = find("elastic-pendulum").unwrap();
     let p = params_from_text(a, sets.iter().map(String::as_str)).unwrap();
     a.run(&p, numerics).unwrap()

@@ -15,11 +15,11 @@ fn act() -> &'static dyn Activity {
     find("slider-crank").expect("slider-crank is registered")
 }
 
-fn params(sets: &[&str]) -> Params {
+fn params(sets: &[&str]) -> Params<'static> {
     params_from_text(act(), sets.iter().copied()).expect("valid parameters")
 }
 
-fn run(sets: &[&str]) -> Outcome {
+fn run(sets: &[&str]) -> Outcome<'static> {
     act()
         .run(&params(sets), &Numerics::default())
         .expect("run succeeds")

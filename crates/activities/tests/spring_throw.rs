@@ -12,7 +12,7 @@ fn activity() -> &'static dyn Activity {
     find("spring-throw").expect("spring-throw is registered")
 }
 
-fn params(set: &[(&str, f64)]) -> Params {
+fn params(set: &[(&str, f64)]) -> Params<'static> {
     let a = activity();
     let mut p = a.defaults();
     for (k, v) in set {
@@ -22,11 +22,11 @@ fn params(set: &[(&str, f64)]) -> Params {
     p
 }
 
-fn run_with(set: &[(&str, f64)], numerics: &Numerics) -> Outcome {
+fn run_with(set: &[(&str, f64)], numerics: &Numerics) -> Outcome<'static> {
     activity().run(&params(set), numerics).unwrap()
 }
 
-fn run(set: &[(&str, f64)]) -> Outcome {
+fn run(set: &[(&str, f64)]) -> Outcome<'static> {
     run_with(set, &Numerics::default())
 }
 

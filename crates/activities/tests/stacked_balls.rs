@@ -9,7 +9,7 @@ fn activity() -> &'static dyn Activity {
     find("stacked-balls").expect("stacked-balls is registered")
 }
 
-fn run(assignments: &[&str]) -> Outcome {
+fn run(assignments: &[&str]) -> Outcome<'static> {
     let a = activity();
     let p = params_from_text(a, assignments.iter().copied()).expect("valid parameters");
     a.run(&p, &Numerics::default()).expect("run succeeds")

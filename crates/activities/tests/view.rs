@@ -11,7 +11,7 @@ fn sampled(n: usize) -> Numerics {
     }
 }
 
-fn run(a: &dyn Activity, p: &Params, n: usize) -> Outcome {
+fn run<'a>(a: &'a dyn Activity, p: &Params, n: usize) -> Outcome<'a> {
     a.run(p, &sampled(n)).expect("default run")
 }
 
@@ -27,7 +27,7 @@ fn every_plot_of_every_activity_builds_with_units_on_its_axes() {
         let plots = view::plots(*a, &p, &o);
         assert_eq!(plots.len(), a.plots().len(), "{}", a.id());
         assert!(!plots.is_empty(), "{} offers no plot", a.id());
-        let mut ids: Vec<_> = plots.iter().map(|p| p.id).collect();
+        let mut ids: Vec<_> = plots.iter().map(|p| p.id.as_str()).collect();
         ids.dedup();
         assert_eq!(ids.len(), plots.len(), "{}: plot ids repeat", a.id());
         for plot in &plots {

@@ -10,7 +10,7 @@ const K: f64 = 100.0;
 const L: f64 = 0.5;
 const MOMENT: f64 = 5.0;
 
-fn run(sets: &[&str]) -> Outcome {
+fn run(sets: &[&str]) -> Outcome<'static> {
     let a = find("whirling-mass").unwrap();
     let p = params_from_text(a, sets.iter().copied()).unwrap();
     a.run(&p, &Numerics::default()).unwrap()

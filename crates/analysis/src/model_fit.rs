@@ -50,7 +50,7 @@ pub struct ActivityFit {
 
 struct Problem<'a> {
     activity: &'a dyn Activity,
-    base: &'a Params,
+    base: &'a Params<'a>,
     names: &'a [&'a str],
     column: &'a str,
     t: &'a [f64],

@@ -255,7 +255,7 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
             .map(|k| lo + (hi - lo) * k as f64 / 399.0)
             .collect();
         let curve = Plot {
-            id: "fit",
+            id: "fit".to_string(),
             title: format!(
                 "{} fitted to {} against {}",
                 model.formula(),
@@ -284,7 +284,7 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
             heatmap: None,
         };
         let residuals = Plot {
-            id: "residuals",
+            id: "residuals".to_string(),
             title: format!("Residuals (s = {} {yu})", fmt_num(f.s)),
             x_label: label(&args.x, &xu),
             y_label: label("residual", &yu),

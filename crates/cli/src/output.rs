@@ -17,13 +17,13 @@ const PLOT_SIZE: (u32, u32) = (800, 560);
 
 /// One run of the command: a name (its initial condition, empty for a single plain run),
 /// its parameters and, once run, its outcome.
-pub struct Run {
+pub struct Run<'a> {
     /// `R0=0.3, thetadot0=5`, or empty.
     pub name: String,
     /// Defaults, then `--set`, then this run's `--ic`.
-    pub params: Params,
+    pub params: Params<'a>,
     /// What it computed.
-    pub outcome: Outcome,
+    pub outcome: Outcome<'a>,
 }
 
 /// Splits one `--ic` text into assignments: at commas, except commas inside a list value
@@ -46,11 +46,11 @@ pub fn ic_assignments(text: &str) -> Vec<String> {
 
 /// The parameters of each run: one plain run, or one per `--ic` (defaults, then every
 /// `--set`, then the IC's assignments), named after its IC.
-pub fn run_params(
-    a: &dyn Activity,
+pub fn run_params<'a>(
+    a: &'a dyn Activity,
     set: &[String],
     ics: &[String],
-) -> Result<Vec<(String, Params)>, Failure> {
+) -> Result<Vec<(String, Params<'a>)>, Failure> {
     let base = || set.iter().map(String::as_str);
     if ics.is_empty() {
         let p = params_from_text(a, base()).map_err(|e| Failure::Input(e.to_string()))?;

@@ -221,10 +221,10 @@ pub struct ModelActivity {
     summary: &'static str,
     /// Owned: it holds the equations, so it is different for every edit.
     statement: String,
-    params: &'static [ParamSpec],
-    results: &'static [ResultSpec],
-    plots: &'static [PlotSpec],
-    trails: &'static [TrailSpec],
+    params: &'static [ParamSpec<'static>],
+    results: &'static [ResultSpec<'static>],
+    plots: &'static [PlotSpec<'static>],
+    trails: &'static [TrailSpec<'static>],
     /// (name, unit) of every table column: t, the states, the outputs.
     columns: Vec<(&'static str, &'static str)>,
 }
@@ -376,20 +376,20 @@ impl Activity for ModelActivity {
     fn statement(&self) -> &str {
         &self.statement
     }
-    fn params(&self) -> &'static [ParamSpec] {
+    fn params(&self) -> &[ParamSpec<'_>] {
         self.params
     }
-    fn results(&self) -> &'static [ResultSpec] {
+    fn results(&self) -> &[ResultSpec<'_>] {
         self.results
     }
-    fn plots(&self) -> &'static [PlotSpec] {
+    fn plots(&self) -> &[PlotSpec<'_>] {
         self.plots
     }
-    fn trails(&self) -> &'static [TrailSpec] {
+    fn trails(&self) -> &[TrailSpec<'_>] {
         self.trails
     }
 
-    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
+    fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
         let m = &self.model;
         let values = self.values(p);
         let sys = m.system(&values);

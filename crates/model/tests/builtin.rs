@@ -20,7 +20,7 @@ fn builtin(id: &str) -> &'static dyn Activity {
     find(id).unwrap_or_else(|| panic!("no activity {id}"))
 }
 
-fn params(a: &dyn Activity, sets: &[(&str, &str)]) -> Params {
+fn params<'a>(a: &'a dyn Activity, sets: &[(&str, &str)]) -> Params<'a> {
     let mut p = a.defaults();
     for (k, v) in sets {
         p.set_text(k, v)
@@ -53,7 +53,7 @@ fn number(o: &Outcome, key: &str, who: &str) -> f64 {
 
 /// Runs both sides and compares results and (when the runs have the same times) the
 /// tables. Returns the two outcomes for activity-specific checks.
-fn compare(case: &Case, numerics: &Numerics, tol: f64) -> (Outcome, Outcome) {
+fn compare(case: &Case, numerics: &Numerics, tol: f64) -> (Outcome<'static>, Outcome<'static>) {
     let m = model(case.id);
     let b = builtin(case.id);
     let om = m

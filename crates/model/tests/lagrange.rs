@@ -17,7 +17,7 @@ fn tight() -> Numerics {
     }
 }
 
-fn run(a: &ModelActivity, n: &Numerics) -> Outcome {
+fn run<'a>(a: &'a ModelActivity, n: &Numerics) -> Outcome<'a> {
     a.run(&a.defaults(), n).unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -20,7 +20,7 @@
 //! ```
 //! use dynlab_activities::view::{Plot, Series, Style};
 //! let plot = Plot {
-//!     id: "demo",
+//!     id: "demo".into(),
 //!     title: "A parabola".into(),
 //!     x_label: "t [s]".into(),
 //!     y_label: "y [m]".into(),

@@ -30,9 +30,9 @@ pub struct Run<'a> {
     /// Its name (`R0=0.3, thetadot0=5`); empty for a single run.
     pub name: &'a str,
     /// The parameters it ran with.
-    pub params: &'a Params,
+    pub params: &'a Params<'a>,
     /// What it computed.
-    pub outcome: &'a Outcome,
+    pub outcome: &'a Outcome<'a>,
 }
 
 /// The name of run `i`'s sheet for table `base` (`Table`, or `Table 2` among several).

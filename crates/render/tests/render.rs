@@ -9,7 +9,7 @@ use dynlab_render::anim::{self, GifOptions, MAX_FRAMES};
 use dynlab_render::{plot, xlsx};
 use std::io::Cursor;
 
-fn default_run(a: &dyn Activity) -> Outcome {
+fn default_run(a: &dyn Activity) -> Outcome<'_> {
     a.run(&a.defaults(), &Numerics::default())
         .unwrap_or_else(|e| panic!("{}: {e}", a.id()))
 }
@@ -87,7 +87,7 @@ fn every_plot_is_valid_svg_with_its_labels_and_a_nonblank_png() {
 
 fn demo(style: Style, y: Vec<f64>) -> Plot {
     Plot {
-        id: "demo",
+        id: "demo".to_string(),
         title: "demo".into(),
         x_label: "dt [s]".into(),
         y_label: "error [m]".into(),
@@ -411,7 +411,7 @@ fn equal_aspect_draws_a_circle_round() {
         .map(|k| std::f64::consts::TAU * k as f64 / n as f64)
         .collect();
     let p = Plot {
-        id: "circle",
+        id: "circle".to_string(),
         title: "circle".into(),
         x_label: "x [m]".into(),
         y_label: "y [m]".into(),

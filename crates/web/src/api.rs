@@ -174,9 +174,9 @@ pub(crate) fn detail_json(a: &dyn Activity) -> Value {
 /// A run request, read and checked: the parameters (defaults filled in, units converted to
 /// SI, ranges and the activity's own cross-checks passed) and the numerics.
 #[derive(Debug, Clone)]
-pub struct RunRequest {
+pub struct RunRequest<'a> {
     /// The parameters, in SI units.
-    pub params: Params,
+    pub params: Params<'a>,
     /// Method, step, tolerances and the number of samples.
     pub numerics: Numerics,
 }
@@ -191,9 +191,9 @@ fn positive(field: &str, v: &Value) -> Result<f64, ApiError> {
     }
 }
 
-impl RunRequest {
+impl<'a> RunRequest<'a> {
     /// Reads a request body (`{}` or empty for every default) for `activity`.
-    pub fn parse(activity: &dyn Activity, body: &[u8]) -> Result<Self, ApiError> {
+    pub fn parse(activity: &'a dyn Activity, body: &[u8]) -> Result<Self, ApiError> {
         let value: Value = if body.iter().all(u8::is_ascii_whitespace) {
             json!({})
         } else {
@@ -280,7 +280,7 @@ impl RunRequest {
     }
 }
 
-impl RunRequest {
+impl RunRequest<'_> {
     /// The request with the server's wall-time limit per solve, so that a run over it
     /// stops (and frees its worker) rather than only going unanswered.
     pub fn within(mut self, timeout: std::time::Duration) -> Self {

@@ -104,8 +104,9 @@ fn columns(fields: &Map<String, Value>) -> Result<Vec<Column>, ApiError> {
         .collect()
 }
 
-/// Reads the request and fits; the whole answer as JSON.
-fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
+/// Reads a `POST /api/fit` body and fits; the whole answer as JSON (what the route
+/// answers, without the server around it: the fuzz target calls it).
+pub fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     let value: Value = serde_json::from_slice(raw)
         .map_err(|e| ApiError::bad_request(format!("the body is not JSON: {e}"), None))?;
     let Value::Object(fields) = value else {

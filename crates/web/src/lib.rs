@@ -59,6 +59,7 @@ pub use api::{
     run_json_bytes, scene_json,
 };
 pub use error::ApiError;
+pub use fit::fit_json;
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;

@@ -202,7 +202,7 @@ pub async fn detail(
 }
 
 /// The run request inside a model request (every field but `"model"`).
-fn run_request(a: &ModelActivity, fields: Map<String, Value>) -> Result<RunRequest, ApiError> {
+fn run_request(a: &ModelActivity, fields: Map<String, Value>) -> Result<RunRequest<'_>, ApiError> {
     let rest = serde_json::to_vec(&Value::Object(fields)).unwrap_or_default();
     RunRequest::parse(a, &rest)
 }
