@@ -211,7 +211,22 @@ impl Fit {
     }
 }
 
+/// The most points one fit takes: 100 000, a minute of a 1 kHz data logger or nearly an
+/// hour of video at 30 frames/s. The budget is the sinusoids' frequency scan, 1500 trial
+/// frequencies each costing a pass over the points: about 20 s for this many on one core
+/// (a line or a polynomial takes a tenth of a second).
+pub const MAX_POINTS: usize = 100_000;
+
 fn check_data(model: Model, x: &[f64], y: &[f64]) -> Result<(), AnalysisError> {
+    if x.len().max(y.len()) > MAX_POINTS {
+        return Err(AnalysisError::new(
+            "data",
+            format!(
+                "{} points; a fit takes at most {MAX_POINTS} (thin the data, e.g. every 10th row)",
+                x.len().max(y.len())
+            ),
+        ));
+    }
     if x.len() != y.len() {
         return Err(AnalysisError::new(
             "data",
@@ -257,7 +272,56 @@ pub fn fit(model: Model, x: &[f64], y: &[f64]) -> Result<Fit, AnalysisError> {
             nonlinear(model, x, y, start)?
         }
     };
-    finish(model, x, y, normalise(model, p))
+    let f = finish(model, x, y, normalise(model, p))?;
+    let largest = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+    check_finite(
+        &f.params,
+        f.s,
+        &f.residuals,
+        &format!(
+            "|x| reaches {:e} and |y| {:e}: rescale the data (a larger unit) before fitting",
+            largest(x),
+            largest(y)
+        ),
+    )?;
+    Ok(f)
+}
+
+/// Refuses a fit that would report a number that is not finite: a parameter, its standard
+/// error, the residual standard deviation s or a residual. Each is finite for finite data
+/// in exact arithmetic, but the sums of squares overflow once the residuals pass about
+/// 1e154, and an answer of `s = inf` or `σ = NaN` is not one. `hint` says what to do.
+pub(crate) fn check_finite(
+    params: &[Param],
+    s: f64,
+    residuals: &[f64],
+    hint: &str,
+) -> Result<(), AnalysisError> {
+    let overflow = |what: String, v: f64| {
+        AnalysisError::new(
+            "data",
+            format!("the fit overflows: {what} comes out {v} ({hint})"),
+        )
+    };
+    if let Some(p) = params.iter().find(|p| !p.value.is_finite()) {
+        return Err(overflow(format!("the parameter {}", p.name), p.value));
+    }
+    if !s.is_finite() {
+        return Err(overflow("the residual standard deviation s".into(), s));
+    }
+    if let Some(p) = params.iter().find(|p| !p.sigma.is_finite()) {
+        return Err(overflow(
+            format!("the standard error of {}", p.name),
+            p.sigma,
+        ));
+    }
+    if let Some(i) = residuals.iter().position(|r| !r.is_finite()) {
+        return Err(overflow(
+            format!("the residual at point {}", i + 1),
+            residuals[i],
+        ));
+    }
+    Ok(())
 }
 
 /// Linear least squares through the SVD of the design matrix.

@@ -188,6 +188,16 @@ pub fn fit_activity(
             "name at least one parameter to estimate",
         ));
     }
+    if t.len().max(y.len()) > crate::fit::MAX_POINTS {
+        return Err(AnalysisError::new(
+            "data",
+            format!(
+                "{} measurements; an activity fit takes at most {} (thin the data, e.g. every 10th row)",
+                t.len().max(y.len()),
+                crate::fit::MAX_POINTS
+            ),
+        ));
+    }
     if t.len() != y.len() || t.len() <= names.len() {
         return Err(AnalysisError::new(
             "data",
@@ -198,6 +208,16 @@ pub fn fit_activity(
                 t.len(),
                 y.len()
             ),
+        ));
+    }
+    if let Some(i) = t
+        .iter()
+        .zip(y)
+        .position(|(a, b)| !(a.is_finite() && b.is_finite()))
+    {
+        return Err(AnalysisError::new(
+            "data",
+            format!("measurement {} is not a finite number", i + 1),
         ));
     }
     let known: Vec<&str> = activity.params().iter().map(|s| s.name).collect();
@@ -287,12 +307,20 @@ pub fn fit_activity(
         })
         .collect();
     let runs = *solved.runs.borrow();
-    Ok(ActivityFit {
+    let fit = ActivityFit {
         params,
         // measured − model, the sign of the curve fits' residuals.
         residuals: r.iter().map(|v| -v).collect(),
         s: s2.sqrt(),
         dof,
         runs,
-    })
+    };
+    let largest = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    crate::fit::check_finite(
+        &fit.params,
+        fit.s,
+        &fit.residuals,
+        &format!("the measured {column} reach {largest:e}: check the column and its unit"),
+    )?;
+    Ok(fit)
 }

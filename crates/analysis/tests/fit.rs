@@ -117,3 +117,44 @@ fn bad_data_is_refused_with_a_reason() {
     assert!("poly12".parse::<Model>().is_err());
     assert_eq!("poly3".parse::<Model>().unwrap(), Model::Poly(3));
 }
+
+/// Issue 18: values near ±1e300 fitted "successfully" with s = inf and σ = NaN (the CLI
+/// printed `s = inf`, the web answered 200 with `sigma: null`). A fit that cannot report
+/// finite numbers is refused, naming what overflowed.
+#[test]
+fn a_fit_whose_numbers_overflow_is_refused_naming_the_number() {
+    let x = [0.0, 1.0, 2.0, 3.0];
+    let y = [1e300, -1e300, 1e300, -1e300];
+    for model in [Model::Line, Model::Poly(2)] {
+        let e = fit(model, &x, &y).unwrap_err();
+        assert_eq!(e.field, "data", "{model:?}: {e}");
+        assert!(
+            e.message.contains("overflows")
+                && e.message.contains("residual standard deviation s")
+                && e.message.contains("inf"),
+            "{model:?}: {e}"
+        );
+        assert!(e.message.contains("1e300"), "says how large: {e}");
+    }
+    // Near the largest double the residuals themselves overflow.
+    let y = [f64::MAX, -f64::MAX, f64::MAX, -f64::MAX, f64::MAX];
+    let e = fit(Model::Line, &[0.0, 1.0, 2.0, 3.0, 4.0], &y).unwrap_err();
+    assert!(e.message.contains("overflows"), "{e}");
+    // Large but harmless values still fit.
+    let y: Vec<f64> = x.iter().map(|v| 1e100 * (1.0 + v) + 1e98 * v * v).collect();
+    let f = fit(Model::Line, &x, &y).unwrap();
+    assert!(f.s.is_finite() && f.params.iter().all(|p| p.sigma.is_finite()));
+}
+
+#[test]
+fn more_points_than_a_fit_takes_are_refused_before_fitting() {
+    use dynlab_analysis::fit::MAX_POINTS;
+    let x: Vec<f64> = (0..=MAX_POINTS).map(|i| i as f64).collect();
+    let started = std::time::Instant::now();
+    let e = fit(Model::Sine, &x, &x).unwrap_err();
+    assert!(e.message.contains(&format!("at most {MAX_POINTS}")), "{e}");
+    assert!(
+        started.elapsed().as_secs_f64() < 1.0,
+        "refused before the scan"
+    );
+}

@@ -108,3 +108,12 @@ fn parameters_that_act_alike_are_refused_before_the_optimiser_wanders() {
     let e = fit_activity(a, &a.defaults(), &["g", "L"], "theta", &t, &theta).unwrap_err();
     assert!(e.message.contains("cannot tell"), "{e}");
 }
+
+#[test]
+fn non_finite_measurements_are_refused_naming_the_point() {
+    let a = find("pendulum-g").unwrap();
+    let t = [0.0, 1.0, 2.0, 3.0];
+    let y = [0.26, f64::NAN, -0.2, 0.0];
+    let e = fit_activity(a, &a.defaults(), &["g"], "theta", &t, &y).unwrap_err();
+    assert!(e.message.contains("measurement 2 is not a finite"), "{e}");
+}

@@ -112,21 +112,28 @@ pub fn project(data: &[u8]) {
     }
 }
 
-/// Up to 48 arbitrary points (little-endian f32 pairs) for a curve model (the first
-/// byte picks it): a fit has finite parameters and σ ≥ 0.
+/// Up to 48 arbitrary points for a curve model (the first byte picks it, and with its
+/// top bit set the points are little-endian f64 pairs, reaching 1e308, else f32 pairs):
+/// a fit reports only finite numbers (parameters, σ ≥ 0, s, residuals).
 pub fn fit(data: &[u8]) {
     use dynlab_analysis::fit::{Model, fit};
     let Some((&pick, rest)) = data.split_first() else {
         return;
     };
-    let values: Vec<f64> = rest
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
-        .take(96)
-        .collect();
+    let values: Vec<f64> = if pick & 0x80 == 0 {
+        rest.chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+            .take(96)
+            .collect()
+    } else {
+        rest.chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .take(96)
+            .collect()
+    };
     let n = values.len() / 2;
     let (x, y) = values.split_at(n);
-    let model = match pick % 6 {
+    let model = match (pick & 0x7f) % 6 {
         0 => Model::Line,
         1 => Model::Poly(2),
         2 => Model::Poly(5),
@@ -135,8 +142,13 @@ pub fn fit(data: &[u8]) {
     };
     if let Ok(f) = fit(model, x, &y[..n]) {
         for p in &f.params {
-            assert!(p.value.is_finite() && p.sigma >= 0.0, "{p:?}");
+            assert!(
+                p.value.is_finite() && p.sigma.is_finite() && p.sigma >= 0.0,
+                "{p:?}"
+            );
         }
+        assert!(f.s.is_finite() && f.s >= 0.0, "s = {}", f.s);
+        assert!(f.residuals.iter().all(|r| r.is_finite()), "{f:?}");
     }
 }
 
