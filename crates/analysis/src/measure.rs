@@ -207,25 +207,57 @@ pub fn pendulum(trials: &[Trial]) -> Result<PendulumAnalysis, AnalysisError> {
                     ),
                 ));
             }
+            let sigma_g = o.number("sigma_g").unwrap_or(0.0);
+            if !sigma_g.is_finite() {
+                return Err(AnalysisError::new(
+                    "sigma",
+                    format!(
+                        "trial {}: σ_L = {:e} m and σ_T = {:e} s give σ_g = {sigma_g} m/s²: check the uncertainties",
+                        i + 1,
+                        tr.sigma_l,
+                        tr.sigma_t
+                    ),
+                ));
+            }
             Ok(TrialG {
                 trial: *tr,
                 g_small: number("g_small"),
                 g_corrected: number("g_corrected"),
-                sigma_g: o.number("sigma_g").unwrap_or(0.0),
+                sigma_g,
             })
         })
         .collect::<Result<Vec<_>, AnalysisError>>()?;
 
-    let weighted: Vec<(f64, f64)> = per_trial
+    // Weights 1/σ² relative to the smallest σ, (σ_min/σ)² in (0, 1]: 1/σ² itself overflows
+    // for σ below 1e-154 and underflows to 0 above 1e154, and the mean became 0/0.
+    let sigma_min = per_trial
         .iter()
-        .filter(|t| t.sigma_g > 0.0)
-        .map(|t| (t.g_corrected, 1.0 / (t.sigma_g * t.sigma_g)))
-        .collect();
-    let weighted_mean = (weighted.len() == per_trial.len() && !weighted.is_empty()).then(|| {
-        let w: f64 = weighted.iter().map(|(_, w)| w).sum();
-        let mean = weighted.iter().map(|(g, w)| g * w).sum::<f64>() / w;
-        (mean, 1.0 / w.sqrt())
+        .map(|t| t.sigma_g)
+        .fold(f64::INFINITY, f64::min);
+    let weighted_mean = (sigma_min > 0.0 && sigma_min.is_finite()).then(|| {
+        let w: Vec<f64> = per_trial
+            .iter()
+            .map(|t| (sigma_min / t.sigma_g).powi(2))
+            .collect();
+        let total: f64 = w.iter().sum();
+        let mean = per_trial
+            .iter()
+            .zip(&w)
+            .map(|(t, w)| t.g_corrected * w)
+            .sum::<f64>()
+            / total;
+        (mean, sigma_min / total.sqrt())
     });
+    if let Some((g, s)) = weighted_mean
+        && !(g.is_finite() && s.is_finite())
+    {
+        return Err(AnalysisError::new(
+            "sigma",
+            format!(
+                "the weighted mean of the trials' g comes out {g} ± {s} m/s²: check the uncertainties"
+            ),
+        ));
+    }
 
     let mut lengths: Vec<f64> = trials.iter().map(|t| t.l).collect();
     lengths.sort_by(f64::total_cmp);
@@ -240,13 +272,24 @@ pub fn pendulum(trials: &[Trial]) -> Result<PendulumAnalysis, AnalysisError> {
         let f = fit(Model::Line, &x, &y)?;
         let (b, sb) = (f.params[1].value, f.params[1].sigma);
         let g = 4.0 * PI * PI / b;
+        let sigma_g = g * sb / b;
+        // A slope of 0 (periods so short that T0² underflows) or one that overflows gives
+        // no g; the per-trial values are then no measurement either.
+        if !(g.is_finite() && g > 0.0 && sigma_g.is_finite()) {
+            return Err(AnalysisError::new(
+                "T",
+                format!(
+                    "the T0² against L line has slope {b:e} ± {sb:e} s²/m, which gives g = 4π²/slope = {g:e} ± {sigma_g:e} m/s²: check the periods (or N and total)"
+                ),
+            ));
+        }
         Some(Regression {
             slope: b,
             sigma_slope: sb,
             intercept: f.params[0].value,
             sigma_intercept: f.params[0].sigma,
             g,
-            sigma_g: g * sb / b,
+            sigma_g,
         })
     } else {
         None
@@ -301,14 +344,28 @@ pub fn restitution(table: &Table) -> Result<Vec<BallE>, AnalysisError> {
             ));
         }
         let e = (hr[i] / hd[i]).sqrt();
-        // σ_e = (e/2) √((σ/h_r)² + (σ/h_d)²), from e² = h_r / h_d.
+        // σ_e = (e/2) √((σ/h_r)² + (σ/h_d)²), from e² = h_r / h_d; written as
+        // σ √(1 + (h_r/h_d)²) / (2 √h_r √h_d), which stays finite for a tiny h_r (σ/h_r
+        // alone overflows below h_r ≈ 1e-308 σ).
         let s = sigma_h.as_ref().map_or(0.0, |s| {
             if hr[i] > 0.0 {
-                0.5 * e * (s[i] / hr[i]).hypot(s[i] / hd[i])
+                s[i] * (1.0 + (hr[i] / hd[i]).powi(2)).sqrt() / (2.0 * hr[i].sqrt() * hd[i].sqrt())
             } else {
                 0.0
             }
         });
+        if !s.is_finite() || s < 0.0 {
+            return Err(AnalysisError::new(
+                "sigma_h",
+                format!(
+                    "row {}: σ_h = {} m with h_drop = {} m and h_rebound = {} m gives an uncertainty of e that is {s}",
+                    i + 1,
+                    sigma_h.as_ref().map_or(0.0, |v| v[i]),
+                    hd[i],
+                    hr[i]
+                ),
+            ));
+        }
         match balls.iter_mut().find(|(n, _)| *n == names[i]) {
             Some((_, v)) => v.push((e, s)),
             None => balls.push((names[i].clone(), vec![(e, s)])),

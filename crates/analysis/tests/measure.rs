@@ -167,3 +167,53 @@ fn a_table_without_amplitudes_is_analysed_in_the_small_angle_limit() {
         assert!(t.sigma_g > 0.0);
     }
 }
+
+/// Issue 18, item 5: uncertainties far from 1 made the weighted mean 0/0 (printed as
+/// `g: null` with `sigma_g: 0`); periods so short that T² underflows gave g = inf from
+/// the regression; a tiny rebound gave σ_e = inf.
+#[test]
+fn extreme_but_finite_inputs_give_finite_answers_or_a_refusal() {
+    for sigma in ["1e-160", "1e300"] {
+        let text = format!("L [m],T [s],sigma_L [m]\n1,2,{sigma}\n2,2.84,{sigma}\n");
+        let a = pendulum(&trials_from(&Table::parse(&text).unwrap()).unwrap());
+        match a {
+            Ok(a) => {
+                let (g, s) = a.weighted_mean.unwrap();
+                assert!(
+                    g.is_finite() && s.is_finite() && s > 0.0,
+                    "{sigma}: {g} ± {s}"
+                );
+                assert!((9.8..10.1).contains(&g), "{sigma}: {g}");
+            }
+            Err(e) => assert_eq!(e.field, "sigma", "{sigma}: {e}"),
+        }
+    }
+    let text = "L [m],T [s]\n1,1e-150\n2,1e-150\n3,1e-150\n";
+    let e = pendulum(&trials_from(&Table::parse(text).unwrap()).unwrap()).unwrap_err();
+    assert_eq!(e.field, "T");
+    assert!(e.message.contains("slope"), "{e}");
+
+    let text = "h_drop [m],h_rebound [m],sigma_h [m]\n1,1e-320,1\n";
+    let b = restitution(&Table::parse(text).unwrap()).unwrap();
+    assert!(b[0].sigma.is_some_and(f64::is_finite), "{b:?}");
+    let text = "h_drop [m],h_rebound [m],sigma_h [m]\n1,1e-320,1e300\n";
+    let e = restitution(&Table::parse(text).unwrap()).unwrap_err();
+    assert_eq!(e.field, "sigma_h");
+}
+
+#[test]
+fn the_weighted_mean_is_the_inverse_variance_mean() {
+    let text = "L [m],T [s],sigma_T [s]\n2.0,2.84,0.01\n4.0,4.02,0.02\n";
+    let a = pendulum(&trials_from(&Table::parse(text).unwrap()).unwrap()).unwrap();
+    let w: Vec<f64> = a.trials.iter().map(|t| 1.0 / t.sigma_g.powi(2)).collect();
+    let mean = a
+        .trials
+        .iter()
+        .zip(&w)
+        .map(|(t, w)| t.g_corrected * w)
+        .sum::<f64>()
+        / w.iter().sum::<f64>();
+    let (g, s) = a.weighted_mean.unwrap();
+    assert!((g - mean).abs() < 1e-12 * mean);
+    assert!((s - 1.0 / w.iter().sum::<f64>().sqrt()).abs() < 1e-12 * s);
+}

@@ -56,26 +56,51 @@ pub fn run_request(data: &[u8]) {
 }
 
 /// Any text as a measurement table, analysed as pendulum trials and as drop tests: every
-/// g finite and positive, every e in [0, 1].
+/// number reported finite (g positive, σ ≥ 0, e in [0, 1]).
 pub fn table(data: &[u8]) {
     use dynlab_analysis::measure::{pendulum, restitution, trials_from};
+    use dynlab_analysis::table::Table;
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let Ok(table) = dynlab_analysis::table::Table::parse(text) else {
+    let Ok(table) = Table::parse(text) else {
         return;
     };
+    let finite = |v: f64| v.is_finite();
     if let Ok(trials) = trials_from(&table)
         && trials.len() <= 16
         && let Ok(a) = pendulum(&trials)
     {
         for t in &a.trials {
             assert!(t.g_corrected.is_finite() && t.g_corrected > 0.0, "{t:?}");
+            assert!(
+                finite(t.g_small) && finite(t.sigma_g) && t.sigma_g >= 0.0,
+                "{t:?}"
+            );
+        }
+        if let Some((g, s)) = a.weighted_mean {
+            assert!(
+                finite(g) && finite(s) && s >= 0.0,
+                "weighted mean {g} ± {s}"
+            );
+        }
+        if let Some(r) = a.regression {
+            let all = [
+                r.slope,
+                r.sigma_slope,
+                r.intercept,
+                r.sigma_intercept,
+                r.g,
+                r.sigma_g,
+            ];
+            assert!(all.into_iter().all(finite) && r.g > 0.0, "{r:?}");
         }
     }
     if let Ok(balls) = restitution(&table) {
         for b in &balls {
             assert!((0.0..=1.0).contains(&b.e), "{b:?}");
+            assert!(b.drops.iter().all(|e| (0.0..=1.0).contains(e)), "{b:?}");
+            assert!(b.sigma.is_none_or(|s| finite(s) && s >= 0.0), "{b:?}");
         }
     }
 }
