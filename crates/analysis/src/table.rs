@@ -2,6 +2,19 @@
 //! `theta0 [deg]`; a header without brackets is in SI. Values are read into SI with the
 //! same unit parser as the activities' parameters.
 //!
+//! The columns are separated by commas, or by semicolons or tabs: the separator is the
+//! one the header line uses most. Spreadsheets in the many locales that write decimals
+//! with a comma (Excel in German, French, Spanish…) save "CSV" with semicolons and
+//! `5,0` for 5.0, so in a semicolon-separated file a decimal comma is read as a point.
+//! A UTF-8 byte-order mark (Excel's "CSV UTF-8") is skipped, by the `csv` crate. Two
+//! columns with one name are refused: which of them an analysis would read is a guess.
+//!
+//! ```
+//! use dynlab_analysis::table::Table;
+//! let excel = Table::parse("L [m];T [s]\n2,5;3,17\n").unwrap();
+//! assert_eq!(excel, Table::parse("L [m],T [s]\n2.5,3.17\n").unwrap());
+//! ```
+//!
 //! ```
 //! use dynlab_analysis::table::Table;
 //! use dynlab_activities::units::Dimension;
@@ -31,8 +44,45 @@ pub struct Table {
     pub columns: Vec<Column>,
 }
 
+/// The most rows a table may have: 100 000, the most points a fit takes
+/// ([`crate::fit::MAX_POINTS`]), and far more trials or drops than any experiment makes.
+pub const MAX_ROWS: usize = 100_000;
+
+/// The column separator of a file whose header line is `header`: the most frequent of
+/// comma, semicolon and tab outside double quotes; a comma when there is none or a tie.
+fn separator(header: &str) -> u8 {
+    let mut counts = [(b',', 0usize), (b';', 0), (b'\t', 0)];
+    let mut quoted = false;
+    for b in header.bytes() {
+        if b == b'"' {
+            quoted = !quoted;
+        } else if !quoted && let Some(c) = counts.iter_mut().find(|(s, _)| *s == b) {
+            c.1 += 1;
+        }
+    }
+    // max_by_key keeps the last of equal counts: reversed, a tie goes to the comma.
+    counts
+        .iter()
+        .rev()
+        .max_by_key(|(_, n)| *n)
+        .map_or(b',', |(s, _)| *s)
+}
+
+/// A cell of a semicolon-separated file with its decimal comma made a point (`5,0` →
+/// `5.0`, `-1,5e3` → `-1.5e3`), when that makes it a number; any other cell as it is.
+fn decimal_point(cell: &str) -> String {
+    if cell.matches(',').count() == 1 && !cell.contains('.') {
+        let dotted = cell.replace(',', ".");
+        if dotted.parse::<f64>().is_ok() {
+            return dotted;
+        }
+    }
+    cell.to_string()
+}
+
 impl Table {
-    /// Reads CSV text. Blank lines and lines starting with `#` are skipped.
+    /// Reads CSV text (comma, semicolon or tab separated; see the module notes). Blank
+    /// lines and lines starting with `#` are skipped.
     pub fn parse(text: &str) -> Result<Table, AnalysisError> {
         // The kept lines, and for each its line number in the file (for the messages).
         let mut body = String::new();
@@ -54,7 +104,9 @@ impl Table {
             pos.and_then(|p| line_of.get((p.line() as usize).saturating_sub(1)))
                 .copied()
         };
+        let sep = separator(body.lines().next().unwrap_or_default());
         let mut reader = csv::ReaderBuilder::new()
+            .delimiter(sep)
             .trim(csv::Trim::All)
             .flexible(true)
             .from_reader(body.as_bytes());
@@ -76,6 +128,27 @@ impl Table {
                 }
             })
             .collect();
+        // The analyses find a column by its name, ignoring case: two of one name would
+        // leave it to chance which is read.
+        for (j, c) in columns.iter().enumerate() {
+            if let Some(k) = columns[..j]
+                .iter()
+                .position(|d| !c.name.is_empty() && d.name.eq_ignore_ascii_case(&c.name))
+            {
+                return Err(AnalysisError::new(
+                    "csv",
+                    format!(
+                        "the header names the column '{}' twice (columns {} and {}: '{}' and '{}'); rename or remove one",
+                        c.name,
+                        k + 1,
+                        j + 1,
+                        headers.get(k).unwrap_or_default(),
+                        headers.get(j).unwrap_or_default()
+                    ),
+                ));
+            }
+        }
+        let mut rows = 0;
         for record in reader.records() {
             let record = record.map_err(|e| {
                 let at = in_file(e.position()).map_or(String::new(), |l| format!("line {l}: "));
@@ -95,8 +168,21 @@ impl Table {
                     ),
                 ));
             }
+            rows += 1;
+            if rows > MAX_ROWS {
+                return Err(AnalysisError::new(
+                    "csv",
+                    format!(
+                        "the table has more than {MAX_ROWS} rows, the most that is read (thin the data, e.g. every 10th row)"
+                    ),
+                ));
+            }
             for (c, cell) in columns.iter_mut().zip(record.iter()) {
-                c.cells.push(cell.to_string());
+                c.cells.push(if sep == b';' {
+                    decimal_point(cell)
+                } else {
+                    cell.to_string()
+                });
             }
         }
         if columns.iter().all(|c| c.cells.is_empty()) {
@@ -137,7 +223,17 @@ impl Table {
             .enumerate()
             .map(|(i, cell)| {
                 let v: f64 = cell.parse().map_err(|_| {
-                    AnalysisError::new(&c.name, format!("row {}: '{cell}' is not a number", i + 1))
+                    // A decimal comma in a comma- or tab-separated file cannot be told
+                    // from a thousands separator; say how to write it.
+                    let hint = if cell.contains(',') {
+                        " (write decimals with a point, or save the file with ';' between the columns)"
+                    } else {
+                        ""
+                    };
+                    AnalysisError::new(
+                        &c.name,
+                        format!("row {}: '{cell}' is not a number{hint}", i + 1),
+                    )
                 })?;
                 if !v.is_finite() {
                     return Err(AnalysisError::new(

@@ -56,16 +56,51 @@ pub fn run_request(data: &[u8]) {
 }
 
 /// Any text as a measurement table, analysed as pendulum trials and as drop tests: every
-/// number reported finite (g positive, σ ≥ 0, e in [0, 1]).
+/// number reported finite (g positive, σ ≥ 0, e in [0, 1]); no two columns of one name;
+/// and a comma-separated table read the same with semicolons in place of its commas (the
+/// way spreadsheets in decimal-comma locales save it), and the other way round.
 pub fn table(data: &[u8]) {
     use dynlab_analysis::measure::{pendulum, restitution, trials_from};
     use dynlab_analysis::table::Table;
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
+    // A semicolon-separated header (no commas, tabs or quotes anywhere): the file reads
+    // as it does with commas.
+    let header = text
+        .lines()
+        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    if header.is_some_and(|h| h.contains(';')) && !text.contains([',', '\t', '"']) {
+        let commas = text.replace(';', ",");
+        assert_eq!(
+            Table::parse(text).ok(),
+            Table::parse(&commas).ok(),
+            "{text:?} and {commas:?}"
+        );
+    }
     let Ok(table) = Table::parse(text) else {
         return;
     };
+    // Quotes and tabs excepted: a quoted cell may hold a comma, and a tab-separated
+    // file's cells may too.
+    if !text.contains([';', '\t', '"']) {
+        let semicolons = text.replace(',', ";");
+        assert_eq!(
+            Table::parse(&semicolons).as_ref(),
+            Ok(&table),
+            "{semicolons:?}"
+        );
+    }
+    for (j, c) in table.columns.iter().enumerate() {
+        assert!(
+            c.name.is_empty()
+                || !table.columns[..j]
+                    .iter()
+                    .any(|d| d.name.eq_ignore_ascii_case(&c.name)),
+            "two columns named {:?}",
+            c.name
+        );
+    }
     let finite = |v: f64| v.is_finite();
     if let Ok(trials) = trials_from(&table)
         && trials.len() <= 16
