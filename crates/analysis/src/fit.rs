@@ -12,6 +12,7 @@
 //! Error Analysis*, ch. 7–8).
 
 use crate::AnalysisError;
+use dynlab_activities::param::fmt_num;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3};
@@ -279,9 +280,9 @@ pub fn fit(model: Model, x: &[f64], y: &[f64]) -> Result<Fit, AnalysisError> {
         f.s,
         &f.residuals,
         &format!(
-            "|x| reaches {:e} and |y| {:e}: rescale the data (a larger unit) before fitting",
-            largest(x),
-            largest(y)
+            "|x| reaches {} and |y| {}: rescale the data (a larger unit) before fitting",
+            fmt_num(largest(x)),
+            fmt_num(largest(y))
         ),
     )?;
     Ok(f)

@@ -220,6 +220,16 @@ pub fn fit_activity(
             format!("measurement {} is not a finite number", i + 1),
         ));
     }
+    if let Some(n) = names
+        .iter()
+        .enumerate()
+        .find_map(|(i, n)| names[..i].contains(n).then_some(n))
+    {
+        return Err(AnalysisError::new(
+            "estimate",
+            format!("{n} is named twice: name each parameter once"),
+        ));
+    }
     let known: Vec<&str> = activity.params().iter().map(|s| s.name).collect();
     let start: Vec<f64> = names
         .iter()
@@ -320,7 +330,10 @@ pub fn fit_activity(
         &fit.params,
         fit.s,
         &fit.residuals,
-        &format!("the measured {column} reach {largest:e}: check the column and its unit"),
+        &format!(
+            "the measured {column} reach {}: check the column and its unit",
+            dynlab_activities::param::fmt_num(largest)
+        ),
     )?;
     Ok(fit)
 }
