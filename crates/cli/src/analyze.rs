@@ -80,8 +80,7 @@ fn bad(e: AnalysisError) -> Failure {
 /// A CSV table, or one track of a video project (`.dynlab-video.json`, saved by the video
 /// page): a file whose text starts with `{` is read as a project.
 fn read(path: &Path, track: Option<&str>) -> Result<Table, Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+    let text = crate::limits::read_text(path, crate::limits::MAX_DATA_BYTES, "the data file")?;
     let table = if text.trim_start().starts_with('{') {
         VideoProject::parse(&text).and_then(|p| p.table(track))
     } else if let Some(name) = track {

@@ -7,6 +7,7 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod analyze;
+mod limits;
 mod output;
 mod solve;
 mod study;
@@ -109,11 +110,13 @@ struct RunOptions {
     #[arg(long, value_name = "FILE")]
     csv: Option<std::path::PathBuf>,
     /// One more run from these initial values, e.g. --ic "R0=0.3,thetadot0=5"
-    /// (repeatable; every plot, the workbook and the animation overlay the runs).
+    /// (repeatable, up to 20 times; every plot, the workbook and the animation overlay
+    /// the runs).
     #[arg(long = "ic", value_name = "NAME=V,..")]
     ic: Vec<String>,
-    /// Time series on N equally spaced times (csv, xlsx, plots) instead of the step points.
-    #[arg(long, value_name = "N")]
+    /// Time series on N equally spaced times (csv, xlsx, plots) instead of the step points;
+    /// N from 2 to 1000000, and at most 2000000 over all the runs of --ic.
+    #[arg(long, value_name = "N", value_parser = limits::samples)]
     samples: Option<usize>,
     /// Write every plot as DIR/<plot id>.svg and DIR/<plot id>.png (800×560 px).
     #[arg(long, value_name = "DIR")]
@@ -159,8 +162,7 @@ pub(crate) enum Failure {
 fn activity(id: &str) -> Result<&'static dyn Activity, Failure> {
     let path = std::path::Path::new(id);
     if find(id).is_none() && (id.ends_with(".toml") || path.is_file()) {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Failure::Input(format!("cannot read the model file {id}: {e}")))?;
+        let text = limits::read_text(path, limits::MAX_MODEL_BYTES, "the model file")?;
         let model =
             dynlab_model::ModelActivity::load(&text).map_err(|e| Failure::Input(e.render(id)))?;
         return Ok(model);
@@ -305,6 +307,7 @@ fn run_activity(
     args: &RunOptions,
     model: Option<&dynlab_model::ModelActivity>,
 ) -> Result<(), Failure> {
+    limits::check_runs(args.ic.len(), args.samples)?;
     let numerics = numerics(args)?;
     numerics
         .check()

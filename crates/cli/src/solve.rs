@@ -27,8 +27,8 @@ pub(crate) struct SolveArgs {
 
 pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
     let name = args.file.display().to_string();
-    let text = std::fs::read_to_string(&args.file)
-        .map_err(|e| Failure::Input(format!("cannot read the model file {name}: {e}")))?;
+    let text =
+        crate::limits::read_text(&args.file, crate::limits::MAX_MODEL_BYTES, "the model file")?;
     let model = ModelActivity::load(&text).map_err(|e| Failure::Input(e.render(&name)))?;
     if args.show {
         show(model);
@@ -81,8 +81,8 @@ pub(crate) struct CheckArgs {
     /// equations from T and V), or a built-in activity id.
     #[arg(long, value_name = "ACTIVITY|FILE")]
     against: String,
-    /// Number of random points (states, times, parameters) to compare at.
-    #[arg(long, default_value_t = 1000)]
+    /// Number of random points (states, times, parameters) to compare at, 1 to 100000.
+    #[arg(long, default_value = "1000", value_parser = crate::limits::check_samples)]
     samples: usize,
     /// Print the report as JSON.
     #[arg(long)]
@@ -91,8 +91,7 @@ pub(crate) struct CheckArgs {
 
 fn load_model(path: &std::path::Path) -> Result<dynlab_model::Model, Failure> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("cannot read the model file {name}: {e}")))?;
+    let text = crate::limits::read_text(path, crate::limits::MAX_MODEL_BYTES, "the model file")?;
     dynlab_model::Model::parse(&text).map_err(|e| Failure::Input(e.render(&name)))
 }
 

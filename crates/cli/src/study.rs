@@ -1,7 +1,7 @@
 //! `dynlab compare` and `dynlab sweep`: the numerical-methods lesson and the what-if
 //! studies, over [`dynlab_activities::compare`] and [`dynlab_activities::sweep`].
 
-use crate::{Failure, activity, input, parse_numerics};
+use crate::{Failure, activity, input, limits, parse_numerics};
 use dynlab_activities::compare::{self, Plan};
 use dynlab_activities::param::fmt_num;
 use dynlab_activities::sweep::{self, Axis, Goal};
@@ -20,10 +20,11 @@ pub struct CompareArgs {
     /// Set a parameter, with or without a unit: `--set k=12`.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
-    /// Methods to compare, comma-separated. Adaptive pairs run at the fixed steps too.
+    /// Methods to compare, comma-separated (at most 20). Adaptive pairs run at the fixed
+    /// steps too.
     #[arg(long, default_value = "euler,heun,rk4,dopri5")]
     methods: String,
-    /// Fixed steps, comma-separated (s, or with a unit: 1ms).
+    /// Fixed steps, comma-separated (s, or with a unit: 1ms; at most 20).
     #[arg(long, default_value = "1e-2,1e-3,1e-4", allow_hyphen_values = true)]
     dt: String,
     /// Print one JSON object instead of tables.
@@ -42,6 +43,8 @@ fn solve_failure(e: ActivityError) -> Failure {
 }
 
 pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
+    limits::check_list("--methods", &args.methods)?;
+    limits::check_list("--dt", &args.dt)?;
     let a = activity(&args.activity)?;
     let params = params_from_text(a, args.set.iter().map(String::as_str)).map_err(input)?;
     let methods = args
@@ -227,7 +230,7 @@ pub struct SweepArgs {
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
     /// A swept parameter, NAME=FROM..TO:N with units as typed (`theta0=5deg..60deg:12`);
-    /// once or twice.
+    /// once or twice, N at most 10000 and at most 100000 points in all.
     #[arg(long, value_name = "NAME=FROM..TO:N", required = true)]
     vary: Vec<String>,
     /// The result collected at every point.
@@ -251,8 +254,8 @@ pub struct SweepArgs {
     /// Absolute tolerance of adaptive methods.
     #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
     atol: f64,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 256 (default: all cores).
+    #[arg(long, value_parser = limits::threads)]
     threads: Option<usize>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]
@@ -266,6 +269,7 @@ pub struct SweepArgs {
 }
 
 pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
+    limits::check_grid(&args.vary)?;
     let a = activity(&args.activity)?;
     let base = params_from_text(a, args.set.iter().map(String::as_str)).map_err(input)?;
     let axes = args
@@ -285,7 +289,6 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         _ => None,
     };
     let threads = match args.threads {
-        Some(0) => return Err(Failure::Input("--threads must be at least 1".into())),
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };

@@ -482,7 +482,7 @@ fn bad_output_flags_are_refused_naming_the_flag() {
         ),
         (
             &["run", "whirling-mass", "--samples", "1"],
-            "--samples: needs at least 2 points",
+            "'--samples <N>': needs at least 2 time points",
         ),
         (
             &["run", "whirling-mass", "--animate", gif, "--fps", "0"],
