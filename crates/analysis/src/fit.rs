@@ -381,11 +381,26 @@ fn finish(model: Model, x: &[f64], y: &[f64], p: Vec<f64>) -> Result<Fit, Analys
     let sv = &svd.singular_values;
     let largest = sv.iter().copied().fold(0.0, f64::max);
     if sv.iter().any(|&v| v <= 1e-12 * largest) {
+        // x far from 0 beside its spread (clock times since 1970, 1.7e9 s, over a few
+        // seconds) makes 1, x, x², … nearly parallel: the cure is an offset.
+        let (lo, hi) = x
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let why = if hi > lo && lo.abs().max(hi.abs()) > 1e3 * (hi - lo) {
+            format!(
+                "x runs from {} to {}, far from 0 beside its spread: subtract an offset from x",
+                fmt_num(lo),
+                fmt_num(hi)
+            )
+        } else {
+            "too few distinct x, or a sinusoid with no full swing".to_string()
+        };
         return Err(AnalysisError::new(
             "data",
             format!(
-                "the x values do not determine every parameter of {} (too few distinct x, or a \
-                 sinusoid with no full swing)",
+                "the x values do not determine every parameter of {} ({why})",
                 model.formula()
             ),
         ));

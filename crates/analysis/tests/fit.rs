@@ -158,3 +158,15 @@ fn more_points_than_a_fit_takes_are_refused_before_fitting() {
         "refused before the scan"
     );
 }
+
+#[test]
+fn x_far_from_zero_beside_its_spread_is_refused_with_the_cure() {
+    // A logger's clock: seconds since 1970, over one second.
+    let x: Vec<f64> = (0..100).map(|i| 1.7e9 + 0.01 * i as f64).collect();
+    let y: Vec<f64> = x.iter().map(|t| 2.0 + 0.5 * (t - 1.7e9)).collect();
+    let e = fit(Model::Line, &x, &y).unwrap_err();
+    assert!(e.message.contains("subtract an offset from x"), "{e}");
+    let shifted: Vec<f64> = x.iter().map(|t| t - 1.7e9).collect();
+    let f = fit(Model::Line, &shifted, &y).unwrap();
+    assert!((f.value("b").unwrap() - 0.5).abs() < 1e-9);
+}
