@@ -435,9 +435,11 @@ fn run_activity(
     Ok(())
 }
 
-/// Refuses an outcome with a value that is not finite, naming the first: at extreme
-/// parameters a closed-form activity or a model's outputs overflow or divide 0 by 0, and
-/// `inf` or `NaN` printed as a result (exit 0) reads as an answer.
+/// Refuses an outcome with a result that is not finite or a table value that is
+/// infinite, naming the first: at extreme parameters a closed-form activity or a model's
+/// outputs overflow or divide 0 by 0, and `inf` or `NaN` printed as a result (exit 0)
+/// reads as an answer. A NaN in a table is left alone: it is the tables' mark of a
+/// missing value (a blank cell in the workbook).
 fn finite(a: &dyn Activity, outcome: &dynlab_activities::Outcome) -> Result<(), String> {
     let extreme = "the parameters are beyond what floating point can compute here (an overflow or 0/0): try less extreme values";
     for (key, value) in &outcome.results {
@@ -460,7 +462,7 @@ fn finite(a: &dyn Activity, outcome: &dynlab_activities::Outcome) -> Result<(), 
     }
     for table in std::iter::once(&outcome.table).chain(&outcome.motion) {
         for c in &table.columns {
-            if let Some(i) = c.values.iter().position(|v| !v.is_finite()) {
+            if let Some(i) = c.values.iter().position(|v| v.is_infinite()) {
                 return Err(format!(
                     "{}: the table column {} comes out {} {} in row {}; {extreme}",
                     a.id(),
