@@ -52,6 +52,12 @@ pub const MAX_GRID_POINTS: usize = 100_000;
 /// step, each run timed for at least 20 ms, so 20 × 20 runs take 8 s or more.
 pub const MAX_COMPARE_LIST: usize = 20;
 
+/// Cells of the tables `--xlsx` writes (rows × columns over every run's tables): the
+/// workbook is built in memory at about 190 bytes a cell, so 200 000 rows of the elastic
+/// pendulum's 9 columns take 346 MB and 6 s. Without the bound, `--samples 1000000` with
+/// two runs took 3.4 GB and 43 s.
+pub const MAX_WORKBOOK_CELLS: usize = 2_000_000;
+
 /// A model file (TOML): the largest in the repository is 9 KB.
 pub const MAX_MODEL_BYTES: u64 = 1 << 20;
 
@@ -163,13 +169,33 @@ pub fn check_list(flag: &str, text: &str) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `--xlsx`: the tables of `runs` hold at most [`MAX_WORKBOOK_CELLS`] cells.
+pub fn check_workbook(runs: &[crate::output::Run]) -> Result<(), Failure> {
+    let tables = runs
+        .iter()
+        .flat_map(|r| std::iter::once(&r.outcome.table).chain(&r.outcome.motion));
+    let (mut cells, mut rows) = (0usize, 0usize);
+    for t in tables {
+        cells = cells.saturating_add(t.rows().saturating_mul(t.columns.len()));
+        rows = rows.max(t.rows());
+    }
+    if cells > MAX_WORKBOOK_CELLS {
+        return Err(Failure::Input(format!(
+            "--xlsx: the workbook's tables would hold {cells} cells (up to {rows} rows, {} run{}); at most {MAX_WORKBOOK_CELLS}: use fewer --samples (or a larger --dt)",
+            runs.len(),
+            if runs.len() == 1 { "" } else { "s" }
+        )));
+    }
+    Ok(())
+}
+
 /// A byte count for people: `16 MiB`, `1.5 GiB`, `532 bytes`.
 fn size(bytes: u64) -> String {
     const UNITS: [(&str, u64); 3] = [("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)];
     for (unit, scale) in UNITS {
         if bytes >= scale {
             let v = bytes as f64 / scale as f64;
-            return if bytes % scale == 0 {
+            return if bytes.is_multiple_of(scale) {
                 format!("{v} {unit}")
             } else {
                 format!("{v:.1} {unit}")

@@ -121,7 +121,8 @@ struct RunOptions {
     /// Write every plot as DIR/<plot id>.svg and DIR/<plot id>.png (800×560 px).
     #[arg(long, value_name = "DIR")]
     plot: Option<std::path::PathBuf>,
-    /// Write a workbook: results, parameters, time series, a chart of the main plot.
+    /// Write a workbook: results, parameters, time series, a chart of the main plot (at
+    /// most 2000000 table cells, e.g. 200000 rows of 10 columns).
     #[arg(long, value_name = "FILE.xlsx")]
     xlsx: Option<std::path::PathBuf>,
     /// With --xlsx and --method euler or heun: add the sheets Inputs (one named cell per
@@ -337,6 +338,10 @@ fn run_activity(
             params,
             outcome,
         });
+    }
+    // Before anything is written: a workbook too large to build is refused.
+    if args.xlsx.is_some() {
+        limits::check_workbook(&runs)?;
     }
     let mut notes = Vec::new();
     if let Some(path) = &args.csv {

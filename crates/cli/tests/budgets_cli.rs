@@ -164,6 +164,32 @@ fn sweep<'a>(extra: &[&'a str]) -> Vec<&'a str> {
 }
 
 #[test]
+fn a_workbook_too_large_to_build_is_refused_before_anything_is_written() {
+    let dir = scratch("xlsx");
+    let (xlsx, csv) = (dir.join("big.xlsx"), dir.join("big.csv"));
+    // Before: 3.4 GB of memory and 43 s (two runs of a million rows of 9 columns).
+    refused(
+        &[
+            "run",
+            "elastic-pendulum",
+            "--samples",
+            "1000000",
+            "--ic",
+            "k=10",
+            "--ic",
+            "k=12",
+            "--xlsx",
+            xlsx.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+        &["--xlsx", "18000000 cells", "at most 2000000", "--samples"],
+    );
+    assert!(!xlsx.exists() && !dir.join("big-1.csv").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn sweep_grids_and_threads_are_bounded() {
     refused(
         &sweep(&["--vary", "L=1..2:1000000"]),
