@@ -133,6 +133,16 @@ fn track(i: usize, v: &Value) -> Result<Track, AnalysisError> {
     let Some(list) = v.get("points").and_then(Value::as_array) else {
         return Err(err(format!("{field}.points"), "not a list"));
     };
+    if list.len() > crate::table::MAX_ROWS {
+        return Err(err(
+            format!("{field}.points"),
+            format!(
+                "{} marked frames; a track has at most {} (a table's rows)",
+                list.len(),
+                crate::table::MAX_ROWS
+            ),
+        ));
+    }
     let mut points = Vec::with_capacity(list.len());
     for (j, q) in list.iter().enumerate() {
         let bad = || {

@@ -242,3 +242,14 @@ fn broken_files_are_refused_not_panicked_on() {
         .unwrap_err();
     assert_eq!(e.field, "x", "{e}");
 }
+
+#[test]
+fn a_track_longer_than_a_table_is_refused_naming_it() {
+    use dynlab_analysis::table::MAX_ROWS;
+    let points: Vec<Value> = (0..=MAX_ROWS).map(|i| json!([i, 1.0, 2.0])).collect();
+    let mut p = base();
+    p["tracks"] = json!([{"name": "ball", "points": points}]);
+    let e = VideoProject::parse(&p.to_string()).unwrap_err();
+    assert_eq!(e.field, "tracks[0].points", "{e}");
+    assert!(e.message.contains(&format!("at most {MAX_ROWS}")), "{e}");
+}
