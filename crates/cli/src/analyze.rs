@@ -227,7 +227,16 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
             .enumerate()
             .map(|(i, v)| {
                 v.parse::<f64>().map_err(|_| {
-                    Failure::Input(format!("{}: row {}: '{v}' is not a number", c.name, i + 1))
+                    let hint = if v.contains(',') {
+                        " (write decimals with a point, or save the file with ';' between the columns)"
+                    } else {
+                        ""
+                    };
+                    Failure::Input(format!(
+                        "{}: row {}: '{v}' is not a number{hint}",
+                        c.name,
+                        i + 1
+                    ))
                 })
             })
             .collect::<Result<Vec<f64>, _>>()?;
