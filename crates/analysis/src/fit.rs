@@ -390,9 +390,9 @@ fn finish(model: Model, x: &[f64], y: &[f64], p: Vec<f64>) -> Result<Fit, Analys
             });
         let why = if hi > lo && lo.abs().max(hi.abs()) > 1e3 * (hi - lo) {
             format!(
-                "x runs from {} to {}, far from 0 beside its spread: subtract an offset from x",
-                fmt_num(lo),
-                fmt_num(hi)
+                "x spans only {} from {}, far from 0 beside its spread: subtract an offset from x",
+                fmt_num(hi - lo),
+                fmt_num(lo)
             )
         } else {
             "too few distinct x, or a sinusoid with no full swing".to_string()
