@@ -80,8 +80,7 @@ fn bad(e: AnalysisError) -> Failure {
 /// A CSV table, or one track of a video project (`.dynlab-video.json`, saved by the video
 /// page): a file whose text starts with `{` is read as a project.
 fn read(path: &Path, track: Option<&str>) -> Result<Table, Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("cannot read {}: {e}", path.display())))?;
+    let text = crate::limits::read_text(path, crate::limits::MAX_DATA_BYTES, "the data file")?;
     let table = if text.trim_start().starts_with('{') {
         VideoProject::parse(&text).and_then(|p| p.table(track))
     } else if let Some(name) = track {
@@ -228,7 +227,16 @@ pub fn fit_command(args: &FitArgs) -> Result<(), Failure> {
             .enumerate()
             .map(|(i, v)| {
                 v.parse::<f64>().map_err(|_| {
-                    Failure::Input(format!("{}: row {}: '{v}' is not a number", c.name, i + 1))
+                    let hint = if v.contains(',') {
+                        " (write decimals with a point, or save the file with ';' between the columns)"
+                    } else {
+                        ""
+                    };
+                    Failure::Input(format!(
+                        "{}: row {}: '{v}' is not a number{hint}",
+                        c.name,
+                        i + 1
+                    ))
                 })
             })
             .collect::<Result<Vec<f64>, _>>()?;

@@ -7,6 +7,7 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod analyze;
+mod limits;
 mod output;
 mod solve;
 mod study;
@@ -109,16 +110,19 @@ struct RunOptions {
     #[arg(long, value_name = "FILE")]
     csv: Option<std::path::PathBuf>,
     /// One more run from these initial values, e.g. --ic "R0=0.3,thetadot0=5"
-    /// (repeatable; every plot, the workbook and the animation overlay the runs).
+    /// (repeatable, up to 20 times; every plot, the workbook and the animation overlay
+    /// the runs).
     #[arg(long = "ic", value_name = "NAME=V,..")]
     ic: Vec<String>,
-    /// Time series on N equally spaced times (csv, xlsx, plots) instead of the step points.
-    #[arg(long, value_name = "N")]
+    /// Time series on N equally spaced times (csv, xlsx, plots) instead of the step points;
+    /// N from 2 to 1000000, and at most 2000000 over all the runs of --ic.
+    #[arg(long, value_name = "N", value_parser = limits::samples)]
     samples: Option<usize>,
     /// Write every plot as DIR/<plot id>.svg and DIR/<plot id>.png (800×560 px).
     #[arg(long, value_name = "DIR")]
     plot: Option<std::path::PathBuf>,
-    /// Write a workbook: results, parameters, time series, a chart of the main plot.
+    /// Write a workbook: results, parameters, time series, a chart of the main plot (at
+    /// most 2000000 table cells, e.g. 200000 rows of 10 columns).
     #[arg(long, value_name = "FILE.xlsx")]
     xlsx: Option<std::path::PathBuf>,
     /// With --xlsx and --method euler or heun: add the sheets Inputs (one named cell per
@@ -159,8 +163,7 @@ pub(crate) enum Failure {
 fn activity(id: &str) -> Result<&'static dyn Activity, Failure> {
     let path = std::path::Path::new(id);
     if find(id).is_none() && (id.ends_with(".toml") || path.is_file()) {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Failure::Input(format!("cannot read the model file {id}: {e}")))?;
+        let text = limits::read_text(path, limits::MAX_MODEL_BYTES, "the model file")?;
         let model =
             dynlab_model::ModelActivity::load(&text).map_err(|e| Failure::Input(e.render(id)))?;
         return Ok(model);
@@ -305,6 +308,7 @@ fn run_activity(
     args: &RunOptions,
     model: Option<&dynlab_model::ModelActivity>,
 ) -> Result<(), Failure> {
+    limits::check_runs(args.ic.len(), args.samples)?;
     let numerics = numerics(args)?;
     numerics
         .check()
@@ -322,11 +326,22 @@ fn run_activity(
                 None => Failure::Run(m),
             }
         })?;
+        finite(a, &outcome).map_err(|m| {
+            Failure::Run(if name.is_empty() {
+                m
+            } else {
+                format!("--ic \"{name}\": {m}")
+            })
+        })?;
         runs.push(output::Run {
             name,
             params,
             outcome,
         });
+    }
+    // Before anything is written: a workbook too large to build is refused.
+    if args.xlsx.is_some() {
+        limits::check_workbook(&runs)?;
     }
     let mut notes = Vec::new();
     if let Some(path) = &args.csv {
@@ -420,6 +435,48 @@ fn run_activity(
         println!();
         for n in &notes {
             println!("{n}");
+        }
+    }
+    Ok(())
+}
+
+/// Refuses an outcome with a result that is not finite or a table value that is
+/// infinite, naming the first: at extreme parameters a closed-form activity or a model's
+/// outputs overflow or divide 0 by 0, and `inf` or `NaN` printed as a result (exit 0)
+/// reads as an answer. A NaN in a table is left alone: it is the tables' mark of a
+/// missing value (a blank cell in the workbook).
+fn finite(a: &dyn Activity, outcome: &dynlab_activities::Outcome) -> Result<(), String> {
+    let extreme = "the parameters are beyond what floating point can compute here (an overflow or 0/0): try less extreme values";
+    for (key, value) in &outcome.results {
+        let bad = match value {
+            ResultValue::Number(v) => Some(*v).filter(|v| !v.is_finite()),
+            ResultValue::List(vs) => vs.iter().copied().find(|v| !v.is_finite()),
+            ResultValue::Missing => None,
+        };
+        if let Some(v) = bad {
+            let unit = a
+                .results()
+                .iter()
+                .find(|r| r.key == *key)
+                .map_or("", |r| r.unit);
+            return Err(format!(
+                "{}: the result {key} comes out {v} {unit}; {extreme}",
+                a.id()
+            ));
+        }
+    }
+    for table in std::iter::once(&outcome.table).chain(&outcome.motion) {
+        for c in &table.columns {
+            if let Some(i) = c.values.iter().position(|v| v.is_infinite()) {
+                return Err(format!(
+                    "{}: the table column {} comes out {} {} in row {}; {extreme}",
+                    a.id(),
+                    c.name,
+                    c.values[i],
+                    c.unit,
+                    i + 1
+                ));
+            }
         }
     }
     Ok(())

@@ -56,26 +56,86 @@ pub fn run_request(data: &[u8]) {
 }
 
 /// Any text as a measurement table, analysed as pendulum trials and as drop tests: every
-/// g finite and positive, every e in [0, 1].
+/// number reported finite (g positive, σ ≥ 0, e in [0, 1]); no two columns of one name;
+/// and a comma-separated table read the same with semicolons in place of its commas (the
+/// way spreadsheets in decimal-comma locales save it), and the other way round.
 pub fn table(data: &[u8]) {
     use dynlab_analysis::measure::{pendulum, restitution, trials_from};
+    use dynlab_analysis::table::Table;
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let Ok(table) = dynlab_analysis::table::Table::parse(text) else {
+    // A semicolon-separated header (no commas, tabs or quotes anywhere): the file reads
+    // as it does with commas.
+    let header = text
+        .lines()
+        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    if header.is_some_and(|h| h.contains(';')) && !text.contains([',', '\t', '"']) {
+        let commas = text.replace(';', ",");
+        assert_eq!(
+            Table::parse(text).ok(),
+            Table::parse(&commas).ok(),
+            "{text:?} and {commas:?}"
+        );
+    }
+    let Ok(table) = Table::parse(text) else {
         return;
     };
+    // Quotes and tabs excepted: a quoted cell may hold a comma, and a tab-separated
+    // file's cells may too.
+    if !text.contains([';', '\t', '"']) {
+        let semicolons = text.replace(',', ";");
+        assert_eq!(
+            Table::parse(&semicolons).as_ref(),
+            Ok(&table),
+            "{semicolons:?}"
+        );
+    }
+    for (j, c) in table.columns.iter().enumerate() {
+        assert!(
+            c.name.is_empty()
+                || !table.columns[..j]
+                    .iter()
+                    .any(|d| d.name.eq_ignore_ascii_case(&c.name)),
+            "two columns named {:?}",
+            c.name
+        );
+    }
+    let finite = |v: f64| v.is_finite();
     if let Ok(trials) = trials_from(&table)
         && trials.len() <= 16
         && let Ok(a) = pendulum(&trials)
     {
         for t in &a.trials {
             assert!(t.g_corrected.is_finite() && t.g_corrected > 0.0, "{t:?}");
+            assert!(
+                finite(t.g_small) && finite(t.sigma_g) && t.sigma_g >= 0.0,
+                "{t:?}"
+            );
+        }
+        if let Some((g, s)) = a.weighted_mean {
+            assert!(
+                finite(g) && finite(s) && s >= 0.0,
+                "weighted mean {g} ± {s}"
+            );
+        }
+        if let Some(r) = a.regression {
+            let all = [
+                r.slope,
+                r.sigma_slope,
+                r.intercept,
+                r.sigma_intercept,
+                r.g,
+                r.sigma_g,
+            ];
+            assert!(all.into_iter().all(finite) && r.g > 0.0, "{r:?}");
         }
     }
     if let Ok(balls) = restitution(&table) {
         for b in &balls {
             assert!((0.0..=1.0).contains(&b.e), "{b:?}");
+            assert!(b.drops.iter().all(|e| (0.0..=1.0).contains(e)), "{b:?}");
+            assert!(b.sigma.is_none_or(|s| finite(s) && s >= 0.0), "{b:?}");
         }
     }
 }
@@ -112,21 +172,28 @@ pub fn project(data: &[u8]) {
     }
 }
 
-/// Up to 48 arbitrary points (little-endian f32 pairs) for a curve model (the first
-/// byte picks it): a fit has finite parameters and σ ≥ 0.
+/// Up to 48 arbitrary points for a curve model (the first byte picks it, and with its
+/// top bit set the points are little-endian f64 pairs, reaching 1e308, else f32 pairs):
+/// a fit reports only finite numbers (parameters, σ ≥ 0, s, residuals).
 pub fn fit(data: &[u8]) {
     use dynlab_analysis::fit::{Model, fit};
     let Some((&pick, rest)) = data.split_first() else {
         return;
     };
-    let values: Vec<f64> = rest
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
-        .take(96)
-        .collect();
+    let values: Vec<f64> = if pick & 0x80 == 0 {
+        rest.chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+            .take(96)
+            .collect()
+    } else {
+        rest.chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .take(96)
+            .collect()
+    };
     let n = values.len() / 2;
     let (x, y) = values.split_at(n);
-    let model = match pick % 6 {
+    let model = match (pick & 0x7f) % 6 {
         0 => Model::Line,
         1 => Model::Poly(2),
         2 => Model::Poly(5),
@@ -135,8 +202,13 @@ pub fn fit(data: &[u8]) {
     };
     if let Ok(f) = fit(model, x, &y[..n]) {
         for p in &f.params {
-            assert!(p.value.is_finite() && p.sigma >= 0.0, "{p:?}");
+            assert!(
+                p.value.is_finite() && p.sigma.is_finite() && p.sigma >= 0.0,
+                "{p:?}"
+            );
         }
+        assert!(f.s.is_finite() && f.s >= 0.0, "s = {}", f.s);
+        assert!(f.residuals.iter().all(|r| r.is_finite()), "{f:?}");
     }
 }
 
