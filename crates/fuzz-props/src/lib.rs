@@ -55,6 +55,32 @@ pub fn run_request(data: &[u8]) {
     }
 }
 
+/// Any bytes as the body of `POST /api/fit` (a table of columns, the two picked and a
+/// curve model): never a panic; an answer has only finite numbers (every parameter, its
+/// σ, s, every residual and the curve: JSON `null` is how a non-finite number would show);
+/// a refusal is a 4xx.
+pub fn fit_request(data: &[u8]) {
+    match dynlab_web::fit_json(data) {
+        Ok(answer) => {
+            fn all_finite(v: &serde_json::Value) -> bool {
+                match v {
+                    serde_json::Value::Null => false,
+                    serde_json::Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
+                    serde_json::Value::Array(items) => items.iter().all(all_finite),
+                    serde_json::Value::Object(map) => {
+                        map.iter().all(|(k, v)| k == "model" || all_finite(v))
+                    }
+                    _ => true,
+                }
+            }
+            for key in ["params", "s", "dof", "residuals", "curve"] {
+                assert!(all_finite(&answer[key]), "{key} in {answer}");
+            }
+        }
+        Err(e) => assert!(e.status.is_client_error(), "{e:?}"),
+    }
+}
+
 /// Any text as a measurement table, analysed as pendulum trials and as drop tests: every
 /// number reported finite (g positive, σ ≥ 0, e in [0, 1]); no two columns of one name;
 /// and a comma-separated table read the same with semicolons in place of its commas (the

@@ -36,6 +36,11 @@ fn run_request() {
 }
 
 #[test]
+fn fit_request() {
+    assert!(replay("fit_request", dynlab_fuzz_props::fit_request) > 0);
+}
+
+#[test]
 fn table() {
     assert!(replay("table", dynlab_fuzz_props::table) > 0);
 }

@@ -1039,3 +1039,20 @@ async fn a_body_not_declared_json_is_refused_on_every_api_route() {
     let response = app().oneshot(request).await.expect("infallible");
     assert_eq!(response.status(), StatusCode::OK);
 }
+
+/// Finding 7: a fit whose numbers overflow is refused naming what overflowed, never a 200
+/// with `sigma: null` and `s: null`.
+#[tokio::test]
+async fn a_fit_that_overflows_is_refused_not_answered_with_nulls() {
+    let body = json!({
+        "columns": [
+            {"name": "t", "values": [0, 1, 2, 3]},
+            {"name": "y", "values": [1e300, -1e300, 1e300, -1e300]},
+        ],
+        "x": "t", "y": "y", "model": "poly2",
+    });
+    let (status, field, error) = post("/api/fit", body).await.refusal();
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
+    assert_eq!(field, "y");
+    assert!(error.contains("overflows"), "{error}");
+}
