@@ -326,7 +326,7 @@ fn run_activity(
                 None => Failure::Run(m),
             }
         })?;
-        finite(a, &outcome).map_err(|m| {
+        outcome.finite(a).map_err(|m| {
             Failure::Run(if name.is_empty() {
                 m
             } else {
@@ -435,48 +435,6 @@ fn run_activity(
         println!();
         for n in &notes {
             println!("{n}");
-        }
-    }
-    Ok(())
-}
-
-/// Refuses an outcome with a result that is not finite or a table value that is
-/// infinite, naming the first: at extreme parameters a closed-form activity or a model's
-/// outputs overflow or divide 0 by 0, and `inf` or `NaN` printed as a result (exit 0)
-/// reads as an answer. A NaN in a table is left alone: it is the tables' mark of a
-/// missing value (a blank cell in the workbook).
-fn finite(a: &dyn Activity, outcome: &dynlab_activities::Outcome) -> Result<(), String> {
-    let extreme = "the parameters are beyond what floating point can compute here (an overflow or 0/0): try less extreme values";
-    for (key, value) in &outcome.results {
-        let bad = match value {
-            ResultValue::Number(v) => Some(*v).filter(|v| !v.is_finite()),
-            ResultValue::List(vs) => vs.iter().copied().find(|v| !v.is_finite()),
-            ResultValue::Missing => None,
-        };
-        if let Some(v) = bad {
-            let unit = a
-                .results()
-                .iter()
-                .find(|r| r.key == *key)
-                .map_or("", |r| r.unit);
-            return Err(format!(
-                "{}: the result {key} comes out {v} {unit}; {extreme}",
-                a.id()
-            ));
-        }
-    }
-    for table in std::iter::once(&outcome.table).chain(&outcome.motion) {
-        for c in &table.columns {
-            if let Some(i) = c.values.iter().position(|v| v.is_infinite()) {
-                return Err(format!(
-                    "{}: the table column {} comes out {} {} in row {}; {extreme}",
-                    a.id(),
-                    c.name,
-                    c.values[i],
-                    c.unit,
-                    i + 1
-                ));
-            }
         }
     }
     Ok(())

@@ -543,6 +543,25 @@ impl Default for Limits {
     }
 }
 
+/// The parameter furthest from its default by six orders of magnitude or more: the one
+/// to blame when numbers overflow.
+fn extreme_param(params: &Params) -> Option<String> {
+    params
+        .iter()
+        .filter_map(|(spec, value)| match (spec.default, value) {
+            (ParamDefault::Number(d), ParamValue::Number(v)) if d != 0.0 && *v != 0.0 => {
+                Some((spec.name, (v.abs() / d.abs()).log10().abs()))
+            }
+            (ParamDefault::Number(_), ParamValue::Number(v)) if *v != 0.0 => {
+                Some((spec.name, v.abs().log10().abs()))
+            }
+            _ => None,
+        })
+        .filter(|&(_, orders)| orders >= 6.0)
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+        .map(|(name, _)| name.to_string())
+}
+
 /// A failed run as a refusal that names the field to change. A refused parameter names
 /// itself; a run that needed too many steps or too long names `dt` (fixed steps) or
 /// `t_end` (its time span); one whose numbers overflowed names the parameter furthest
@@ -564,22 +583,7 @@ pub(crate) fn run_error(
             .any(|p| p.name == "t_end")
             .then(|| "t_end".to_string())
     };
-    let extreme = || {
-        params
-            .iter()
-            .filter_map(|(spec, value)| match (spec.default, value) {
-                (ParamDefault::Number(d), ParamValue::Number(v)) if d != 0.0 && *v != 0.0 => {
-                    Some((spec.name, (v.abs() / d.abs()).log10().abs()))
-                }
-                (ParamDefault::Number(_), ParamValue::Number(v)) if *v != 0.0 => {
-                    Some((spec.name, v.abs().log10().abs()))
-                }
-                _ => None,
-            })
-            .filter(|&(_, orders)| orders >= 6.0)
-            .max_by(|x, y| x.1.total_cmp(&y.1))
-            .map(|(name, _)| name.to_string())
-    };
+    let extreme = || extreme_param(params);
     let tolerance = || Some(if fixed { "dt" } else { "rtol" }.to_string());
     refusal.field = match &e {
         ActivityError::Solve(
@@ -624,6 +628,12 @@ pub fn run_json_bytes(activity: &dyn Activity, req: &RunRequest) -> Result<Vec<u
     let outcome = activity
         .run(&req.params, &req.numerics)
         .map_err(|e| run_error(activity, &req.params, &req.numerics, e))?;
+    if let Err(message) = outcome.finite(activity) {
+        return Err(ApiError::invalid(
+            &extreme_param(&req.params).unwrap_or_else(|| "params".into()),
+            message,
+        ));
+    }
     let motion = outcome.motion();
     if motion.rows() > 0 {
         let per_frame =

@@ -1056,3 +1056,18 @@ async fn a_fit_that_overflows_is_refused_not_answered_with_nulls() {
     assert_eq!(field, "y");
     assert!(error.contains("overflows"), "{error}");
 }
+
+/// Finding 7: a closed-form activity whose results overflow at an extreme parameter is
+/// refused naming that parameter, not answered with null results.
+#[tokio::test]
+async fn results_that_overflow_are_refused_naming_the_parameter() {
+    let (status, field, error) = post(
+        "/api/activities/slider-crank/run",
+        json!({"params": {"omega0": 1e200}}),
+    )
+    .await
+    .refusal();
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
+    assert_eq!(field, "omega0");
+    assert!(error.contains("comes out"), "{error}");
+}
