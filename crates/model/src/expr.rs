@@ -18,6 +18,7 @@
 //! primary = number | name | name "(" expr ("," expr)* ")" | "(" expr ")"
 //! ```
 
+use crate::limits::{Stop, Work};
 use std::fmt;
 
 /// A byte range `start..end` in the text an expression was parsed from.
@@ -288,103 +289,255 @@ impl Expr {
     /// lightly simplified (`0*a`, `a + 0`, `1*a` and constant arithmetic fold away).
     /// `abs`, `sign`, `min` and `max` are differentiated piecewise.
     ///
+    /// Without a limit: for expressions whose size is already bounded. Untrusted ones
+    /// go through [`Expr::derivative_within`], which the loader uses.
+    ///
     /// ```
     /// use dynlab_model::expr::Expr;
     /// let e = Expr::parse("x^2*sin(y)").unwrap();
     /// assert_eq!(e.derivative("x").to_string(), "2*x*sin(y)");
     /// ```
     pub fn derivative(&self, x: &str) -> Expr {
+        // A free allowance never stops, so there is no error to lose.
+        self.derivative_within(x, &mut Work::free())
+            .unwrap_or_else(|_| Expr::num(f64::NAN))
+    }
+
+    /// [`Expr::derivative`], drawing one unit of `work` per node visited, made or
+    /// copied: it stops (and drops what it built) when the allowance is spent or the
+    /// request's budget runs out.
+    ///
+    /// The tree copies a subexpression wherever the rule needs it (the `b` of
+    /// (ab)′ = a′b + ab′, the `tan u` of tan′u = 1 + tan²u), so a derivative can be much
+    /// bigger than its expression: this is what keeps that bounded. A copy is made only
+    /// where its factor is not zero, so the terms that vanish cost nothing.
+    pub(crate) fn derivative_within(&self, x: &str, w: &mut Work) -> Result<Expr, Stop> {
+        // This frame is on the stack once per level of the expression (up to 1500): the
+        // rules that build the result live in functions of their own, so that it stays
+        // small.
         use ExprKind::*;
+        w.spend(1)?;
         match &self.kind {
-            Num(_) => Expr::num(0.0),
-            Var(n) => Expr::num(if n == x { 1.0 } else { 0.0 }),
-            Neg(a) => neg(a.derivative(x)),
+            Num(_) => Ok(Expr::num(0.0)),
+            Var(n) => Ok(Expr::num(if n == x { 1.0 } else { 0.0 })),
+            Neg(a) => Ok(neg(a.derivative_within(x, w)?)),
             Bin(op, a, b) => {
-                let (da, db) = (a.derivative(x), b.derivative(x));
-                let (a, b) = (a.as_ref().clone(), b.as_ref().clone());
-                match op {
-                    BinOp::Add => add(da, db),
-                    BinOp::Sub => sub(da, db),
-                    BinOp::Mul => add(mul(da, b.clone()), mul(a, db)),
-                    // (a/b)' = a'/b − a b'/b²
-                    BinOp::Div => sub(div(da, b.clone()), div(mul(a, db), pow(b, Expr::num(2.0)))),
-                    BinOp::Pow => match b.kind {
-                        // (a^c)' = c a^(c−1) a'
-                        Num(c) => mul(mul(Expr::num(c), pow(a, Expr::num(c - 1.0))), da),
-                        // (a^b)' = a^b (b' ln a + b a'/a)
-                        _ => mul(
-                            self.clone(),
-                            add(mul(db, call(Func::Ln, vec![a.clone()])), div(mul(b, da), a)),
-                        ),
-                    },
-                }
+                let da = a.derivative_within(x, w)?;
+                let db = b.derivative_within(x, w)?;
+                binary_rule(self, *op, a, b, da, db, w)
+            }
+            Call(f @ (Func::Atan2 | Func::Min | Func::Max), args) => {
+                let da = args[0].derivative_within(x, w)?;
+                let db = args[1].derivative_within(x, w)?;
+                two_arg_rule(*f, &args[0], &args[1], da, db, w)
             }
             Call(f, args) => {
-                let a = args[0].clone();
-                let da = args[0].derivative(x);
-                let outer = match f {
-                    Func::Sin => call(Func::Cos, vec![a]),
-                    Func::Cos => neg(call(Func::Sin, vec![a])),
-                    Func::Tan => add(Expr::num(1.0), pow(self.clone(), Expr::num(2.0))),
-                    Func::Asin => div(
-                        Expr::num(1.0),
-                        call(
-                            Func::Sqrt,
-                            vec![sub(Expr::num(1.0), pow(a, Expr::num(2.0)))],
-                        ),
-                    ),
-                    Func::Acos => neg(div(
-                        Expr::num(1.0),
-                        call(
-                            Func::Sqrt,
-                            vec![sub(Expr::num(1.0), pow(a, Expr::num(2.0)))],
-                        ),
-                    )),
-                    Func::Atan => div(Expr::num(1.0), add(Expr::num(1.0), pow(a, Expr::num(2.0)))),
-                    Func::Sinh => call(Func::Cosh, vec![a]),
-                    Func::Cosh => call(Func::Sinh, vec![a]),
-                    Func::Tanh => sub(Expr::num(1.0), pow(self.clone(), Expr::num(2.0))),
-                    Func::Exp => self.clone(),
-                    Func::Ln => div(Expr::num(1.0), a),
-                    Func::Log10 => div(Expr::num(1.0 / std::f64::consts::LN_10), a),
-                    Func::Sqrt => div(Expr::num(0.5), self.clone()),
-                    Func::Abs => call(Func::Sign, vec![a]),
-                    Func::Sign => Expr::num(0.0),
-                    Func::Atan2 | Func::Min | Func::Max => {
-                        return two_arg_derivative(*f, &args[0], &args[1], x);
-                    }
-                };
-                mul(outer, da)
+                let da = args[0].derivative_within(x, w)?;
+                call_rule(self, *f, &args[0], da, w)
             }
         }
     }
 }
 
-/// d/dx of atan2(a, b), min(a, b), max(a, b).
-fn two_arg_derivative(f: Func, a: &Expr, b: &Expr, x: &str) -> Expr {
-    let (da, db) = (a.derivative(x), b.derivative(x));
-    match f {
-        // atan2(a, b)' = (b a' − a b') / (a² + b²)
-        Func::Atan2 => div(
-            sub(mul(b.clone(), da), mul(a.clone(), db)),
-            add(
-                pow(a.clone(), Expr::num(2.0)),
-                pow(b.clone(), Expr::num(2.0)),
+fn is_zero_number(e: &Expr) -> bool {
+    matches!(e.kind, ExprKind::Num(v) if v == 0.0)
+}
+
+/// The derivative of `e` = `a op b` from the derivatives `da`, `db` of its operands.
+#[inline(never)]
+fn binary_rule(
+    e: &Expr,
+    op: BinOp,
+    a: &Expr,
+    b: &Expr,
+    da: Expr,
+    db: Expr,
+    w: &mut Work,
+) -> Result<Expr, Stop> {
+    let zero = is_zero_number;
+    Ok(match op {
+        BinOp::Add => add(da, db),
+        BinOp::Sub => sub(da, db),
+        // (ab)' = a'b + ab'
+        BinOp::Mul => {
+            let left = if zero(&da) {
+                Expr::num(0.0)
+            } else {
+                mul(da, copy(b, w)?)
+            };
+            let right = if zero(&db) {
+                Expr::num(0.0)
+            } else {
+                mul(copy(a, w)?, db)
+            };
+            add(left, right)
+        }
+        // (a/b)' = a'/b − a b'/b²
+        BinOp::Div => {
+            let left = if zero(&da) {
+                Expr::num(0.0)
+            } else {
+                div(da, copy(b, w)?)
+            };
+            let right = if zero(&db) {
+                Expr::num(0.0)
+            } else {
+                div(mul(copy(a, w)?, db), pow(copy(b, w)?, Expr::num(2.0)))
+            };
+            sub(left, right)
+        }
+        BinOp::Pow => match b.kind {
+            // (a^c)' = c a^(c−1) a'
+            ExprKind::Num(_) if zero(&da) => Expr::num(0.0),
+            ExprKind::Num(c) => mul(mul(Expr::num(c), pow(copy(a, w)?, Expr::num(c - 1.0))), da),
+            // (a^b)' = a^b (b' ln a + b a'/a)
+            _ => {
+                let by_b = if zero(&db) {
+                    Expr::num(0.0)
+                } else {
+                    mul(db, call(Func::Ln, vec![copy(a, w)?]))
+                };
+                let by_a = if zero(&da) {
+                    Expr::num(0.0)
+                } else {
+                    div(mul(copy(b, w)?, da), copy(a, w)?)
+                };
+                let s = add(by_b, by_a);
+                if zero(&s) {
+                    Expr::num(0.0)
+                } else {
+                    mul(copy(e, w)?, s)
+                }
+            }
+        },
+    })
+}
+
+/// The derivative of `e` = `f(a)` (a one-argument function) from the derivative `da`
+/// of its argument.
+#[inline(never)]
+fn call_rule(e: &Expr, f: Func, a: &Expr, da: Expr, w: &mut Work) -> Result<Expr, Stop> {
+    if is_zero_number(&da) {
+        return Ok(Expr::num(0.0));
+    }
+    let outer = match f {
+        Func::Sin => call(Func::Cos, vec![copy(a, w)?]),
+        Func::Cos => neg(call(Func::Sin, vec![copy(a, w)?])),
+        Func::Tan => add(Expr::num(1.0), pow(copy(e, w)?, Expr::num(2.0))),
+        Func::Asin => div(
+            Expr::num(1.0),
+            call(
+                Func::Sqrt,
+                vec![sub(Expr::num(1.0), pow(copy(a, w)?, Expr::num(2.0)))],
             ),
         ),
-        // min(a, b)' = a' where a < b, else b': (a' + b')/2 − sign(a − b)(a' − b')/2
-        Func::Min | Func::Max => {
-            let s = call(Func::Sign, vec![sub(a.clone(), b.clone())]);
-            let half_sum = mul(Expr::num(0.5), add(da.clone(), db.clone()));
-            let half_diff = mul(Expr::num(0.5), mul(s, sub(da, db)));
-            if f == Func::Max {
-                add(half_sum, half_diff)
-            } else {
-                sub(half_sum, half_diff)
-            }
-        }
-        _ => Expr::num(0.0),
+        Func::Acos => neg(div(
+            Expr::num(1.0),
+            call(
+                Func::Sqrt,
+                vec![sub(Expr::num(1.0), pow(copy(a, w)?, Expr::num(2.0)))],
+            ),
+        )),
+        Func::Atan => div(
+            Expr::num(1.0),
+            add(Expr::num(1.0), pow(copy(a, w)?, Expr::num(2.0))),
+        ),
+        Func::Sinh => call(Func::Cosh, vec![copy(a, w)?]),
+        Func::Cosh => call(Func::Sinh, vec![copy(a, w)?]),
+        Func::Tanh => sub(Expr::num(1.0), pow(copy(e, w)?, Expr::num(2.0))),
+        Func::Exp => copy(e, w)?,
+        Func::Ln => div(Expr::num(1.0), copy(a, w)?),
+        Func::Log10 => div(Expr::num(1.0 / std::f64::consts::LN_10), copy(a, w)?),
+        Func::Sqrt => div(Expr::num(0.5), copy(e, w)?),
+        Func::Abs => call(Func::Sign, vec![copy(a, w)?]),
+        Func::Sign | Func::Atan2 | Func::Min | Func::Max => Expr::num(0.0),
+    };
+    Ok(mul(outer, da))
+}
+
+/// A copy of `e`, one unit of `w` per node (a copy can be as big as the expression it
+/// is in, and a derivative makes many).
+fn copy(e: &Expr, w: &mut Work) -> Result<Expr, Stop> {
+    w.spend(1)?;
+    let kind = match &e.kind {
+        ExprKind::Num(v) => ExprKind::Num(*v),
+        ExprKind::Var(n) => ExprKind::Var(n.clone()),
+        ExprKind::Neg(a) => ExprKind::Neg(Box::new(copy(a, w)?)),
+        ExprKind::Bin(op, a, b) => ExprKind::Bin(*op, Box::new(copy(a, w)?), Box::new(copy(b, w)?)),
+        ExprKind::Call(f, args) => ExprKind::Call(
+            *f,
+            args.iter()
+                .map(|a| copy(a, w))
+                .collect::<Result<Vec<_>, _>>()?,
+        ),
+    };
+    Ok(Expr::new(kind, e.span))
+}
+
+/// The derivative of atan2(a, b), min(a, b) or max(a, b) from the derivatives `da`,
+/// `db` of the arguments.
+#[inline(never)]
+fn two_arg_rule(
+    f: Func,
+    a: &Expr,
+    b: &Expr,
+    da: Expr,
+    db: Expr,
+    w: &mut Work,
+) -> Result<Expr, Stop> {
+    let zero = is_zero_number;
+    if zero(&da) && zero(&db) {
+        return Ok(Expr::num(0.0));
     }
+    Ok(match f {
+        // atan2(a, b)' = (b a' − a b') / (a² + b²)
+        Func::Atan2 => {
+            let by_a = if zero(&da) {
+                Expr::num(0.0)
+            } else {
+                mul(copy(b, w)?, da)
+            };
+            let by_b = if zero(&db) {
+                Expr::num(0.0)
+            } else {
+                mul(copy(a, w)?, db)
+            };
+            div(
+                sub(by_a, by_b),
+                add(
+                    pow(copy(a, w)?, Expr::num(2.0)),
+                    pow(copy(b, w)?, Expr::num(2.0)),
+                ),
+            )
+        }
+        // max(a, b)' = a' where a > b, else b': with s = sign(a − b),
+        // a'(1 + s)/2 + b'(1 − s)/2 (the mean of the two where a = b); min swaps the
+        // weights. Each of a' and b' appears once: a nested max(max(…)) would double
+        // at every level if they appeared twice.
+        _ => {
+            let weight = |plus: bool, w: &mut Work| -> Result<Expr, Stop> {
+                let s = call(Func::Sign, vec![sub(copy(a, w)?, copy(b, w)?)]);
+                let one_s = if plus {
+                    add(Expr::num(1.0), s)
+                } else {
+                    sub(Expr::num(1.0), s)
+                };
+                Ok(mul(Expr::num(0.5), one_s))
+            };
+            let a_wins = f == Func::Max;
+            let by_a = if zero(&da) {
+                Expr::num(0.0)
+            } else {
+                mul(weight(a_wins, w)?, da)
+            };
+            let by_b = if zero(&db) {
+                Expr::num(0.0)
+            } else {
+                mul(weight(!a_wins, w)?, db)
+            };
+            add(by_a, by_b)
+        }
+    })
 }
 
 fn as_num(e: &Expr) -> Option<f64> {

@@ -49,6 +49,7 @@ pub mod compile;
 pub mod expr;
 pub mod file;
 pub mod intern;
+pub mod limits;
 pub mod model;
 pub mod run;
 pub mod sheet;
