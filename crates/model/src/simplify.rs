@@ -13,35 +13,27 @@
 //! Products of sums are expanded (up to a size limit, beyond which the product is kept
 //! as a factor), so `(l*thetadot)^2` becomes `l^2*thetadot^2`. The result is equal to
 //! the input wherever the input is defined; the tests check that numerically.
+//!
+//! What it costs is counted ([`crate::limits`]): every factor is keyed by its printed
+//! form, so the work is in bytes of keys built, compared and copied, and in nodes
+//! visited. Expanding multiplies terms and nested functions print their arguments once
+//! per level, so a hostile expression could otherwise take time and memory that double
+//! with every level (`tan(tan(…))` differentiated twice did). When the allowance is
+//! spent the simplification is abandoned as a whole and the expression is shown as it
+//! was: equal, only less readable.
 
 use crate::expr::{BinOp, Expr, ExprKind, Func, add, call, div, mul, neg, pow, sub};
+use crate::limits::{MAX_SIMPLIFY_WORK, Stop, Work};
+use std::collections::HashMap;
 
 /// Beyond this many terms a product of sums is kept unexpanded.
 const MAX_TERMS: usize = 400;
 
-/// Work (term comparisons) one [`simplify`] may do: a few milliseconds. Beyond it the
-/// remaining steps are skipped and the result, still equal to the input, is less
-/// simplified; so a pathological expression cannot hold a server's worker.
-const BUDGET: usize = 2_000_000;
-
-thread_local! {
-    /// (nesting depth of `simplify`, work left)
-    static WORK: std::cell::Cell<(usize, usize)> = const { std::cell::Cell::new((0, 0)) };
-}
-
-/// Takes `cost` from the budget; false when it is spent.
-fn spend(cost: usize) -> bool {
-    WORK.with(|w| {
-        let (depth, left) = w.get();
-        if left < cost {
-            w.set((depth, 0));
-            false
-        } else {
-            w.set((depth, left - cost));
-            true
-        }
-    })
-}
+/// Beyond this many bytes of factors (the printed keys of all its terms) a product of
+/// sums is kept unexpanded too: a few products of short sums are what a mechanics
+/// derivation expands; a product of sums of long nested functions is clearer, and far
+/// cheaper, as it is.
+const MAX_EXPANDED_BYTES: usize = 20_000;
 
 /// A factor of a term: `base^exp`.
 #[derive(Debug, Clone)]
@@ -60,6 +52,18 @@ struct Term {
     factors: Vec<Factor>,
 }
 
+/// Copies of factors, paid for by their keys' length (a factor's base has at most
+/// about as many nodes as its key has bytes).
+fn copied(factors: &[Factor], w: &mut Work) -> Result<Vec<Factor>, Stop> {
+    w.spend(weight(factors))?;
+    Ok(factors.to_vec())
+}
+
+/// Bytes of keys in `factors`, plus one per factor.
+fn weight(factors: &[Factor]) -> usize {
+    factors.iter().map(|f| f.key.len() + 1).sum()
+}
+
 impl Term {
     fn constant(c: f64) -> Self {
         Term {
@@ -69,16 +73,19 @@ impl Term {
     }
 
     /// The monomial's identity (without the coefficient).
-    fn mono(&self) -> String {
-        self.factors
+    fn mono(&self, w: &mut Work) -> Result<String, Stop> {
+        w.spend(weight(&self.factors) + 1)?;
+        Ok(self
+            .factors
             .iter()
             .map(|f| format!("{}^{}", f.key, f.exp))
             .collect::<Vec<_>>()
-            .join("*")
+            .join("*"))
     }
 
-    fn times(&self, other: &Term) -> Term {
-        let mut factors = self.factors.clone();
+    fn times(&self, other: &Term, w: &mut Work) -> Result<Term, Stop> {
+        let mut factors = copied(&self.factors, w)?;
+        w.spend(weight(&other.factors) + self.factors.len() * other.factors.len())?;
         for f in &other.factors {
             match factors.iter_mut().find(|g| g.key == f.key) {
                 Some(g) => g.exp += f.exp,
@@ -87,45 +94,54 @@ impl Term {
         }
         factors.retain(|f| f.exp != 0.0);
         factors.sort_by(|a, b| a.key.cmp(&b.key));
-        Term {
+        Ok(Term {
             coef: self.coef * other.coef,
             factors,
-        }
+        })
     }
 
-    fn without(&self, drop: &[usize]) -> Vec<Factor> {
-        self.factors
+    fn without(&self, drop: &[usize], w: &mut Work) -> Result<Vec<Factor>, Stop> {
+        w.spend(weight(&self.factors))?;
+        Ok(self
+            .factors
             .iter()
             .enumerate()
             .filter(|(i, _)| !drop.contains(i))
             .map(|(_, f)| f.clone())
-            .collect()
+            .collect())
     }
 }
 
 type Poly = Vec<Term>;
 
-fn key_of(e: &Expr) -> String {
+/// Bytes of keys in all of `p`'s terms.
+fn poly_weight(p: &Poly) -> usize {
+    p.iter().map(|t| weight(&t.factors) + 1).sum()
+}
+
+fn key_of(e: &Expr, w: &mut Work) -> Result<String, Stop> {
     let class = match e.kind {
         ExprKind::Var(_) => '0',
         ExprKind::Call(..) => '1',
         _ => '2',
     };
-    format!("{class}{e}")
+    let key = format!("{class}{e}");
+    w.spend(key.len())?;
+    Ok(key)
 }
 
-fn atom(e: Expr, exp: f64) -> Poly {
+fn atom(e: Expr, exp: f64, w: &mut Work) -> Result<Poly, Stop> {
     if let ExprKind::Num(v) = e.kind {
-        return constant(v.powf(exp));
+        return Ok(constant(v.powf(exp)));
     }
-    vec![Term {
+    Ok(vec![Term {
         coef: 1.0,
         factors: vec![Factor {
-            key: key_of(&e),
+            key: key_of(&e, w)?,
             base: e,
             exp,
         }],
-    }]
+    }])
 }
 
 fn constant(c: f64) -> Poly {
@@ -137,41 +153,45 @@ fn constant(c: f64) -> Poly {
 }
 
 /// Merges like terms; drops those whose coefficients cancel (to rounding).
-fn collect(p: Poly) -> Poly {
-    if !spend(p.len() * p.len() / 2 + 1) {
-        return p;
-    }
-    let mut out: Vec<(String, Term, f64)> = Vec::new();
+fn collect(p: Poly, w: &mut Work) -> Result<Poly, Stop> {
+    w.spend(p.len() + 1)?;
+    // Like terms found by their monomial, kept in the order they first appear.
+    let mut out: Vec<(Term, f64)> = Vec::with_capacity(p.len());
+    let mut index: HashMap<String, usize> = HashMap::with_capacity(p.len());
     for t in p {
-        let m = t.mono();
-        match out.iter_mut().find(|(k, ..)| *k == m) {
-            Some((_, u, size)) => {
+        let m = t.mono(w)?;
+        match index.get(&m) {
+            Some(&k) => {
+                let (u, size) = &mut out[k];
                 *size = size.max(t.coef.abs());
                 u.coef += t.coef;
             }
             None => {
+                index.insert(m, out.len());
                 let size = t.coef.abs();
-                out.push((m, t, size));
+                out.push((t, size));
             }
         }
     }
-    out.into_iter()
-        .filter(|(_, t, size)| t.coef.abs() > 1e-13 * size && t.coef != 0.0)
-        .map(|(_, t, _)| t)
-        .collect()
+    Ok(out
+        .into_iter()
+        .filter(|(t, size)| t.coef.abs() > 1e-13 * size && t.coef != 0.0)
+        .map(|(t, _)| t)
+        .collect())
 }
 
-fn times(a: &Poly, b: &Poly) -> Poly {
-    if a.len() * b.len() > MAX_TERMS || !spend(a.len() * b.len() * 4) {
-        return atom(mul(rebuild(a), rebuild(b)), 1.0);
+fn times(a: &Poly, b: &Poly, w: &mut Work) -> Result<Poly, Stop> {
+    let bytes = b.len() * poly_weight(a) + a.len() * poly_weight(b);
+    if a.len() * b.len() > MAX_TERMS || bytes > MAX_EXPANDED_BYTES {
+        return atom(mul(rebuild(a, w)?, rebuild(b, w)?), 1.0, w);
     }
     let mut out = Vec::with_capacity(a.len() * b.len());
     for s in a {
         for t in b {
-            out.push(s.times(t));
+            out.push(s.times(t, w)?);
         }
     }
-    collect(out)
+    collect(out, w)
 }
 
 fn scaled(a: Poly, c: f64) -> Poly {
@@ -184,78 +204,82 @@ fn scaled(a: Poly, c: f64) -> Poly {
 }
 
 /// `p^k` for a number k.
-fn power(p: Poly, k: f64) -> Poly {
+fn power(p: Poly, k: f64, w: &mut Work) -> Result<Poly, Stop> {
     if k == 0.0 {
-        return constant(1.0);
+        return Ok(constant(1.0));
     }
     if p.is_empty() {
         return if k > 0.0 {
-            Vec::new()
+            Ok(Vec::new())
         } else {
-            atom(Expr::num(0.0), k)
+            atom(Expr::num(0.0), k, w)
         };
     }
     let whole = k.fract() == 0.0;
     if p.len() == 1 && (whole || (p[0].coef > 0.0 && p[0].factors.is_empty())) {
         // (c x^a y^b)^k = c^k x^(ak) y^(bk): exact for whole k.
         let t = &p[0];
-        return vec![Term {
+        return Ok(vec![Term {
             coef: t.coef.powf(k),
-            factors: t
-                .factors
-                .iter()
+            factors: copied(&t.factors, w)?
+                .into_iter()
                 .map(|f| Factor {
                     exp: f.exp * k,
-                    ..f.clone()
+                    ..f
                 })
                 .collect(),
-        }];
+        }]);
     }
     if whole && (2.0..=4.0).contains(&k) {
         let mut out = p.clone();
+        w.spend(poly_weight(&p))?;
         for _ in 1..k as usize {
-            out = times(&out, &p);
+            out = times(&out, &p, w)?;
         }
-        return out;
+        return Ok(out);
     }
-    atom(rebuild(&p), k)
+    atom(rebuild(&p, w)?, k, w)
 }
 
-fn poly(e: &Expr) -> Poly {
-    match &e.kind {
+fn poly(e: &Expr, w: &mut Work) -> Result<Poly, Stop> {
+    w.spend(1)?;
+    Ok(match &e.kind {
         ExprKind::Num(v) => constant(*v),
-        ExprKind::Var(_) => atom(e.clone(), 1.0),
-        ExprKind::Neg(a) => scaled(poly(a), -1.0),
+        ExprKind::Var(_) => atom(e.clone(), 1.0, w)?,
+        ExprKind::Neg(a) => scaled(poly(a, w)?, -1.0),
         ExprKind::Bin(op, a, b) => {
-            let (pa, pb) = (poly(a), poly(b));
+            let (pa, pb) = (poly(a, w)?, poly(b, w)?);
             match op {
-                BinOp::Add => collect([pa, pb].concat()),
-                BinOp::Sub => collect([pa, scaled(pb, -1.0)].concat()),
-                BinOp::Mul => times(&pa, &pb),
-                BinOp::Div => times(&pa, &power(pb, -1.0)),
+                BinOp::Add => collect([pa, pb].concat(), w)?,
+                BinOp::Sub => collect([pa, scaled(pb, -1.0)].concat(), w)?,
+                BinOp::Mul => times(&pa, &pb, w)?,
+                BinOp::Div => times(&pa, &power(pb, -1.0, w)?, w)?,
                 BinOp::Pow => match b.kind {
-                    ExprKind::Num(k) => power(pa, k),
-                    _ => match rebuild(&pb).kind {
-                        ExprKind::Num(k) => power(pa, k),
-                        _ => atom(pow(rebuild(&pa), rebuild(&pb)), 1.0),
+                    ExprKind::Num(k) => power(pa, k, w)?,
+                    _ => match rebuild(&pb, w)?.kind {
+                        ExprKind::Num(k) => power(pa, k, w)?,
+                        _ => atom(pow(rebuild(&pa, w)?, rebuild(&pb, w)?), 1.0, w)?,
                     },
                 },
             }
         }
         ExprKind::Call(f, args) => {
-            let args: Vec<Expr> = args.iter().map(simplify).collect();
+            let args: Vec<Expr> = args
+                .iter()
+                .map(|a| simplify_in(a, w))
+                .collect::<Result<_, _>>()?;
             if let Some(v) = args.first().and_then(as_num) {
-                let w = f.apply(v, args.get(1).and_then(as_num).unwrap_or(0.0));
-                if w.is_finite() && args.iter().all(|a| as_num(a).is_some()) {
-                    return constant(w);
+                let value = f.apply(v, args.get(1).and_then(as_num).unwrap_or(0.0));
+                if value.is_finite() && args.iter().all(|a| as_num(a).is_some()) {
+                    return Ok(constant(value));
                 }
             }
             match f {
-                Func::Sqrt => atom(args[0].clone(), 0.5).into_iter().collect(),
-                _ => atom(call(*f, args), 1.0),
+                Func::Sqrt => atom(args[0].clone(), 0.5, w)?,
+                _ => atom(call(*f, args), 1.0, w)?,
             }
         }
-    }
+    })
 }
 
 fn as_num(e: &Expr) -> Option<f64> {
@@ -278,39 +302,42 @@ fn same_coef(a: f64, b: f64) -> bool {
 }
 
 /// Builds the term `coef * rest * extra`.
-fn term_with(coef: f64, rest: Vec<Factor>, extra: Expr) -> Term {
-    Term {
+fn term_with(coef: f64, rest: Vec<Factor>, extra: Expr, w: &mut Work) -> Result<Term, Stop> {
+    let extra = atom(extra, 1.0, w)?;
+    let t = Term {
         coef,
         factors: rest,
+    };
+    match extra.first() {
+        Some(x) => t.times(x, w),
+        // A number (the angle sum folded): no factor to add.
+        None => Ok(t),
     }
-    .times(&atom(extra, 1.0)[0])
 }
 
 /// One application of a trigonometric identity to a pair of terms, if any applies.
-fn apply_identity(p: &mut Poly) -> bool {
+fn apply_identity(p: &mut Poly, w: &mut Work) -> Result<bool, Stop> {
     let n = p.len();
-    if !spend(n * n * 4 + 1) {
-        return false;
-    }
     for i in 0..n {
         for j in 0..n {
             if i == j {
                 continue;
             }
-            if let Some(t) = pair(&p[i], &p[j]) {
+            w.spend(1 + p[i].factors.len())?;
+            if let Some(t) = pair(&p[i], &p[j], w)? {
                 let (hi, lo) = (i.max(j), i.min(j));
                 p.remove(hi);
                 p.remove(lo);
                 p.extend(t);
-                return true;
+                return Ok(true);
             }
         }
     }
-    false
+    Ok(false)
 }
 
 /// The identity for terms `a` and `b`, replacing both.
-fn pair(a: &Term, b: &Term) -> Option<Poly> {
+fn pair(a: &Term, b: &Term, w: &mut Work) -> Result<Option<Poly>, Stop> {
     // sin²u·R·c + cos²u·R·c = R·c
     for (ia, fa) in a.factors.iter().enumerate() {
         if fa.exp != 2.0 {
@@ -319,18 +346,19 @@ fn pair(a: &Term, b: &Term) -> Option<Poly> {
         let Some(u) = trig_arg(fa, Func::Sin) else {
             continue;
         };
-        let cos_u = key_of(&call(Func::Cos, vec![u.clone()]));
+        w.spend(fa.key.len())?;
+        let cos_u = key_of(&call(Func::Cos, vec![u.clone()]), w)?;
         if let Some(ib) = b
             .factors
             .iter()
             .position(|f| f.key == cos_u && f.exp == 2.0)
             && same_coef(a.coef, b.coef)
-            && mono_of(&a.without(&[ia])) == mono_of(&b.without(&[ib]))
+            && mono_of(&a.without(&[ia], w)?, w)? == mono_of(&b.without(&[ib], w)?, w)?
         {
-            return Some(vec![Term {
+            return Ok(Some(vec![Term {
                 coef: a.coef,
-                factors: a.without(&[ia]),
-            }]);
+                factors: a.without(&[ia], w)?,
+            }]));
         }
     }
     // Products of two first powers of sin/cos of different angles.
@@ -347,7 +375,7 @@ fn pair(a: &Term, b: &Term) -> Option<Poly> {
         .collect();
     for (x, &(i1, f1, u1)) in trig.iter().enumerate() {
         for &(i2, f2, u2) in &trig[x + 1..] {
-            if key_of(u1) == key_of(u2) {
+            if key_of(u1, w)? == key_of(u2, w)? {
                 continue;
             }
             // The partner has the other functions of the same two angles.
@@ -356,15 +384,16 @@ fn pair(a: &Term, b: &Term) -> Option<Poly> {
                 (Func::Cos, Func::Cos) | (Func::Sin, Func::Sin) => (swap(f1), swap(f2)),
                 _ => (f2, f1),
             };
-            let k1 = key_of(&call(g1, vec![u1.clone()]));
-            let k2 = key_of(&call(g2, vec![u2.clone()]));
+            w.spend(a.factors[i1].key.len() + a.factors[i2].key.len())?;
+            let k1 = key_of(&call(g1, vec![u1.clone()]), w)?;
+            let k2 = key_of(&call(g2, vec![u2.clone()]), w)?;
             let j1 = b.factors.iter().position(|f| f.key == k1 && f.exp == 1.0);
             let j2 = b.factors.iter().position(|f| f.key == k2 && f.exp == 1.0);
             let (Some(j1), Some(j2)) = (j1, j2) else {
                 continue;
             };
-            let rest = a.without(&[i1, i2]);
-            if mono_of(&rest) != mono_of(&b.without(&[j1, j2])) {
+            let rest = a.without(&[i1, i2], w)?;
+            if mono_of(&rest, w)? != mono_of(&b.without(&[j1, j2], w)?, w)? {
                 continue;
             }
             let plus = same_coef(a.coef, b.coef);
@@ -372,52 +401,55 @@ fn pair(a: &Term, b: &Term) -> Option<Poly> {
             if !plus && !minus {
                 continue;
             }
-            let diff = || simplify(&sub(u1.clone(), u2.clone()));
-            let sum = || simplify(&add(u1.clone(), u2.clone()));
+            let angle = |first: &Expr, op: fn(Expr, Expr) -> Expr, second: &Expr, w: &mut Work| {
+                simplify_in(&op(first.clone(), second.clone()), w)
+            };
             let t = match (f1, f2) {
                 // cos u1 cos u2 + sin u1 sin u2 = cos(u1 − u2); with − : cos(u1 + u2)
-                (Func::Cos, Func::Cos) => term_with(
-                    a.coef,
-                    rest,
-                    call(Func::Cos, vec![if plus { diff() } else { sum() }]),
-                ),
+                (Func::Cos, Func::Cos) => {
+                    let u = if plus {
+                        angle(u1, sub, u2, w)?
+                    } else {
+                        angle(u1, add, u2, w)?
+                    };
+                    term_with(a.coef, rest, call(Func::Cos, vec![u]), w)?
+                }
                 // sin u1 sin u2 + cos u1 cos u2 is the case above seen from b.
                 (Func::Sin, Func::Sin) => continue,
                 // sin u1 cos u2 + cos u1 sin u2 = sin(u1 + u2); with − : sin(u1 − u2)
-                (Func::Sin, Func::Cos) => term_with(
-                    a.coef,
-                    rest,
-                    call(Func::Sin, vec![if plus { sum() } else { diff() }]),
-                ),
+                (Func::Sin, Func::Cos) => {
+                    let u = if plus {
+                        angle(u1, add, u2, w)?
+                    } else {
+                        angle(u1, sub, u2, w)?
+                    };
+                    term_with(a.coef, rest, call(Func::Sin, vec![u]), w)?
+                }
                 // cos u1 sin u2 ± sin u1 cos u2 = sin(u2 ± u1)
-                _ => term_with(
-                    a.coef,
-                    rest,
-                    call(
-                        Func::Sin,
-                        vec![if plus {
-                            sum()
-                        } else {
-                            simplify(&sub(u2.clone(), u1.clone()))
-                        }],
-                    ),
-                ),
+                _ => {
+                    let u = if plus {
+                        angle(u1, add, u2, w)?
+                    } else {
+                        angle(u2, sub, u1, w)?
+                    };
+                    term_with(a.coef, rest, call(Func::Sin, vec![u]), w)?
+                }
             };
-            return Some(normalise_trig(t));
+            return Ok(Some(normalise_trig(t, w)?));
         }
     }
-    None
+    Ok(None)
 }
 
 /// sin(−x) = −sin x and cos(−x) = cos x, so that an angle and its negative are one
 /// factor: the argument is made to start without a minus sign.
-fn normalise_trig(t: Term) -> Poly {
+fn normalise_trig(t: Term, w: &mut Work) -> Result<Poly, Stop> {
     let mut coef = t.coef;
     let mut out = Term::constant(1.0);
     for f in t.factors {
         let flipped = match &f.base.kind {
-            ExprKind::Call(g @ (Func::Sin | Func::Cos), args) if starts_negative(&args[0]) => {
-                let arg = simplify(&neg(args[0].clone()));
+            ExprKind::Call(g @ (Func::Sin | Func::Cos), args) if starts_negative(&args[0], w)? => {
+                let arg = simplify_in(&neg(args[0].clone()), w)?;
                 if *g == Func::Sin && f.exp.fract() == 0.0 && (f.exp as i64) % 2 != 0 {
                     coef = -coef;
                 }
@@ -426,36 +458,48 @@ fn normalise_trig(t: Term) -> Poly {
             _ => None,
         };
         let base = flipped.unwrap_or(f.base);
-        out = out.times(&atom(base, f.exp)[0]);
+        out = match atom(base, f.exp, w)?.first() {
+            Some(x) => out.times(x, w)?,
+            None => out,
+        };
     }
     out.coef *= coef;
-    vec![out]
+    Ok(vec![out])
 }
 
 /// The orientation of an angle: negative when its first term (in the fixed order of
 /// monomials) has a negative coefficient, so θ2 − θ1 is the negative of θ1 − θ2.
-fn starts_negative(e: &Expr) -> bool {
-    poly(e)
-        .iter()
-        .min_by_key(|t| (t.factors.is_empty(), t.mono()))
-        .is_some_and(|t| t.coef < 0.0)
+fn starts_negative(e: &Expr, w: &mut Work) -> Result<bool, Stop> {
+    let p = poly(e, w)?;
+    let mut first: Option<((bool, String), f64)> = None;
+    for t in &p {
+        let key = (t.factors.is_empty(), t.mono(w)?);
+        if first.as_ref().is_none_or(|(k, _)| key < *k) {
+            first = Some((key, t.coef));
+        }
+    }
+    Ok(first.is_some_and(|(_, c)| c < 0.0))
 }
 
-fn mono_of(factors: &[Factor]) -> String {
+fn mono_of(factors: &[Factor], w: &mut Work) -> Result<String, Stop> {
     Term {
         coef: 1.0,
         factors: factors.to_vec(),
     }
-    .mono()
+    .mono(w)
 }
 
 /// The expression of a polynomial: positive terms first, then negative ones, each group
 /// in a fixed order, `a - b` rather than `a + -1*b`.
-fn rebuild(p: &Poly) -> Expr {
-    let mut terms: Vec<&Term> = p.iter().collect();
-    terms.sort_by_cached_key(|t| (t.coef < 0.0, t.factors.is_empty(), t.mono()));
+fn rebuild(p: &Poly, w: &mut Work) -> Result<Expr, Stop> {
+    let mut terms: Vec<((bool, bool, String), &Term)> = Vec::with_capacity(p.len());
+    for t in p {
+        terms.push(((t.coef < 0.0, t.factors.is_empty(), t.mono(w)?), t));
+    }
+    terms.sort_by(|a, b| a.0.cmp(&b.0));
     let mut out: Option<Expr> = None;
-    for t in terms {
+    for (_, t) in terms {
+        w.spend(weight(&t.factors))?;
         let magnitude = term_expr(t.coef.abs(), &t.factors);
         out = Some(match out {
             None if t.coef < 0.0 => term_expr(t.coef, &t.factors),
@@ -464,7 +508,7 @@ fn rebuild(p: &Poly) -> Expr {
             Some(sum) => add(sum, magnitude),
         });
     }
-    out.unwrap_or_else(|| Expr::num(0.0))
+    Ok(out.unwrap_or_else(|| Expr::num(0.0)))
 }
 
 fn term_expr(coef: f64, factors: &[Factor]) -> Expr {
@@ -507,7 +551,8 @@ fn term_expr(coef: f64, factors: &[Factor]) -> Expr {
     }
 }
 
-/// `e` simplified (see the module notes).
+/// `e` simplified (see the module notes); `e` itself when simplifying it would take
+/// more than [`MAX_SIMPLIFY_WORK`].
 ///
 /// ```
 /// use dynlab_model::expr::Expr;
@@ -518,29 +563,35 @@ fn term_expr(coef: f64, factors: &[Factor]) -> Expr {
 /// assert_eq!(simplify(&e).to_string(), "cos(a - b) + 1");
 /// ```
 pub fn simplify(e: &Expr) -> Expr {
-    // The outermost call sets the budget; nested ones (arguments of functions, angle
-    // sums) share it.
-    WORK.with(|w| {
-        let (depth, left) = w.get();
-        w.set((depth + 1, if depth == 0 { BUDGET } else { left }));
-    });
-    let mut p = poly(e);
-    let mut rounds = 0;
-    while rounds < 64 && apply_identity(&mut p) {
-        p = collect(p);
-        rounds += 1;
-    }
-    let out = rebuild(&p);
-    WORK.with(|w| {
-        let (depth, left) = w.get();
-        w.set((depth - 1, left));
-    });
-    out
+    simplify_within(e, &mut Work::new(MAX_SIMPLIFY_WORK)).unwrap_or_else(|_| e.clone())
 }
 
-/// True when `e` simplifies to zero (a derivative that vanishes identically).
+/// [`simplify`] drawing on `w`: stops when it is spent or the request's budget runs
+/// out (the caller then has the expression as it was).
+pub(crate) fn simplify_within(e: &Expr, w: &mut Work) -> Result<Expr, Stop> {
+    simplify_in(e, w)
+}
+
+/// One simplification; nested ones (arguments of functions, angle sums) share `w`.
+fn simplify_in(e: &Expr, w: &mut Work) -> Result<Expr, Stop> {
+    let mut p = poly(e, w)?;
+    let mut rounds = 0;
+    while rounds < 64 && apply_identity(&mut p, w)? {
+        p = collect(p, w)?;
+        rounds += 1;
+    }
+    rebuild(&p, w)
+}
+
+/// True when `e` simplifies to zero (a derivative that vanishes identically); false
+/// also when simplifying it would take more than [`MAX_SIMPLIFY_WORK`].
 pub fn is_zero(e: &Expr) -> bool {
-    matches!(simplify(e).kind, ExprKind::Num(v) if v == 0.0)
+    is_zero_within(e, &mut Work::new(MAX_SIMPLIFY_WORK)).unwrap_or(false)
+}
+
+/// [`is_zero`] drawing on `w`.
+pub(crate) fn is_zero_within(e: &Expr, w: &mut Work) -> Result<bool, Stop> {
+    Ok(matches!(simplify_within(e, w)?.kind, ExprKind::Num(v) if v == 0.0))
 }
 
 /// `e` as LaTeX: Greek names as letters, trailing digits as subscripts, `thetadot` as
