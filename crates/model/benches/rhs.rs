@@ -49,7 +49,11 @@ fn per_eval<S: System>(sys: &S, ys: &[[f64; 4]], rounds: usize) -> f64 {
 fn bench(c: &mut Criterion) {
     let native = Native::new(&ElasticPendulum.defaults());
     let a = typed();
-    let compiled = a.model().system(&a.model().default_values());
+    // No budget is running here, so compiling cannot be stopped.
+    let compiled = a
+        .model()
+        .system(&a.model().default_values())
+        .expect("no budget to run out");
     let ys = states();
     let mut g = c.benchmark_group("elastic pendulum rhs (64 states)");
     g.bench_function("native", |b| {
@@ -78,7 +82,10 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|e| e.rhs.expr.clone())
         .collect();
-    let prog = a.model().program(&rhs, &a.model().default_values());
+    let prog = a
+        .model()
+        .program(&rhs, &a.model().default_values())
+        .expect("no budget to run out");
     g.bench_function("program.eval alone", |b| {
         let mut dy = [0.0; 4];
         let mut regs = prog.registers();
@@ -129,7 +136,11 @@ fn main() {
     // machine's other jobs.
     let native = Native::new(&ElasticPendulum.defaults());
     let a = typed();
-    let compiled = a.model().system(&a.model().default_values());
+    // No budget is running here, so compiling cannot be stopped.
+    let compiled = a
+        .model()
+        .system(&a.model().default_values())
+        .expect("no budget to run out");
     let ys = states();
     let (mut tn, mut tt) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..15 {

@@ -11,7 +11,9 @@
 //! file). Parameters that only one side has are held at their defaults and listed.
 
 use crate::Model;
-use dynlab_core::System;
+use crate::expr::Expr;
+use crate::limits::exhausted_message;
+use dynlab_core::budget::Exhausted;
 use std::fmt;
 
 /// How many points and how far from the defaults.
@@ -191,14 +193,33 @@ pub fn check(
         .initial_state(&reference.default_values())
         .map_err(|e| CheckError(format!("the reference's initial state: {e}")))?;
 
+    // Each side is compiled once, with its parameters as inputs, and evaluated at every
+    // point: compiling per point (parameters folded in) cost more than evaluating, and
+    // for a big derived model made a check take minutes.
+    let stopped = |e: Exhausted| CheckError(exhausted_message(&e, "checking the equations"));
+    let right_sides =
+        |m: &Model| -> Vec<Expr> { m.equations.iter().map(|e| e.rhs.expr.clone()).collect() };
+    let ref_program = reference
+        .program_of_parameters(&right_sides(reference))
+        .map_err(stopped)?;
+    let my_program = yours
+        .program_of_parameters(&right_sides(yours))
+        .map_err(stopped)?;
+    let (mut ref_regs, mut my_regs) = (ref_program.registers(), my_program.registers());
+    // The inputs after t: the state, then every parameter.
+    let mut inputs: Vec<f64> = Vec::new();
+
     let n = theirs.len();
     let mut rng = Rng(opts.seed.max(1));
     let mut samples: Vec<Point> = Vec::new();
     let mut skipped = 0;
     let attempts = opts.samples * 4;
-    for _ in 0..attempts {
+    for attempt in 0..attempts {
         if samples.len() == opts.samples {
             break;
+        }
+        if attempt.is_multiple_of(8) {
+            dynlab_core::budget::check().map_err(stopped)?;
         }
         // Parameters.
         let mut chosen: Vec<(String, f64)> = Vec::new();
@@ -245,7 +266,10 @@ pub fn check(
             .collect();
         let t = rng.between(0.0, t_end);
         let mut dr = vec![0.0; n];
-        reference.system(&values(reference)).rhs(t, &y, &mut dr);
+        inputs.clear();
+        inputs.extend_from_slice(&y);
+        inputs.extend(values(reference));
+        ref_program.eval(t, &inputs, &mut ref_regs, &mut dr);
         if dr.iter().any(|v| !v.is_finite()) {
             skipped += 1;
             continue;
@@ -254,7 +278,10 @@ pub fn check(
             .map(|k| y[theirs.iter().position(|t| *t == mine[k]).unwrap_or(0)])
             .collect();
         let mut dm_own = vec![0.0; n];
-        yours.system(&values(yours)).rhs(t, &y_mine, &mut dm_own);
+        inputs.clear();
+        inputs.extend_from_slice(&y_mine);
+        inputs.extend(values(yours));
+        my_program.eval(t, &inputs, &mut my_regs, &mut dm_own);
         // In the reference's order.
         let dm: Vec<f64> = order.iter().map(|&k| dm_own[k]).collect();
         samples.push(Point {

@@ -21,6 +21,7 @@
 //! fault (a division by zero, the square root of a negative number).
 
 use crate::expr::{BinOp, Expr, ExprKind, Func, Span};
+use dynlab_core::budget::{self, Exhausted};
 use std::collections::HashMap;
 
 /// What a name means when a program is compiled.
@@ -45,6 +46,32 @@ pub struct Accelerations<'a> {
     pub mass: &'a [Expr],
     /// f, n entries.
     pub force: &'a [Expr],
+}
+
+/// Why a program could not be compiled.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompileError {
+    /// A name with no meaning (the model checks names, with suggestions, before it
+    /// compiles: this is a safeguard).
+    #[error("unknown name '{0}'")]
+    Unknown(String),
+    /// The request's budget ran out or was cancelled while compiling.
+    #[error("{0}")]
+    Exhausted(Exhausted),
+}
+
+/// What the names of the expressions mean, for [`Program::compile_in`].
+#[derive(Clone, Copy)]
+pub struct Scope<'a> {
+    /// What each name is (`pi` needs no entry).
+    pub leaf: &'a dyn Fn(&str) -> Option<Leaf>,
+    /// Names that stand for an expression (a model's outputs): each is compiled once,
+    /// where it is first used, and its register shared by every later use. Substituting
+    /// them instead would copy an output into every expression that uses it, and a chain
+    /// of outputs each using the previous twice would double at every link.
+    pub shared: &'a dyn Fn(&str) -> Option<&'a Expr>,
+    /// The accelerations of a Lagrangian model, for names that are [`Leaf::Accel`].
+    pub accelerations: Option<Accelerations<'a>>,
 }
 
 /// One instruction: destination register first.
@@ -278,6 +305,13 @@ enum Val {
 
 struct Compiler<'a> {
     leaf: &'a dyn Fn(&str) -> Option<Leaf>,
+    shared: &'a dyn Fn(&str) -> Option<&'a Expr>,
+    /// The value of every shared name compiled so far.
+    shared_values: HashMap<String, Val>,
+    /// Nodes visited, for looking at the request's budget now and then.
+    visited: usize,
+    /// Whether to look at all.
+    watch: bool,
     accelerations: Option<Accelerations<'a>>,
     /// Where the solved accelerations are, once a program has asked for one.
     accel_regs: Option<Vec<u32>>,
@@ -329,7 +363,11 @@ impl Compiler<'_> {
         Val::Reg(d)
     }
 
-    fn value(&mut self, e: &Expr) -> Result<Val, String> {
+    fn value(&mut self, e: &Expr) -> Result<Val, CompileError> {
+        self.visited += 1;
+        if self.watch && self.visited.is_multiple_of(crate::limits::CHECK_EVERY) {
+            budget::check().map_err(CompileError::Exhausted)?;
+        }
         Ok(match &e.kind {
             ExprKind::Num(v) => Val::Const(*v),
             ExprKind::Var(name) => match (self.leaf)(name) {
@@ -337,7 +375,17 @@ impl Compiler<'_> {
                 Some(Leaf::Input(i)) => Val::Reg(i as u32),
                 Some(Leaf::Accel(i)) => Val::Reg(self.acceleration(i, name)?),
                 None if name == "pi" => Val::Const(std::f64::consts::PI),
-                None => return Err(name.clone()),
+                None => match self.shared_values.get(name) {
+                    Some(v) => *v,
+                    None => {
+                        let shared = self.shared;
+                        let expr =
+                            shared(name).ok_or_else(|| CompileError::Unknown(name.clone()))?;
+                        let v = self.value(expr)?;
+                        self.shared_values.insert(name.clone(), v);
+                        v
+                    }
+                },
             },
             ExprKind::Neg(a) => match self.value(a)? {
                 Val::Const(c) => Val::Const(-c),
@@ -375,9 +423,11 @@ impl Compiler<'_> {
     }
 
     /// The register of acceleration `i`, emitting M, f and the solve the first time.
-    fn acceleration(&mut self, i: usize, name: &str) -> Result<u32, String> {
+    fn acceleration(&mut self, i: usize, name: &str) -> Result<u32, CompileError> {
         if self.accel_regs.is_none() {
-            let acc = self.accelerations.ok_or_else(|| name.to_string())?;
+            let acc = self
+                .accelerations
+                .ok_or_else(|| CompileError::Unknown(name.to_string()))?;
             let n = acc.force.len();
             let mut vals = Vec::with_capacity(n * n + n);
             for e in acc.mass.iter().chain(acc.force) {
@@ -404,7 +454,7 @@ impl Compiler<'_> {
         self.accel_regs
             .as_ref()
             .and_then(|r| r.get(i).copied())
-            .ok_or_else(|| name.to_string())
+            .ok_or_else(|| CompileError::Unknown(name.to_string()))
     }
 
     fn binary(&mut self, op: BinOp, va: Val, vb: Val, span: Span) -> Val {
@@ -461,7 +511,7 @@ impl Program {
         exprs: &[&Expr],
         n_states: usize,
         leaf: &dyn Fn(&str) -> Option<Leaf>,
-    ) -> Result<Program, String> {
+    ) -> Result<Program, CompileError> {
         Self::compile_with(exprs, n_states, leaf, None)
     }
 
@@ -472,11 +522,49 @@ impl Program {
         n_states: usize,
         leaf: &dyn Fn(&str) -> Option<Leaf>,
         accelerations: Option<Accelerations<'_>>,
-    ) -> Result<Program, String> {
+    ) -> Result<Program, CompileError> {
+        fn no_shared<'x>(_: &str) -> Option<&'x Expr> {
+            None
+        }
+        let scope = Scope {
+            leaf,
+            shared: &no_shared,
+            accelerations,
+        };
+        Self::compile_in(exprs, n_states, &scope)
+    }
+
+    /// [`Program::compile`] with the names of `scope`: shared expressions and
+    /// accelerations besides the leaves. The work is one visit per node of the
+    /// expressions as written (each shared one once), and the request's budget is
+    /// looked at every few thousand.
+    pub fn compile_in(
+        exprs: &[&Expr],
+        n_states: usize,
+        scope: &Scope<'_>,
+    ) -> Result<Program, CompileError> {
+        // A request that is already over starts nothing; a long compile looks again as
+        // it goes.
+        budget::check().map_err(CompileError::Exhausted)?;
+        Self::compile_watching(exprs, n_states, scope, true)
+    }
+
+    /// [`Program::compile_in`]; `watch`: look at the request's budget every few thousand
+    /// nodes.
+    fn compile_watching(
+        exprs: &[&Expr],
+        n_states: usize,
+        scope: &Scope<'_>,
+        watch: bool,
+    ) -> Result<Program, CompileError> {
         let n_inputs = 1 + n_states;
         let mut c = Compiler {
-            leaf,
-            accelerations,
+            leaf: scope.leaf,
+            shared: scope.shared,
+            shared_values: HashMap::new(),
+            visited: 0,
+            watch,
+            accelerations: scope.accelerations,
             accel_regs: None,
             ops: Vec::new(),
             origins: Vec::new(),
@@ -490,9 +578,7 @@ impl Program {
         let mut outputs = Vec::with_capacity(exprs.len());
         for (k, e) in exprs.iter().enumerate() {
             c.output = k;
-            let v = c
-                .value(e)
-                .map_err(|name| format!("unknown name '{name}'"))?;
+            let v = c.value(e)?;
             outputs.push(c.reg(v));
         }
         let first_temp = (n_inputs + c.consts.len()) as u32;
@@ -716,9 +802,20 @@ fn pair_sin_cos(ops: Vec<Op>, origins: Vec<Origin>) -> (Vec<Op>, Vec<Origin>) {
 
 /// Evaluates one expression directly (initial conditions, tests): `lookup` gives each
 /// name's value. None when a name has no value.
+///
+/// It does not look at the request's budget: an initial value computed for a request
+/// that is over would otherwise read as "not a finite number".
 pub fn eval_once(e: &Expr, lookup: &dyn Fn(&str) -> Option<f64>) -> Option<f64> {
+    fn no_shared<'x>(_: &str) -> Option<&'x Expr> {
+        None
+    }
     let leaf = |n: &str| lookup(n).map(Leaf::Const);
-    let p = Program::compile(&[e], 0, &leaf).ok()?;
+    let scope = Scope {
+        leaf: &leaf,
+        shared: &no_shared,
+        accelerations: None,
+    };
+    let p = Program::compile_watching(&[e], 0, &scope, false).ok()?;
     let mut regs = p.registers();
     let mut out = [0.0];
     p.eval(0.0, &[], &mut regs, &mut out);

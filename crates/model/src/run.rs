@@ -5,15 +5,18 @@
 //! content ([`crate::intern`]): a server can build a `ModelActivity` per request and
 //! drop it, and running the same (or an edited) model again stores nothing new.
 
-use crate::compile::{Leaf, Program};
+use crate::compile::{Accelerations, CompileError, Leaf, Program, Scope};
 use crate::expr::Expr;
+use crate::limits::{MAX_DERIVATION_WORK, Stop, Work, grouped};
 use crate::model::{Model, ShapeKind, Summary, Sym};
 use dynlab_activities::activity::{Column, Numerics, Outcome, ResultSpec, maximum};
 use dynlab_activities::param::{Bound, Default as ParamDefault, Kind, ParamSpec};
 use dynlab_activities::view::{PlotSpec, Row, Shape, Source, Style, TrailSpec};
 use dynlab_activities::{Activity, ActivityError, ParamError, Params, ResultValue, Table};
+use dynlab_core::budget::Exhausted;
 use dynlab_core::{Direction, Event, SecondOrder, SolveError, System, solve};
 use std::cell::RefCell;
+use std::collections::HashMap;
 
 use crate::intern::{self, Full};
 
@@ -72,45 +75,96 @@ impl Model {
         }
     }
 
-    /// Compiles expressions of this model (outputs inlined) for parameter values
-    /// `values`.
-    pub fn program(&self, exprs: &[Expr], values: &[f64]) -> Program {
-        let inlined: Vec<Expr> = exprs.iter().map(|e| self.inline(e)).collect();
-        let refs: Vec<&Expr> = inlined.iter().collect();
-        // Every name was resolved when the file was loaded.
-        let accelerations = self
-            .lagrange
-            .as_ref()
-            .map(|l| crate::compile::Accelerations {
+    /// Compiles expressions of this model for parameter values `values` (folded in as
+    /// constants). Fails only when the request's budget runs out.
+    pub fn program(&self, exprs: &[Expr], values: &[f64]) -> Result<Program, Exhausted> {
+        self.compile(exprs, self.states.len(), &self.leaf(values))
+    }
+
+    /// Compiles expressions of this model with the parameters as inputs after the
+    /// state: evaluated at `(t, [y, p])`, one program for any parameter values (what
+    /// the check needs at each of its random points).
+    pub(crate) fn program_of_parameters(&self, exprs: &[Expr]) -> Result<Program, Exhausted> {
+        let n = self.states.len();
+        let leaf = |name: &str| match self.sym(name)? {
+            Sym::T => Some(Leaf::Input(0)),
+            Sym::State(i) => Some(Leaf::Input(1 + i)),
+            Sym::Param(i) => Some(Leaf::Input(1 + n + i)),
+            Sym::Accel(i) => Some(Leaf::Accel(i)),
+            Sym::Output(_) => None,
+        };
+        self.compile(exprs, n + self.params.len(), &leaf)
+    }
+
+    /// Outputs are compiled once each and shared, not substituted (a chain of outputs
+    /// each using the previous twice would double at every link); so are the right sides
+    /// of the equations, by their left sides (`x'`, `R''`), for the rates of results.
+    fn compile(
+        &self,
+        exprs: &[Expr],
+        n_inputs: usize,
+        leaf: &dyn Fn(&str) -> Option<Leaf>,
+    ) -> Result<Program, Exhausted> {
+        let refs: Vec<&Expr> = exprs.iter().collect();
+        // Names are looked up once each: a derived mass matrix names its states
+        // thousands of times.
+        let cache: RefCell<HashMap<String, Option<Leaf>>> = RefCell::new(HashMap::new());
+        let cached = |name: &str| {
+            if let Some(v) = cache.borrow().get(name) {
+                return *v;
+            }
+            let v = leaf(name);
+            cache.borrow_mut().insert(name.to_string(), v);
+            v
+        };
+        let shared = |name: &str| match self.sym(name) {
+            Some(Sym::Output(i)) => Some(&self.outputs[i].expr.expr),
+            None => self
+                .equations
+                .iter()
+                .find(|e| e.lhs == name)
+                .map(|e| &e.rhs.expr),
+            _ => None,
+        };
+        let scope = Scope {
+            leaf: &cached,
+            shared: &shared,
+            accelerations: self.lagrange.as_ref().map(|l| Accelerations {
                 mass: &l.mass,
                 force: &l.force,
-            });
-        Program::compile_with(&refs, self.states.len(), &self.leaf(values), accelerations)
-            .unwrap_or_else(|e| panic!("model {}: {e} after checking", self.id))
+            }),
+        };
+        match Program::compile_in(&refs, n_inputs, &scope) {
+            Ok(p) => Ok(p),
+            Err(CompileError::Exhausted(e)) => Err(e),
+            // Every name was resolved when the file was loaded.
+            Err(e) => panic!("model {}: {e} after checking", self.id),
+        }
     }
 
     /// The right-hand side compiled for parameter values `values` (one per
     /// [`Model::params`], SI).
-    pub fn system(&self, values: &[f64]) -> CompiledSystem {
+    /// Fails only when the request's budget runs out while compiling.
+    pub fn system(&self, values: &[f64]) -> Result<CompiledSystem, Exhausted> {
         let rhs: Vec<Expr> = self.equations.iter().map(|e| e.rhs.expr.clone()).collect();
-        let program = self.program(&rhs, values);
-        CompiledSystem {
+        let program = self.program(&rhs, values)?;
+        Ok(CompiledSystem {
             regs: RefCell::new(program.registers()),
             program,
             n: self.states.len(),
             second_order: self.second_order,
             watch: false,
             fault: RefCell::new(None),
-        }
+        })
     }
 
     /// [`Model::system`] that also records the last state where the right-hand side
     /// was not finite (slower: for replaying a failed run).
-    fn watched_system(&self, values: &[f64]) -> CompiledSystem {
-        CompiledSystem {
+    fn watched_system(&self, values: &[f64]) -> Result<CompiledSystem, Exhausted> {
+        Ok(CompiledSystem {
             watch: true,
-            ..self.system(values)
-        }
+            ..self.system(values)?
+        })
     }
 
     /// The default parameter values.
@@ -142,32 +196,35 @@ impl Model {
     }
 
     /// dq/dt along the motion: ∂q/∂t + Σ ∂q/∂y_i f_i(t, y), the event function whose
-    /// falling zeros are the maxima of q.
-    fn rate_of(&self, q: &Expr) -> Expr {
-        let q = self.inline(q);
-        let mut rate = q.derivative("t");
+    /// falling zeros are the maxima of q. Each f_i is its equation's left side (`x'`), a
+    /// name the compiler shares ([`Model::program`]), so the rate is no bigger than the
+    /// derivatives of q; those are counted against [`MAX_DERIVATION_WORK`].
+    fn rate_of(&self, name: &str) -> Result<Expr, ActivityError> {
+        let q = self.inline(&self.column_expr(name));
+        let mut w = Work::new(MAX_DERIVATION_WORK);
+        let stopped = |s: Stop| match s {
+            Stop::Time(e) => exhausted_error(e),
+            Stop::Limit(limit) => ActivityError::Param(ParamError::new(
+                "results",
+                format!(
+                    "results: the maximum or minimum of {name} is located where its rate d{name}/dt is zero, and differentiating {name} takes more than {} operations (at most {}); report a simpler quantity",
+                    grouped(limit),
+                    grouped(limit)
+                ),
+            )),
+        };
+        let mut rate = q.derivative_within("t", &mut w).map_err(stopped)?;
         for (s, eq) in self.states.iter().zip(&self.equations) {
-            let dq = q.derivative(&s.name);
+            let dq = q.derivative_within(&s.name, &mut w).map_err(stopped)?;
             if dq.kind != crate::expr::ExprKind::Num(0.0) {
-                let term = Expr {
-                    kind: crate::expr::ExprKind::Bin(
-                        crate::expr::BinOp::Mul,
-                        Box::new(dq),
-                        Box::new(self.inline(&eq.rhs.expr)),
-                    ),
+                let f = Expr {
+                    kind: crate::expr::ExprKind::Var(eq.lhs.clone()),
                     span: crate::expr::Span::default(),
                 };
-                rate = Expr {
-                    kind: crate::expr::ExprKind::Bin(
-                        crate::expr::BinOp::Add,
-                        Box::new(rate),
-                        Box::new(term),
-                    ),
-                    span: crate::expr::Span::default(),
-                };
+                rate = crate::expr::add(rate, crate::expr::mul(dq, f));
             }
         }
-        rate
+        Ok(rate)
     }
 
     fn column_expr(&self, name: &str) -> Expr {
@@ -392,7 +449,7 @@ impl Activity for ModelActivity {
     fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome, ActivityError> {
         let m = &self.model;
         let values = self.values(p);
-        let sys = m.system(&values);
+        let sys = m.system(&values).map_err(exhausted_error)?;
         let y0 = m.initial_state(&values)?;
 
         // Event functions: the model's own, then one rate dq/dt per reported extremum.
@@ -401,19 +458,19 @@ impl Activity for ModelActivity {
         for (kind, name) in &m.summaries {
             if *kind != Summary::Final {
                 peak_index.push(event_exprs.len());
-                event_exprs.push(m.rate_of(&m.column_expr(name)));
+                event_exprs.push(m.rate_of(name)?);
             } else {
                 peak_index.push(usize::MAX);
             }
         }
-        let event_programs: Vec<(Program, RefCell<Vec<f64>>)> = event_exprs
-            .iter()
-            .map(|e| {
-                let prog = m.program(std::slice::from_ref(e), &values);
-                let regs = RefCell::new(prog.registers());
-                (prog, regs)
-            })
-            .collect();
+        let mut event_programs: Vec<(Program, RefCell<Vec<f64>>)> = Vec::new();
+        for e in &event_exprs {
+            let prog = m
+                .program(std::slice::from_ref(e), &values)
+                .map_err(exhausted_error)?;
+            let regs = RefCell::new(prog.registers());
+            event_programs.push((prog, regs));
+        }
         let g = |k: usize| {
             let (prog, regs) = &event_programs[k];
             move |t: f64, y: &[f64]| {
@@ -445,7 +502,7 @@ impl Activity for ModelActivity {
             Err(SolveError::NonFinite { t, component }) => {
                 // Replay the same (deterministic) run watching every evaluation, to find
                 // the state where the equations first stopped being finite.
-                let sys = m.watched_system(&values);
+                let sys = m.watched_system(&values).map_err(exhausted_error)?;
                 let _ = solve(&sys, span, y0, &numerics.options(), &events);
                 let labels: Vec<(String, &crate::model::Src)> = m
                     .equations
@@ -472,7 +529,7 @@ impl Activity for ModelActivity {
 
         // The table: t, the states, the outputs.
         let out_exprs: Vec<Expr> = m.outputs.iter().map(|o| o.expr.expr.clone()).collect();
-        let outputs = m.program(&out_exprs, &values);
+        let outputs = m.program(&out_exprs, &values).map_err(exhausted_error)?;
         let mut regs = outputs.registers();
         let mut table = Table {
             columns: self
@@ -514,14 +571,16 @@ impl Activity for ModelActivity {
         }
 
         // Results.
-        let quantity = |name: &str| {
-            let prog = m.program(&[m.column_expr(name)], &values);
+        let quantity = |name: &str| -> Result<_, ActivityError> {
+            let prog = m
+                .program(&[m.column_expr(name)], &values)
+                .map_err(exhausted_error)?;
             let regs = RefCell::new(prog.registers());
-            move |t: f64, y: &[f64]| {
+            Ok(move |t: f64, y: &[f64]| {
                 let mut out = [0.0];
                 prog.eval(t, y, &mut regs.borrow_mut(), &mut out);
                 out[0]
-            }
+            })
         };
         let keys = self.results;
         let mut results: Vec<(&'static str, ResultValue)> = Vec::new();
@@ -533,7 +592,7 @@ impl Activity for ModelActivity {
         let user_events = m.events.len();
         let mut peak = user_events;
         for (kind, name) in &m.summaries {
-            let q = quantity(name);
+            let q = quantity(name)?;
             match kind {
                 Summary::Max => {
                     let (t, v) = maximum(&sol, peak, &q);
@@ -554,7 +613,7 @@ impl Activity for ModelActivity {
             let hit = sol.events_of(i).next();
             push(hit.map(|h| h.t).into());
             for r in &e.report {
-                let q = quantity(r);
+                let q = quantity(r)?;
                 push(hit.map(|h| q(h.t, &h.y)).into());
             }
         }
@@ -579,7 +638,11 @@ impl Activity for ModelActivity {
             .iter()
             .flat_map(|s| s.exprs.iter().map(|e| e.expr.clone()))
             .collect();
-        let prog = m.program(&exprs, &values);
+        // A frame is drawn from the run's table, after the run: if the request's budget
+        // has run out since, there is no picture to give.
+        let Ok(prog) = m.program(&exprs, &values) else {
+            return Vec::new();
+        };
         let y: Vec<f64> = m.states.iter().map(|s| row.get(&s.name)).collect();
         let mut out = vec![0.0; exprs.len()];
         prog.eval(row.get("t"), &y, &mut prog.registers(), &mut out);
@@ -628,4 +691,17 @@ impl Activity for ModelActivity {
             })
             .collect()
     }
+}
+
+/// The error of a run that the request's budget stopped while compiling (the solver
+/// reports the same two ways when it stops one).
+fn exhausted_error(e: Exhausted) -> ActivityError {
+    ActivityError::Solve(if e.cancelled {
+        SolveError::Cancelled { t: 0.0 }
+    } else {
+        SolveError::TimeLimitExceeded {
+            seconds: e.seconds,
+            t: 0.0,
+        }
+    })
 }

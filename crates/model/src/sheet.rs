@@ -591,9 +591,15 @@ fn simulate(
     needed: &[usize],
 ) -> Result<Vec<Vec<f64>>, SheetError> {
     use dynlab_core::System;
-    let sys = model.system(values);
+    let stopped = |e: dynlab_core::budget::Exhausted| {
+        err(
+            "model",
+            crate::limits::exhausted_message(&e, "compiling the equations for the sheet"),
+        )
+    };
+    let sys = model.system(values).map_err(stopped)?;
     let out_exprs: Vec<Expr> = model.outputs.iter().map(|o| o.expr.expr.clone()).collect();
-    let outs = model.program(&out_exprs, values);
+    let outs = model.program(&out_exprs, values).map_err(stopped)?;
     let mut regs = outs.registers();
     let mut y = model
         .initial_state(values)
