@@ -3,6 +3,10 @@
 
 use crate::expr::{Expr, ExprKind, FUNCTIONS, Span};
 use crate::file::{self, NumOrText, RawFile, RawOutput, RawParam, RawShape, RawState};
+use crate::limits::{
+    MAX_COORDINATES, MAX_DERIVATION_WORK, MAX_SHOW_WORK, MAX_SHOWN_SIZE, MAX_SIMPLIFY_WORK,
+    MAX_STATES, Stop, Work, exhausted_message, grouped,
+};
 use dynlab_activities::param::closest;
 use dynlab_activities::units::{Dimension, parse_quantity};
 use std::collections::{HashMap, HashSet};
@@ -306,6 +310,16 @@ pub struct Lagrange {
     pub mass: Vec<Expr>,
     /// f, outputs inlined.
     pub force: Vec<Expr>,
+    /// The equations as [`Model::derived_equations`] gives them: simplified for reading
+    /// once, when the file was read. Empty when they are too big to show (`hidden`).
+    pub shown: Vec<(Expr, Expr)>,
+    /// How many entries of M and f are shown as derived, not simplified (simplifying them
+    /// would have taken more than [`MAX_SIMPLIFY_WORK`], or all of them together more than
+    /// [`MAX_SHOW_WORK`]).
+    pub unsimplified: usize,
+    /// The size (operations) of the equations when it is more than [`MAX_SHOWN_SIZE`]:
+    /// they are solved all the same, but not shown.
+    pub hidden: Option<usize>,
 }
 
 impl Lagrange {
@@ -370,45 +384,59 @@ impl fmt::Display for Model {
             f,
             "derived by Lagrange's equations, d/dt ∂L/∂q̇ − ∂L/∂q = Q, L = T − V:"
         )?;
-        for (lhs, rhs) in self.derived_equations() {
+        for (lhs, rhs) in &lag.shown {
             writeln!(f, "  {lhs} = {rhs}")?;
+        }
+        if let Some(size) = lag.hidden {
+            writeln!(f, "  ({})", hidden_note(size))?;
+        } else if lag.unsimplified > 0 {
+            writeln!(
+                f,
+                "  ({} of the {} entries of M and f are shown as derived, not simplified: simplifying them would take more than dynlab's limit of {} operations for one, {} for all)",
+                lag.unsimplified,
+                lag.n() * lag.n() + lag.n(),
+                grouped(MAX_SIMPLIFY_WORK),
+                grouped(MAX_SHOW_WORK)
+            )?;
         }
         Ok(())
     }
 }
 
+/// Why a model's derived equations are not shown.
+fn hidden_note(size: usize) -> String {
+    format!(
+        "the derived equations have {} operations, too many to show (at most {}); they are solved all the same",
+        grouped(size),
+        grouped(MAX_SHOWN_SIZE)
+    )
+}
+
 impl Model {
     /// A Lagrangian model's equations of motion, simplified for reading: for each
     /// coordinate, Σⱼ Mᵢⱼ q̈ⱼ on the left and fᵢ on the right (empty for typed models).
+    ///
+    /// They were simplified once, when the file was read (within a work limit: entries
+    /// too big to simplify are shown as derived, and [`Lagrange::unsimplified`] counts
+    /// them), so asking again costs a copy.
     pub fn derived_equations(&self) -> Vec<(Expr, Expr)> {
-        use crate::simplify::simplify;
-        let Some(lag) = &self.lagrange else {
-            return Vec::new();
-        };
-        let n = lag.n();
-        (0..n)
-            .map(|i| {
-                let mut lhs = Expr::num(0.0);
-                for j in 0..n {
-                    let m = simplify(&lag.mass[i * n + j]);
-                    if matches!(m.kind, ExprKind::Num(v) if v == 0.0) {
-                        continue;
-                    }
-                    let acc = Expr {
-                        kind: ExprKind::Var(acceleration_name(&self.states[j].name)),
-                        span: Span::default(),
-                    };
-                    lhs = crate::expr::add(lhs, crate::expr::mul(m, acc));
-                }
-                (lhs, simplify(&lag.force[i]))
-            })
-            .collect()
+        self.lagrange
+            .as_ref()
+            .map(|lag| lag.shown.clone())
+            .unwrap_or_default()
     }
 
     /// [`Model::derived_equations`] as LaTeX, one `lhs = rhs` per coordinate.
     pub fn derived_latex(&self) -> Vec<String> {
         use crate::simplify::latex;
-        self.derived_equations()
+        let Some(lag) = &self.lagrange else {
+            return Vec::new();
+        };
+        if let Some(size) = lag.hidden {
+            // A LaTeX comment: pasted into a document it says why nothing is there.
+            return vec![format!("% {}", hidden_note(size))];
+        }
+        lag.shown
             .iter()
             .map(|(l, r)| format!("{} = {}", latex(l), latex(r)))
             .collect()
@@ -660,6 +688,16 @@ impl Model {
                     "lagrangian.coordinates is empty; name the generalized coordinates, e.g. coordinates = [\"theta\"]".into(),
                 ));
             }
+            if coords.get_ref().len() > MAX_COORDINATES {
+                return Err(l.err_at(
+                    coords.span(),
+                    "lagrangian.coordinates",
+                    format!(
+                        "lagrangian.coordinates: {} coordinates; dynlab derives the equations of at most {MAX_COORDINATES} (the mass matrix has n² entries, each a second derivative of T, and is solved at every step; a course's mechanisms have a handful)",
+                        coords.get_ref().len()
+                    ),
+                ));
+            }
             for (k, q) in coords.get_ref().iter().enumerate() {
                 let at = file::find_inside(text, coords.span(), q)
                     .map_or(coords.span(), |i| i..i + q.len());
@@ -791,6 +829,21 @@ impl Model {
             }
         }
         let all_second = eqs.iter().all(|e| e.order == 2);
+        let n_states: usize = eqs.iter().map(|e| usize::from(e.order)).sum();
+        if n_states > MAX_STATES {
+            let at = raw
+                .state
+                .values()
+                .nth(MAX_STATES)
+                .map_or(model_span.clone(), |e| e.span());
+            return Err(l.err_at(
+                at,
+                "state",
+                format!(
+                    "state: the model has {n_states} states; dynlab runs at most {MAX_STATES} (a course's mechanisms have a few dozen at most)"
+                ),
+            ));
+        }
         for e in eqs.iter().filter(|e| e.order == 2) {
             order.push((e.name.clone(), None));
         }
@@ -987,7 +1040,7 @@ impl Model {
             check_names(&l, &o.expr, &o.name, &all_names, "")?;
         }
         check_cycles(&l, &outputs)?;
-        check_inlined_depth(&l, &outputs, &equations)?;
+        let output_sizes = check_inlined(&l, &outputs, &equations)?;
 
         // Events.
         let columns: Vec<&str> = std::iter::once("t")
@@ -1052,6 +1105,29 @@ impl Model {
             ] {
                 for name in list {
                     check_column(&l, name, &columns[1..])?;
+                    // A maximum is located where the quantity's rate is zero, and the
+                    // rate is its derivative with its outputs substituted.
+                    let size = outputs
+                        .iter()
+                        .position(|o| o.name == *name.get_ref())
+                        .map_or(1, |k| output_sizes[k]);
+                    if kind != Summary::Final && size > MAX_INLINED_SIZE {
+                        let field = if kind == Summary::Max {
+                            "results.max"
+                        } else {
+                            "results.min"
+                        };
+                        return Err(l.err_at(
+                            name.span(),
+                            field,
+                            format!(
+                                "{field}: {} has {} operations with the outputs it uses substituted (at most {} for a maximum or minimum, which is located where its rate, differentiated symbolically, is zero); report a simpler quantity, or its final value",
+                                name.get_ref(),
+                                grouped(size),
+                                grouped(MAX_INLINED_SIZE)
+                            ),
+                        ));
+                    }
                     summaries.push((kind, name.get_ref().clone()));
                 }
             }
@@ -1191,7 +1267,7 @@ impl Model {
         };
         if let Some(lag) = lagrangian {
             let known: Vec<&str> = known.iter().map(String::as_str).collect();
-            model.lagrange = Some(derive(&l, &model, lag.get_ref(), &known)?);
+            model.lagrange = Some(derive(&l, &model, lag.get_ref(), &known, &output_sizes)?);
         }
         Ok(model)
     }
@@ -1309,6 +1385,7 @@ fn derive(
     model: &Model,
     lag: &file::RawLagrangian,
     names: &[&str],
+    output_sizes: &[usize],
 ) -> Result<Lagrange, ModelError> {
     let n = lag.coordinates.get_ref().len();
     let coords: Vec<&str> = model.states[..n].iter().map(|s| s.name.as_str()).collect();
@@ -1347,78 +1424,241 @@ fn derive(
         check_names(l, &src, &field, names, "")?;
         forces[i] = Some(src);
     }
-    // Differentiation copies subexpressions, so sizes are bounded: far beyond any
-    // mechanism a course writes down, well within memory for a server.
-    let too_big = |what: &str, size: usize, limit: usize| {
-        l.err_at(
-            lag.kinetic.span(),
-            "lagrangian",
-            format!(
-                "lagrangian: {what} has {size} terms and operations (outputs substituted); dynlab differentiates at most {limit}: use fewer nested outputs or simpler coordinates"
-            ),
-        )
-    };
-    let inlined = |s: &Src, what: &str| {
-        let e = model.inline(&s.expr);
-        match e.size() {
-            n if n > MAX_ENERGY_SIZE => Err(too_big(what, n, MAX_ENERGY_SIZE)),
-            _ => Ok(e),
-        }
-    };
-    let mut lagrangian = inlined(&kinetic, "T")?;
-    if let Some(v) = &potential {
-        lagrangian = crate::expr::sub(lagrangian, inlined(v, "V")?);
-    }
-    let forces: Vec<Option<Src>> = forces;
-    let mut q_inlined = Vec::with_capacity(n);
-    for q in &forces {
-        q_inlined.push(match q {
-            Some(q) => Some(inlined(q, "a generalized force")?),
-            None => None,
+    // T, V and Q are differentiated with the outputs they use substituted: their sizes
+    // are known (from the outputs' sizes) before anything is substituted, since a chain
+    // of outputs each using the previous twice doubles at every link.
+    let inlined = |s: &Src, what: &str, field: &str| {
+        let size = size_with(&s.expr, &|n| {
+            model
+                .outputs
+                .iter()
+                .position(|o| o.name == n)
+                .map(|k| output_sizes[k])
         });
-    }
-    let mut mass = Vec::with_capacity(n * n);
-    let mut force = Vec::with_capacity(n);
-    for i in 0..n {
-        let p = lagrangian.derivative(vels[i]);
-        if p.size() > MAX_MOMENTUM_SIZE {
-            return Err(too_big(
-                &format!("∂L/∂{}", vels[i]),
-                p.size(),
-                MAX_MOMENTUM_SIZE,
-            ));
-        }
-        if crate::simplify::is_zero(&p) {
+        if size > MAX_ENERGY_SIZE {
             return Err(l.err_at(
-                lag.kinetic.span(),
-                "lagrangian.T",
+                s.origin..s.origin + s.text.len(),
+                field,
                 format!(
-                    "lagrangian.T does not depend on {}: the coordinate {} has no inertia, so its equation cannot be solved for {}''",
-                    vels[i], coords[i], coords[i]
+                    "{field}: {what} has {size} terms and operations (outputs substituted); dynlab differentiates at most {MAX_ENERGY_SIZE}: use fewer nested outputs or simpler coordinates"
                 ),
             ));
         }
-        for v in &vels {
-            mass.push(p.derivative(v));
+        Ok(model.inline(&s.expr))
+    };
+    let t_expr = inlined(&kinetic, "T", "lagrangian.T")?;
+    let v_expr = match &potential {
+        Some(v) => Some(inlined(v, "V", "lagrangian.V")?),
+        None => None,
+    };
+    let mut q_inlined = Vec::with_capacity(n);
+    for (q, c) in forces.iter().zip(&coords) {
+        q_inlined.push(match q {
+            Some(q) => Some(inlined(
+                q,
+                "a generalized force",
+                &format!("lagrangian.forces.{c}"),
+            )?),
+            None => None,
+        });
+    }
+
+    // Every node the derivation makes, copies included, is counted: the derivatives of
+    // a nested or long coupled T can be far bigger than T, and this bounds their size
+    // and the time to make them. The field at fault is the energy being differentiated.
+    let mut w = Work::new(MAX_DERIVATION_WORK);
+    let at = |s: &Src| s.origin..s.origin + s.text.len();
+    let stopped = |stop: Stop, field: &str, src: &Src| derivation_stopped(l, stop, field, src);
+    let by_t = |e: &Expr, x: &str, w: &mut Work| {
+        e.derivative_within(x, w)
+            .map_err(|s| stopped(s, "lagrangian.T", &kinetic))
+    };
+    // ∂L/∂x = ∂T/∂x − ∂V/∂x
+    let by_l = |x: &str, w: &mut Work| -> Result<Expr, ModelError> {
+        let dt = by_t(&t_expr, x, w)?;
+        match (&v_expr, &potential) {
+            (Some(v), Some(src)) => {
+                let dv = v
+                    .derivative_within(x, w)
+                    .map_err(|s| stopped(s, "lagrangian.V", src))?;
+                Ok(crate::expr::sub(dt, dv))
+            }
+            _ => Ok(dt),
         }
-        let mut f = lagrangian.derivative(coords[i]);
+    };
+    let mut mass = Vec::with_capacity(n * n);
+    let mut force = Vec::with_capacity(n);
+    // One allowance for asking of every ∂L/∂q̇ whether it vanishes.
+    let mut zero_work = Work::new(MAX_SIMPLIFY_WORK);
+    for i in 0..n {
+        let p = by_l(vels[i], &mut w)?;
+        if p.size() > MAX_MOMENTUM_SIZE {
+            return Err(l.err_at(
+                at(&kinetic),
+                "lagrangian.T",
+                format!(
+                    "lagrangian.T: ∂L/∂{} has {} terms and operations (outputs substituted); dynlab differentiates at most {MAX_MOMENTUM_SIZE}: use fewer nested outputs or simpler coordinates",
+                    vels[i],
+                    p.size()
+                ),
+            ));
+        }
+        let zero = crate::simplify::is_zero_within(&p, &mut zero_work);
+        match zero {
+            // Too big to decide: not refused here; a mass matrix that is singular shows
+            // at the first evaluation of the run.
+            Ok(false) | Err(Stop::Limit(_)) => {}
+            Err(s @ Stop::Time(_)) => return Err(stopped(s, "lagrangian.T", &kinetic)),
+            Ok(true) => {
+                return Err(l.err_at(
+                    lag.kinetic.span(),
+                    "lagrangian.T",
+                    format!(
+                        "lagrangian.T does not depend on {}: the coordinate {} has no inertia, so its equation cannot be solved for {}''",
+                        vels[i], coords[i], coords[i]
+                    ),
+                ));
+            }
+        }
+        for v in &vels {
+            mass.push(by_t(&p, v, &mut w)?);
+        }
+        let mut f = by_l(coords[i], &mut w)?;
         for (q, v) in coords.iter().zip(&vels) {
-            let term = crate::expr::mul(p.derivative(q), Expr::parse(v).unwrap_or(Expr::num(0.0)));
+            let term = crate::expr::mul(
+                by_t(&p, q, &mut w)?,
+                Expr::parse(v).unwrap_or(Expr::num(0.0)),
+            );
             f = crate::expr::sub(f, term);
         }
-        f = crate::expr::sub(f, p.derivative("t"));
+        f = crate::expr::sub(f, by_t(&p, "t", &mut w)?);
         if let Some(q) = &q_inlined[i] {
             f = crate::expr::add(q.clone(), f);
         }
         force.push(f);
     }
+    let (mut shown, unsimplified) = shown_equations(&mass, &force, &coords).map_err(|e| {
+        l.err_at(
+            at(&kinetic),
+            "lagrangian",
+            format!(
+                "lagrangian: {}",
+                exhausted_message(&e, "simplifying the derived equations for display")
+            ),
+        )
+    })?;
+    let size: usize = shown.iter().map(|(a, b)| a.size() + b.size()).sum();
+    let hidden = (size > MAX_SHOWN_SIZE).then(|| {
+        shown.clear();
+        size
+    });
     Ok(Lagrange {
         kinetic,
         potential,
         forces,
         mass,
         force,
+        shown,
+        unsimplified,
+        hidden,
     })
+}
+
+/// The error for a derivation that `stop`ped while differentiating `field` (written at
+/// `src`).
+fn derivation_stopped(l: &Loader<'_>, stop: Stop, field: &str, src: &Src) -> ModelError {
+    let at = src.origin..src.origin + src.text.len();
+    match stop {
+        Stop::Limit(limit) => l.err_at(
+            at,
+            field,
+            format!(
+                "{field}: deriving the equations of motion from it takes more than {} operations (dynlab's limit, far beyond any mechanism of a course: a double pendulum takes about 1 400); write it with fewer nested functions, or use fewer coordinates",
+                grouped(limit)
+            ),
+        ),
+        Stop::Time(e) => l.err_at(
+            at,
+            "lagrangian",
+            format!(
+                "lagrangian: {}",
+                exhausted_message(&e, "deriving the equations of motion")
+            ),
+        ),
+    }
+}
+
+/// The derived equations simplified for reading, once, when the file is read: for each
+/// coordinate Σⱼ Mᵢⱼ q̈ⱼ on the left and fᵢ on the right; and how many of the entries
+/// are shown as derived because simplifying them would take more than
+/// [`MAX_SIMPLIFY_WORK`] (or all of them together more than [`MAX_SHOW_WORK`]).
+/// Fails only when the request's budget runs out.
+fn shown_equations(
+    mass: &[Expr],
+    force: &[Expr],
+    coords: &[&str],
+) -> Result<(Vec<(Expr, Expr)>, usize), dynlab_core::budget::Exhausted> {
+    use crate::expr::{add, mul};
+    let n = force.len();
+    let mut left = MAX_SHOW_WORK;
+    let mut unsimplified = 0;
+    let mut show = |e: &Expr| -> Result<Expr, dynlab_core::budget::Exhausted> {
+        let mut w = Work::new(MAX_SIMPLIFY_WORK.min(left));
+        let out = crate::simplify::simplify_within(e, &mut w);
+        left -= w.spent().min(left);
+        match out {
+            Ok(s) => Ok(s),
+            Err(Stop::Limit(_)) => {
+                unsimplified += 1;
+                Ok(e.clone())
+            }
+            Err(Stop::Time(t)) => Err(t),
+        }
+    };
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut lhs = Expr::num(0.0);
+        for (j, q) in coords.iter().enumerate() {
+            let m = show(&mass[i * n + j])?;
+            if matches!(m.kind, ExprKind::Num(v) if v == 0.0) {
+                continue;
+            }
+            let acc = Expr {
+                kind: ExprKind::Var(acceleration_name(q)),
+                span: Span::default(),
+            };
+            lhs = add(lhs, mul(m, acc));
+        }
+        out.push((lhs, show(&force[i])?));
+    }
+    Ok((out, unsimplified))
+}
+
+/// Size of `e` (nodes) with the size of each output name given by `of`, saturating
+/// (iterative: the tree may be deep).
+fn size_with(e: &Expr, of: &dyn Fn(&str) -> Option<usize>) -> usize {
+    let mut stack = vec![e];
+    let mut size: usize = 0;
+    while let Some(n) = stack.pop() {
+        size = size.saturating_add(match &n.kind {
+            ExprKind::Num(_) => 1,
+            ExprKind::Var(name) => of(name).unwrap_or(1),
+            ExprKind::Neg(a) => {
+                stack.push(a);
+                1
+            }
+            ExprKind::Bin(_, a, b) => {
+                stack.push(a);
+                stack.push(b);
+                1
+            }
+            ExprKind::Call(_, args) => {
+                stack.extend(args.iter());
+                1
+            }
+        });
+    }
+    size
 }
 
 /// The deepest expression accepted once outputs are substituted into it (as the
@@ -1445,16 +1685,29 @@ fn depth_with(e: &Expr, of: &dyn Fn(&str) -> Option<usize>) -> usize {
     max
 }
 
+/// The largest output whose maximum or minimum may be reported: its rate is its
+/// derivative with the outputs it uses substituted, and a chain of outputs each using
+/// the previous several times (a Newton iteration written out) multiplies at every link.
+/// (Everywhere else an output is compiled once and shared, whatever its size.)
+const MAX_INLINED_SIZE: usize = 20_000;
+
 /// Refuses equations and outputs that become too deep with their outputs substituted
-/// (a long chain of outputs each using the previous one).
-fn check_inlined_depth(
+/// (a long chain of outputs each using the previous one); gives each output's size with
+/// its outputs substituted (saturating: it may be astronomical).
+fn check_inlined(
     l: &Loader<'_>,
     outputs: &[Output],
     equations: &[Equation],
-) -> Result<(), ModelError> {
-    // Outputs are acyclic (checked before): settle their depths in passes.
+) -> Result<Vec<usize>, ModelError> {
+    // Outputs are acyclic (checked before): settle their depths and sizes in passes.
     let mut depth: Vec<Option<usize>> = vec![None; outputs.len()];
-    let index = |name: &str| outputs.iter().position(|o| o.name == name);
+    let mut size: Vec<usize> = vec![0; outputs.len()];
+    let index: HashMap<&str, usize> = outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| (o.name.as_str(), i))
+        .collect();
+    let index = |name: &str| index.get(name).copied();
     loop {
         let mut progressed = false;
         for (i, o) in outputs.iter().enumerate() {
@@ -1473,9 +1726,10 @@ fn check_inlined_depth(
                 let d = depth_with(&o.expr.expr, &|n| index(n).and_then(|k| depth[k]));
                 depth[i] = Some(d);
                 progressed = true;
+                let at = o.expr.origin..o.expr.origin + o.expr.text.len();
                 if d > MAX_INLINED_DEPTH {
                     return Err(l.err_at(
-                        o.expr.origin..o.expr.origin + o.expr.text.len(),
+                        at,
                         &o.name,
                         format!(
                             "{}: with the outputs it uses substituted, it is {d} levels deep (at most {MAX_INLINED_DEPTH}); use fewer chained outputs",
@@ -1483,6 +1737,7 @@ fn check_inlined_depth(
                         ),
                     ));
                 }
+                size[i] = size_with(&o.expr.expr, &|n| index(n).map(|k| size[k]));
             }
         }
         if !progressed {
@@ -1502,7 +1757,7 @@ fn check_inlined_depth(
             ));
         }
     }
-    Ok(())
+    Ok(size)
 }
 
 fn with_unit(text: &str, unit: Option<&str>) -> String {
