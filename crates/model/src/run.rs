@@ -207,8 +207,7 @@ impl Model {
             Stop::Limit(limit) => ActivityError::Param(ParamError::new(
                 "results",
                 format!(
-                    "results: the maximum or minimum of {name} is located where its rate d{name}/dt is zero, and differentiating {name} takes more than {} operations (at most {}); report a simpler quantity",
-                    grouped(limit),
+                    "results: the maximum or minimum of {name} is located where its rate d{name}/dt is zero, and differentiating {name} takes more than {} operations, dynlab's limit; report a simpler quantity, or its final value",
                     grouped(limit)
                 ),
             )),
