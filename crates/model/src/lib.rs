@@ -48,7 +48,6 @@ pub mod check;
 pub mod compile;
 pub mod expr;
 pub mod file;
-pub mod intern;
 pub mod limits;
 pub mod model;
 pub mod run;

@@ -1,9 +1,9 @@
 //! A model run as an activity: compiled for the run's parameters, integrated by the core,
 //! summarised into results, plots and a scene exactly as the built-in activities are.
 //!
-//! The `'static` tables the [`Activity`] trait hands out are stored once per distinct
-//! content ([`crate::intern`]): a server can build a `ModelActivity` per request and
-//! drop it, and running the same (or an edited) model again stores nothing new.
+//! A `ModelActivity` owns its tables (parameters, results, plots, trails, columns): they
+//! borrow the model's own names and live and die with it. A server builds one per request
+//! and drops it with the request, so nothing a client sends outlives its request.
 
 use crate::compile::{Accelerations, CompileError, Leaf, Program, Scope};
 use crate::expr::Expr;
@@ -17,8 +17,6 @@ use dynlab_core::budget::Exhausted;
 use dynlab_core::{Direction, Event, SecondOrder, SolveError, System, solve};
 use std::cell::RefCell;
 use std::collections::HashMap;
-
-use crate::intern::{self, Full};
 
 /// A model's right-hand side compiled for one set of parameter values: a
 /// [`dynlab_core::System`].
@@ -271,107 +269,160 @@ impl Model {
 
 /// A model that runs as an [`Activity`]: `dynlab solve FILE` runs it like `dynlab run`.
 pub struct ModelActivity {
-    model: Model,
-    id: &'static str,
-    title: &'static str,
-    summary: &'static str,
-    /// Owned: it holds the equations, so it is different for every edit.
+    tables: Tables,
+    /// It holds the equations, so it is different for every edit.
     statement: String,
-    params: &'static [ParamSpec<'static>],
-    results: &'static [ResultSpec<'static>],
-    plots: &'static [PlotSpec<'static>],
-    trails: &'static [TrailSpec<'static>],
+}
+
+/// What a model's tables borrow: the model, and the few texts made from it.
+struct Owned {
+    model: Model,
+    /// (key, unit, meaning) of every result.
+    results: Vec<(String, String, String)>,
+    /// Per plot, the x and y axis names of a plot of several curves ("T, V, E"), else
+    /// empty.
+    axes: Vec<(String, String)>,
+}
+
+/// Per plot, its curves: (x column, y column, label).
+struct Curves<'a>(Vec<Vec<(&'a str, &'a str, &'a str)>>);
+
+self_cell::self_cell!(
+    /// The model's texts, and the curves of its plots, which borrow them.
+    struct WithCurves {
+        owner: Owned,
+        #[covariant]
+        dependent: Curves,
+    }
+);
+
+/// The tables the [`Activity`] trait hands out, borrowing the model's texts.
+struct Specs<'a> {
+    params: Vec<ParamSpec<'a>>,
+    results: Vec<ResultSpec<'a>>,
+    plots: Vec<PlotSpec<'a>>,
+    trails: Vec<TrailSpec<'a>>,
     /// (name, unit) of every table column: t, the states, the outputs.
-    columns: Vec<(&'static str, &'static str)>,
+    columns: Vec<(&'a str, &'a str)>,
+}
+
+self_cell::self_cell!(
+    /// The model with its tables.
+    struct Tables {
+        owner: WithCurves,
+        #[covariant]
+        dependent: Specs,
+    }
+);
+
+/// The curves of every plot of `owned`'s model.
+fn curves(owned: &Owned) -> Curves<'_> {
+    Curves(
+        owned
+            .model
+            .plots
+            .iter()
+            .map(|p| {
+                p.y.iter()
+                    .enumerate()
+                    .map(|(i, y)| {
+                        let x = p.x.get(i).unwrap_or(&p.x[0]);
+                        let label = p.labels.get(i).map_or("", String::as_str);
+                        (x.as_str(), y.as_str(), label)
+                    })
+                    .collect()
+            })
+            .collect(),
+    )
+}
+
+/// The tables of a model, from its texts and its plots' curves.
+fn specs(with: &WithCurves) -> Specs<'_> {
+    let owned = with.borrow_owner();
+    let curves = &with.borrow_dependent().0;
+    let model = &owned.model;
+    let params = model
+        .params
+        .iter()
+        .map(|p| ParamSpec {
+            name: &p.name,
+            symbol: &p.name,
+            kind: Kind::Quantity(p.dimension),
+            default: ParamDefault::Number(p.value),
+            // t_end must be positive: say so, rather than "≥ 2.2e-308 s".
+            min: match p.range {
+                _ if p.name == "t_end" => Bound::Exclusive(0.0),
+                Some(r) if r[0].is_finite() => Bound::Inclusive(r[0]),
+                _ => Bound::None,
+            },
+            max: p
+                .range
+                .filter(|r| r[1].is_finite())
+                .map_or(Bound::None, |r| Bound::Inclusive(r[1])),
+            meaning: &p.meaning,
+        })
+        .collect();
+    let results = owned
+        .results
+        .iter()
+        .map(|(key, unit, meaning)| ResultSpec { key, unit, meaning })
+        .collect();
+    let plots = model
+        .plots
+        .iter()
+        .zip(curves)
+        .zip(&owned.axes)
+        .map(|((p, series), (x_name, y_name))| PlotSpec {
+            id: &p.id,
+            title: &p.title,
+            source: Source::Table,
+            series,
+            x_name,
+            y_name,
+            equal_aspect: p.equal_aspect,
+            style: Style::Line,
+        })
+        .collect();
+    let mut tone = 0;
+    let mut trails = Vec::new();
+    for s in &model.scene {
+        if s.kind == ShapeKind::Mass {
+            if s.trail {
+                trails.push(TrailSpec {
+                    label: if s.label.is_empty() { "mass" } else { &s.label },
+                    x: &s.exprs[0].text,
+                    y: &s.exprs[1].text,
+                    tone,
+                });
+            }
+            tone += 1;
+        }
+    }
+    let mut columns = vec![("t", "s")];
+    columns.extend(
+        model
+            .states
+            .iter()
+            .map(|s| (s.name.as_str(), s.unit.as_str()))
+            .chain(
+                model
+                    .outputs
+                    .iter()
+                    .map(|o| (o.name.as_str(), o.unit.as_str())),
+            ),
+    );
+    Specs {
+        params,
+        results,
+        plots,
+        trails,
+        columns,
+    }
 }
 
 impl ModelActivity {
-    /// Wraps a checked model (its tables are stored once per distinct content: see the
-    /// module notes). Fails only when that store is full.
-    pub fn new(model: Model) -> Result<Self, Full> {
-        let name = intern::string;
-        let mut params = Vec::with_capacity(model.params.len());
-        for p in &model.params {
-            params.push(ParamSpec {
-                name: name(&p.name)?,
-                symbol: name(&p.name)?,
-                kind: Kind::Quantity(p.dimension),
-                default: ParamDefault::Number(p.value),
-                // t_end must be positive: say so, rather than "≥ 2.2e-308 s".
-                min: match p.range {
-                    _ if p.name == "t_end" => Bound::Exclusive(0.0),
-                    Some(r) if r[0].is_finite() => Bound::Inclusive(r[0]),
-                    _ => Bound::None,
-                },
-                max: p
-                    .range
-                    .filter(|r| r[1].is_finite())
-                    .map_or(Bound::None, |r| Bound::Inclusive(r[1])),
-                meaning: name(&p.meaning)?,
-            });
-        }
-        let mut results = Vec::new();
-        for (key, unit, meaning) in model.result_keys() {
-            results.push(ResultSpec {
-                key: name(&key)?,
-                unit: name(&unit)?,
-                meaning: name(&meaning)?,
-            });
-        }
-        let mut plots = Vec::with_capacity(model.plots.len());
-        for p in &model.plots {
-            let mut series: Vec<(&'static str, &'static str, &'static str)> = Vec::new();
-            for (i, y) in p.y.iter().enumerate() {
-                let label = match p.labels.get(i) {
-                    Some(l) => name(l)?,
-                    None => "",
-                };
-                series.push((name(p.x.get(i).unwrap_or(&p.x[0]))?, name(y)?, label));
-            }
-            plots.push(PlotSpec {
-                id: name(&p.id)?,
-                title: name(&p.title)?,
-                source: Source::Table,
-                series: intern::table(series)?,
-                x_name: if p.x.len() > 1 {
-                    name(&p.x.join(", "))?
-                } else {
-                    ""
-                },
-                // Several curves: the axis names them all ("T, V, E [J]").
-                y_name: if p.y.len() > 1 {
-                    name(&p.y.join(", "))?
-                } else {
-                    ""
-                },
-                equal_aspect: p.equal_aspect,
-                style: Style::Line,
-            });
-        }
-        let mut tone = 0;
-        let mut trails = Vec::new();
-        for s in &model.scene {
-            if s.kind == ShapeKind::Mass {
-                if s.trail {
-                    trails.push(TrailSpec {
-                        label: name(if s.label.is_empty() { "mass" } else { &s.label })?,
-                        x: name(&s.exprs[0].text)?,
-                        y: name(&s.exprs[1].text)?,
-                        tone,
-                    });
-                }
-                tone += 1;
-            }
-        }
-        let mut columns = vec![("t", "s")];
-        for (n, u) in model
-            .states
-            .iter()
-            .map(|s| (&s.name, &s.unit))
-            .chain(model.outputs.iter().map(|o| (&o.name, &o.unit)))
-        {
-            columns.push((name(n)?, name(u)?));
-        }
+    /// Wraps a checked model; its tables borrow the model's names.
+    pub fn new(model: Model) -> Self {
         let statement = if model.statement.trim().is_empty() {
             format!("Equations of motion:\n{model}")
         } else {
@@ -380,73 +431,81 @@ impl ModelActivity {
                 model.statement.trim_end()
             )
         };
-        Ok(Self {
-            id: name(&model.id)?,
-            title: name(&model.title)?,
-            summary: name(&model.summary)?,
-            statement: statement.trim_end().to_string(),
-            params: intern::table(params)?,
-            results: intern::table(results)?,
-            plots: intern::table(plots)?,
-            trails: intern::table(trails)?,
-            columns,
+        // Several curves: the axes name them all ("T, V, E [J]").
+        let axes = model
+            .plots
+            .iter()
+            .map(|p| {
+                let several = |names: &[String]| {
+                    if names.len() > 1 {
+                        names.join(", ")
+                    } else {
+                        String::new()
+                    }
+                };
+                (several(&p.x), several(&p.y))
+            })
+            .collect();
+        let owned = Owned {
+            results: model.result_keys(),
+            axes,
             model,
-        })
+        };
+        Self {
+            tables: Tables::new(WithCurves::new(owned, curves), specs),
+            statement: statement.trim_end().to_string(),
+        }
+    }
+
+    fn specs(&self) -> &Specs<'_> {
+        self.tables.borrow_dependent()
     }
 
     /// Reads a model file and wraps it for the life of the process, as the
     /// `&'static dyn Activity` the command line's run path takes.
     pub fn load(text: &str) -> Result<&'static ModelActivity, crate::ModelError> {
         let model = Model::parse(text)?;
-        let activity = ModelActivity::new(model).map_err(|e| crate::ModelError {
-            line: 1,
-            column: 1,
-            field: "model".into(),
-            message: e.to_string(),
-            line_text: String::new(),
-            width: 0,
-        })?;
-        Ok(Box::leak(Box::new(activity)))
+        Ok(Box::leak(Box::new(ModelActivity::new(model))))
     }
 
     /// The model.
     pub fn model(&self) -> &Model {
-        &self.model
+        &self.tables.borrow_owner().borrow_owner().model
     }
 
     fn values(&self, p: &Params) -> Vec<f64> {
-        self.model.params.iter().map(|q| p.num(&q.name)).collect()
+        self.model().params.iter().map(|q| p.num(&q.name)).collect()
     }
 }
 
 impl Activity for ModelActivity {
-    fn id(&self) -> &'static str {
-        self.id
+    fn id(&self) -> &str {
+        &self.model().id
     }
-    fn title(&self) -> &'static str {
-        self.title
+    fn title(&self) -> &str {
+        &self.model().title
     }
-    fn summary(&self) -> &'static str {
-        self.summary
+    fn summary(&self) -> &str {
+        &self.model().summary
     }
     fn statement(&self) -> &str {
         &self.statement
     }
     fn params(&self) -> &[ParamSpec<'_>] {
-        self.params
+        &self.specs().params
     }
     fn results(&self) -> &[ResultSpec<'_>] {
-        self.results
+        &self.specs().results
     }
     fn plots(&self) -> &[PlotSpec<'_>] {
-        self.plots
+        &self.specs().plots
     }
     fn trails(&self) -> &[TrailSpec<'_>] {
-        self.trails
+        &self.specs().trails
     }
 
     fn run(&self, p: &Params, numerics: &Numerics) -> Result<Outcome<'_>, ActivityError> {
-        let m = &self.model;
+        let m = self.model();
         let values = self.values(p);
         let sys = m.system(&values).map_err(exhausted_error)?;
         let y0 = m.initial_state(&values)?;
@@ -532,6 +591,7 @@ impl Activity for ModelActivity {
         let mut regs = outputs.registers();
         let mut table = Table {
             columns: self
+                .specs()
                 .columns
                 .iter()
                 .map(|&(name, unit)| Column {
@@ -541,7 +601,7 @@ impl Activity for ModelActivity {
                 })
                 .collect(),
         };
-        let mut row = vec![0.0; self.columns.len()];
+        let mut row = vec![0.0; self.specs().columns.len()];
         let n = m.states.len();
         let mut bad: Option<(f64, Vec<f64>)> = None;
         dynlab_activities::activity::for_each_point(&sol, numerics.samples, |t, y| {
@@ -581,8 +641,8 @@ impl Activity for ModelActivity {
                 out[0]
             })
         };
-        let keys = self.results;
-        let mut results: Vec<(&'static str, ResultValue)> = Vec::new();
+        let keys = &self.specs().results;
+        let mut results: Vec<(&str, ResultValue)> = Vec::new();
         let mut k = 0;
         let mut push = |v: ResultValue| {
             results.push((keys[k].key, v));
@@ -627,7 +687,7 @@ impl Activity for ModelActivity {
     }
 
     fn scene(&self, p: &Params, row: Row) -> Vec<Shape> {
-        let m = &self.model;
+        let m = self.model();
         if m.scene.is_empty() {
             return Vec::new();
         }

@@ -113,7 +113,7 @@ fn issue_18_tan_nested_30_deep_in_t_loads_at_once_and_is_shown_bounded() {
     let (derived, shown, statement, latex) = within(60, move || {
         let m = Model::parse(&text).expect("accepted");
         let s = sizes(&m);
-        let a = ModelActivity::new(m).expect("room for its names");
+        let a = ModelActivity::new(m);
         assert!(
             a.statement()
                 .contains("1 of the 2 entries of M and f are shown as derived, not simplified"),
@@ -148,7 +148,7 @@ fn issue_18_cos_nested_390_deep_loads_at_once_and_too_big_to_show_says_so() {
     let text = one_coordinate(&format!("xdot^2/2 + {}", nest("cos", 390, "x")), "0");
     let (m, statement, latex) = within(60, move || {
         let m = Model::parse(&text).expect("accepted");
-        let a = ModelActivity::new(m.clone()).expect("room for its names");
+        let a = ModelActivity::new(m.clone());
         (m, a.statement().to_string(), a.model().derived_latex())
     });
     assert!(
@@ -161,7 +161,7 @@ fn issue_18_cos_nested_390_deep_loads_at_once_and_too_big_to_show_says_so() {
     assert!(latex[0].starts_with("% the derived equations have"));
     assert!(m.derived_equations().is_empty());
     // It runs: the equations are there, only not printed.
-    let a = ModelActivity::new(m).expect("room for its names");
+    let a = ModelActivity::new(m);
     let n = Numerics {
         samples: Some(10),
         ..Numerics::default()
@@ -408,7 +408,7 @@ fn compiling_running_and_checking_stop_under_a_cancelled_budget() {
         e.0,
         "the request was cancelled while checking the equations (its answer is no longer wanted)"
     );
-    let a = ModelActivity::new(m).expect("room for its names");
+    let a = ModelActivity::new(m);
     let r = b.run(|| a.run(&a.defaults(), &Numerics::default()));
     assert!(
         matches!(r, Err(ActivityError::Solve(SolveError::Cancelled { .. }))),

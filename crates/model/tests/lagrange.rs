@@ -140,7 +140,7 @@ fn derived_equations_are_shown_simplified() {
         tex[1]
     );
     // The statement shows T and V as typed and the derived equations.
-    let a = ModelActivity::new(m).unwrap();
+    let a = ModelActivity::new(m);
     assert!(a.statement().contains("T = m1*(vx1^2"), "{}", a.statement());
     assert!(a.statement().contains("derived by Lagrange's equations"));
 }

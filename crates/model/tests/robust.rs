@@ -38,7 +38,7 @@ proptest! {
                 let _ = e.render("m.toml");
             }
             Ok(model) => {
-                let a = ModelActivity::new(model).expect("the name store has room");
+                let a = ModelActivity::new(model);
                 let p = a.defaults();
                 let n = Numerics { samples: Some(20), ..Numerics::default() };
                 if let Ok(out) = a.run(&p, &n) {

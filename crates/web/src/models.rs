@@ -2,9 +2,9 @@
 //! and checked, with the same answers as `dynlab solve` and `dynlab check`.
 //!
 //! Every request carries the whole model text (`"model"`), so the server keeps nothing
-//! between requests: a loaded model lives for its request. Its names and tables are
-//! stored once per distinct content ([`dynlab_model::intern`]), so a class editing and
-//! re-running models does not grow the server.
+//! between requests: a loaded model, with its names and tables, lives for its request
+//! and is freed with it, so a class editing and re-running models does not grow the
+//! server, and no client can fill a store that others need.
 //!
 //! - `GET /api/models/examples` — the example models, `[{name, title, text}]`.
 //! - `POST /api/models/detail` — `{"model": TEXT}`: the page's description (as
@@ -118,13 +118,7 @@ fn split(bytes: Bytes) -> Result<(String, Map<String, Value>), ApiError> {
 
 fn load(text: &str) -> Result<ModelActivity, ModelFailure> {
     let model = Model::parse(text).map_err(ModelFailure::Model)?;
-    ModelActivity::new(model).map_err(|e| {
-        ModelFailure::Api(ApiError {
-            status: StatusCode::SERVICE_UNAVAILABLE,
-            message: e.to_string(),
-            field: Some("model".into()),
-        })
-    })
+    Ok(ModelActivity::new(model))
 }
 
 /// Runs `f` on a worker within the server's limits (loading a model is work too: the

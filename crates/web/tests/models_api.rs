@@ -172,20 +172,30 @@ async fn check_gives_the_command_lines_verdict() {
     );
 }
 
+/// Issue 18, finding 5: nothing a client sends fills a store that others need. 537 models
+/// with a unique 62 kB `meaning` each filled the server's 64 MB store of model names in
+/// 1.8 s, and from then on every model, the examples too, was refused until a restart. A
+/// model's names now live and die with its request: 1200 such models (74 MB of names)
+/// are all answered, and so are the examples after them.
 #[tokio::test]
-async fn running_the_same_model_again_stores_nothing_new() {
+async fn models_with_ever_new_names_never_lock_others_out() {
     let _serial = SERIAL.lock().await;
     let text = example("damped-oscillator.toml");
-    let (status, _) = post("/api/models/run", json!({"model": text})).await;
-    assert_eq!(status, StatusCode::OK);
-    let before = dynlab_model::intern::bytes();
-    for k in 0..5 {
-        // An edit of a number changes no name or table.
-        let edited = text.replacen("t_end", &format!("# edit {k}\nt_end"), 1);
-        let (status, v) = post("/api/models/run", json!({"model": edited})).await;
-        assert_eq!(status, StatusCode::OK, "{v}");
+    assert!(text.contains("meaning = \"mass\""));
+    let filler = "x".repeat(61 * 1024);
+    for k in 0..1200 {
+        let edited = text.replacen(
+            "meaning = \"mass\"",
+            &format!("meaning = \"mass {k} {filler}\""),
+            1,
+        );
+        let (status, v) = post("/api/models/detail", json!({"model": edited})).await;
+        assert_eq!(status, StatusCode::OK, "model {k}: {}", v["error"]);
     }
-    assert_eq!(dynlab_model::intern::bytes(), before);
+    for name in ["damped-oscillator.toml", "double-pendulum-lagrange.toml"] {
+        let (status, v) = post("/api/models/run", json!({"model": example(name)})).await;
+        assert_eq!(status, StatusCode::OK, "{name}: {}", v["error"]);
+    }
 }
 
 #[tokio::test]
