@@ -307,3 +307,44 @@ async fn an_answer_too_big_is_refused_before_it_is_computed() {
     assert_eq!(status, StatusCode::OK, "{v}");
     assert_eq!(v["plots"].as_array().map(Vec::len), Some(500));
 }
+
+/// Issue 18, finding 1: the models that took the server down are answered within the time
+/// limit (refused with the field and the limit, or described, the simplifier giving up
+/// where it must), and a cheap request right after them is served.
+#[tokio::test]
+async fn models_that_blew_up_the_derivation_are_answered_within_the_limit() {
+    let _serial = SERIAL.lock().await;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/model");
+    for name in [
+        "tan-nested-30-deep-in-t",
+        "cos-nested-390-deep-in-t",
+        "max-nested-30-deep-in-t",
+        "forty-coupled-coordinates",
+        "outputs-doubling-at-every-link",
+    ] {
+        let text = std::fs::read_to_string(dir.join(name)).expect("regression file");
+        for route in ["/api/models/detail", "/api/models/run"] {
+            let t0 = std::time::Instant::now();
+            let (status, v) = post(route, json!({"model": text, "samples": 50})).await;
+            let took = t0.elapsed();
+            assert!(
+                took < std::time::Duration::from_secs(10),
+                "{name} on {route}: {took:?}"
+            );
+            assert!(
+                status == StatusCode::OK || status == StatusCode::UNPROCESSABLE_ENTITY,
+                "{name} on {route}: {status} {v}"
+            );
+            if status != StatusCode::OK {
+                let field = v["field"].as_str().unwrap_or("");
+                assert!(!field.is_empty(), "{name} on {route}: {v}");
+            }
+        }
+    }
+    let (status, _) = post(
+        "/api/models/run",
+        json!({"model": example("damped-oscillator.toml")}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK);
+}
