@@ -57,6 +57,7 @@ struct Problem<'a> {
     y: &'a [f64],
     p: DVector<f64>,
     runs: RefCell<usize>,
+    max_steps: Option<usize>,
     /// Why the last evaluation failed, for the error message.
     failure: RefCell<Option<String>>,
 }
@@ -74,6 +75,7 @@ impl Problem<'_> {
             rtol: 1e-11,
             atol: 1e-11,
             samples: Some((8 * self.t.len()).max(4000)),
+            max_steps: self.max_steps,
             ..Numerics::default()
         };
         let outcome = self
@@ -182,6 +184,21 @@ pub fn fit_activity(
     t: &[f64],
     y: &[f64],
 ) -> Result<ActivityFit, AnalysisError> {
+    fit_activity_within(activity, base, names, column, t, y, None)
+}
+
+/// [`fit_activity`] with at most `max_steps` steps for each of its runs (None: the
+/// core's default): a server's bound on the time and memory of each run (its dense
+/// output grows with its steps).
+pub fn fit_activity_within(
+    activity: &dyn Activity,
+    base: &Params,
+    names: &[&str],
+    column: &str,
+    t: &[f64],
+    y: &[f64],
+    max_steps: Option<usize>,
+) -> Result<ActivityFit, AnalysisError> {
     if names.is_empty() {
         return Err(AnalysisError::new(
             "estimate",
@@ -260,6 +277,7 @@ pub fn fit_activity(
         y,
         p: DVector::from_vec(start),
         runs: RefCell::new(0),
+        max_steps,
         failure: RefCell::new(None),
     };
     // The first evaluation tells a bad column or time range plainly.

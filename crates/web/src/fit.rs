@@ -289,13 +289,14 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     let (xc, yc) = (pick("x")?, pick("y")?);
     // The measured column is compared with the activity's motion column of that name, in
     // that column's SI unit (the CLI's `dynlab fit --activity` does the same).
-    let probe = a.run(
-        &base,
-        &dynlab_activities::Numerics {
-            samples: Some(2),
-            ..Default::default()
-        },
-    )?;
+    let probe_numerics = dynlab_activities::Numerics {
+        samples: Some(2),
+        max_steps: Some(crate::MAX_STEPS),
+        ..Default::default()
+    };
+    let probe = a
+        .run(&base, &probe_numerics)
+        .map_err(|e| crate::api::run_error(a, &base, &probe_numerics, e))?;
     let motion = probe.motion();
     let Some(model_column) = motion.column(&yc.name) else {
         let have: Vec<&str> = motion.columns.iter().map(|c| c.name).collect();
@@ -316,15 +317,23 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     let t = in_si(xc, Dimension::Time)?;
     let y = in_si(yc, dim)?;
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let f = dynlab_analysis::model_fit::fit_activity(a, &base, &refs, model_column.name, &t, &y)
-        .map_err(|e| {
-            let field = if e.field == "data" {
-                yc.name.clone()
-            } else {
-                e.field.clone()
-            };
-            ApiError::invalid(&field, e.message)
-        })?;
+    let f = dynlab_analysis::model_fit::fit_activity_within(
+        a,
+        &base,
+        &refs,
+        model_column.name,
+        &t,
+        &y,
+        Some(crate::MAX_STEPS),
+    )
+    .map_err(|e| {
+        let field = if e.field == "data" {
+            yc.name.clone()
+        } else {
+            e.field.clone()
+        };
+        ApiError::invalid(&field, e.message)
+    })?;
     let unit_of = |n: &str| {
         a.params()
             .iter()

@@ -14,6 +14,10 @@
 //! - the process's soft limit on open files is raised to its hard limit at start, so the
 //!   connection cap, not the default of 1024 files, is what limits connections.
 //!
+//! - memory freed after a burst (answers, a flood of connections, a large model) is given
+//!   back to the system every [`TRIM_EVERY`] (glibc keeps it otherwise, and the server's
+//!   size would stay at its peak).
+//!
 //! Ctrl-C or SIGTERM stops accepting, lets every connection finish the request it is
 //! answering (for at most [`SHUTDOWN_GRACE`]), then returns.
 
@@ -40,12 +44,22 @@ pub const IDLE_TIMEOUT: Duration = Duration::from_secs(30);
 /// The most connections open at once.
 pub const MAX_CONNECTIONS: usize = 4096;
 
+/// How often freed memory is handed back to the system.
+pub const TRIM_EVERY: Duration = Duration::from_secs(10);
+
 /// How long a stopping server waits for the answers in flight.
 pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(30);
 
 /// Serves `app` on a bound listener until Ctrl-C or SIGTERM (see the module notes).
 pub async fn serve(listener: TcpListener, app: axum::Router) -> std::io::Result<()> {
     raise_open_file_limit();
+    let trimming = tokio::spawn(async {
+        let mut every = tokio::time::interval(TRIM_EVERY);
+        loop {
+            every.tick().await;
+            trim_memory();
+        }
+    });
     let connections = Arc::new(Semaphore::new(MAX_CONNECTIONS));
     // Closed (every receiver sees it) when the server is told to stop.
     let (stop_tx, stop_rx) = watch::channel(());
@@ -89,6 +103,7 @@ pub async fn serve(listener: TcpListener, app: axum::Router) -> std::io::Result<
     }
     drop(listener);
     drop(stop_tx);
+    trimming.abort();
     // Every connection holds a permit until it ends: wait for all of them to come back.
     let all = u32::try_from(MAX_CONNECTIONS).unwrap_or(u32::MAX);
     let _ = tokio::time::timeout(SHUTDOWN_GRACE, connections.acquire_many(all)).await;
@@ -113,6 +128,16 @@ fn raise_open_file_limit() {
                 libc::setrlimit(libc::RLIMIT_NOFILE, &limit);
             }
         }
+    }
+}
+
+/// Hands the memory the allocator holds free back to the system (glibc's
+/// `malloc_trim`, which walks every arena; a few milliseconds). Elsewhere, nothing.
+fn trim_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free memory of the allocator's own arenas.
+    unsafe {
+        libc::malloc_trim(0);
     }
 }
 

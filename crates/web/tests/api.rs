@@ -646,36 +646,34 @@ async fn a_run_that_waited_out_its_time_limit_is_told_the_server_is_busy() {
     assert_eq!(a.headers[header::RETRY_AFTER], "1");
 }
 
+/// A model whose every step is slow (300 sines in its force) and whose fixed-step run,
+/// within the server's step limit, computes for seconds.
+fn slow_run() -> String {
+    let force: Vec<String> = (0..300).map(|k| format!("sin(x + {k})")).collect();
+    let model = format!(
+        "[model]\nid = \"slow\"\nt_end = \"150 s\"\n[params]\na = \"0.001 m/s^2\"\n\
+         [state]\nx = \"1 m\"\nv = \"0 m/s\"\n[equations]\n\"x'\" = \"v\"\n\
+         \"v'\" = \"-a*({})\"\n",
+        force.join(" + ")
+    );
+    json!({"model": model, "method": "rk4", "dt": 1e-3, "samples": 50}).to_string()
+}
+
 /// Issue 18, findings 2 and 3: a request whose work outlasts the time limit is refused at
-/// the limit, and its work stops there, so the worker is free for the next request. The
-/// costly request is a fit whose every run goes to t_end = 9000 s: before, the fit kept
-/// its worker for about 100 s and, with one worker, the next run was refused.
+/// the limit, and its work stops there, so the worker is free for the next request.
+/// Before, the work went on after its 503 and kept the worker.
 #[tokio::test]
 async fn work_past_the_time_limit_stops_and_frees_its_worker() {
     let limit = std::time::Duration::from_secs(1);
     let one_worker = app_with(Limits::new(8, 1, limit));
-    let costly = json!({
-        "columns": [
-            {"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
-            {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]},
-        ],
-        "x": "t", "y": "R",
-        "activity": "elastic-pendulum", "estimate": ["k"], "params": {"t_end": 9000},
-    });
     let t0 = std::time::Instant::now();
-    let a = call_on(
-        one_worker.clone(),
-        "POST",
-        "/api/fit/activity",
-        costly.to_string(),
-    )
-    .await;
+    let a = call_on(one_worker.clone(), "POST", "/api/models/run", slow_run()).await;
     let took = t0.elapsed();
     let (status, _, error) = a.refusal();
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
     assert!(error.contains("time limit of 1 s"), "{error}");
     assert!(
-        took < std::time::Duration::from_secs(5),
+        took < std::time::Duration::from_secs(3),
         "answered after {took:?}"
     );
     // The worker is free at once: a run right after is computed, not refused as busy.
@@ -688,12 +686,12 @@ async fn work_past_the_time_limit_stops_and_frees_its_worker() {
     );
 }
 
-/// A request whose client goes away (its future is dropped) cancels its work.
+/// Finding 3: a fit's runs are held to the server's step limit too (each of its runs went
+/// to t_end = 9000 s with the core's 10⁶ steps, for about 100 s, and held its worker);
+/// the refusal names t_end.
 #[tokio::test]
-async fn a_request_dropped_before_its_answer_stops_its_work() {
-    let one_worker = app_with(Limits::new(8, 1, std::time::Duration::from_secs(30)));
-    // A fit whose runs go to t_end = 9000 s, dropped after 200 ms.
-    let fit = json!({
+async fn a_fit_whose_runs_are_too_long_is_refused_naming_t_end() {
+    let costly = json!({
         "columns": [
             {"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
             {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]},
@@ -701,21 +699,26 @@ async fn a_request_dropped_before_its_answer_stops_its_work() {
         "x": "t", "y": "R",
         "activity": "elastic-pendulum", "estimate": ["k"], "params": {"t_end": 9000},
     });
+    let t0 = std::time::Instant::now();
+    let (status, field, error) = post("/api/fit/activity", costly).await.refusal();
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
+    assert_eq!(field, "t_end", "{error}");
+    assert!(error.contains(&MAX_STEPS.to_string()), "{error}");
+    assert!(t0.elapsed() < std::time::Duration::from_secs(5));
+}
+
+/// A request whose client goes away (its future is dropped) cancels its work.
+#[tokio::test]
+async fn a_request_dropped_before_its_answer_stops_its_work() {
+    let one_worker = app_with(Limits::new(8, 1, std::time::Duration::from_secs(30)));
     let dropped = tokio::time::timeout(
         std::time::Duration::from_millis(200),
-        call_on(
-            one_worker.clone(),
-            "POST",
-            "/api/fit/activity",
-            fit.to_string(),
-        ),
+        call_on(one_worker.clone(), "POST", "/api/models/run", slow_run()),
     )
     .await;
-    assert!(
-        dropped.is_err(),
-        "the costly request should still be running"
-    );
-    // Its worker comes free within a moment (the solver checks every 256 steps).
+    assert!(dropped.is_err(), "the slow run should still be running");
+    // Its worker comes free within a moment (the solver checks every 256 steps); the run
+    // alone would have held it for seconds more.
     let t0 = std::time::Instant::now();
     let b = call_on(one_worker, "POST", "/api/activities/pendulum-g/run", "{}").await;
     assert_eq!(
@@ -725,7 +728,7 @@ async fn a_request_dropped_before_its_answer_stops_its_work() {
         String::from_utf8_lossy(&b.bytes)
     );
     assert!(
-        t0.elapsed() < std::time::Duration::from_secs(5),
+        t0.elapsed() < std::time::Duration::from_secs(1),
         "the next run waited {:?} for the dropped request's worker",
         t0.elapsed()
     );
