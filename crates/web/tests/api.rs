@@ -659,6 +659,13 @@ fn slow_run() -> String {
     json!({"model": model, "method": "rk4", "dt": 1e-3, "samples": 50}).to_string()
 }
 
+/// A default pendulum-g run on `service` is computed (a worker was free for it).
+async fn cheap_run_is_computed(service: axum::Router) {
+    let b = call_on(service, "POST", "/api/activities/pendulum-g/run", "{}").await;
+    let body = String::from_utf8_lossy(&b.bytes);
+    assert_eq!(b.status, StatusCode::OK, "{body}");
+}
+
 /// Issue 18, findings 2 and 3: a request whose work outlasts the time limit is refused at
 /// the limit, and its work stops there, so the worker is free for the next request.
 /// Before, the work went on after its 503 and kept the worker.
@@ -677,13 +684,7 @@ async fn work_past_the_time_limit_stops_and_frees_its_worker() {
         "answered after {took:?}"
     );
     // The worker is free at once: a run right after is computed, not refused as busy.
-    let b = call_on(one_worker, "POST", "/api/activities/pendulum-g/run", "{}").await;
-    assert_eq!(
-        b.status,
-        StatusCode::OK,
-        "{}",
-        String::from_utf8_lossy(&b.bytes)
-    );
+    cheap_run_is_computed(one_worker).await;
 }
 
 /// Finding 3: a fit's runs are held to the server's step limit too (each of its runs went
@@ -720,13 +721,7 @@ async fn a_request_dropped_before_its_answer_stops_its_work() {
     // Its worker comes free within a moment (the solver checks every 256 steps); the run
     // alone would have held it for seconds more.
     let t0 = std::time::Instant::now();
-    let b = call_on(one_worker, "POST", "/api/activities/pendulum-g/run", "{}").await;
-    assert_eq!(
-        b.status,
-        StatusCode::OK,
-        "{}",
-        String::from_utf8_lossy(&b.bytes)
-    );
+    cheap_run_is_computed(one_worker).await;
     assert!(
         t0.elapsed() < std::time::Duration::from_secs(1),
         "the next run waited {:?} for the dropped request's worker",
