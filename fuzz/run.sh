@@ -16,7 +16,7 @@ if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
 fi
 runs="${RUNS:-1000000}"
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(units run_request table fit model project)
+[ ${#targets[@]} -gt 0 ] || targets=(units run_request table fit fit_request model project)
 for t in "${targets[@]}"; do
   mkdir -p "corpus/$t"
   # Seeds: the example model files and measurement tables of the repository.

@@ -268,9 +268,25 @@ pub fn fit_activity_within(
             })
         })
         .collect::<Result<_, _>>()?;
+    // The runs need the motion only as far as the last measurement: an activity whose
+    // time span is longer runs to that measurement instead. Its motion there is the same,
+    // the runs are as short as they can be, and the sampled motion the measurements are
+    // interpolated on is as fine as it can be (with t_end = 9000 s against two seconds of
+    // measurements, the 4000 samples were 2.25 s apart).
+    let mut clamped = base.clone();
+    let t_last = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if activity.params().iter().any(|p| p.name == "t_end")
+        && !names.contains(&"t_end")
+        && t_last > 0.0
+        && base.opt("t_end").is_some_and(|end| end > t_last)
+    {
+        clamped
+            .set_number("t_end", t_last)
+            .map_err(|e| AnalysisError::new("t_end", e.message))?;
+    }
     let problem = Problem {
         activity,
-        base,
+        base: &clamped,
         names,
         column,
         t,

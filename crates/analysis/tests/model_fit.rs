@@ -117,3 +117,19 @@ fn non_finite_measurements_are_refused_naming_the_point() {
     let e = fit_activity(a, &a.defaults(), &["g"], "theta", &t, &y).unwrap_err();
     assert!(e.message.contains("measurement 2 is not a finite"), "{e}");
 }
+
+/// Issue 18, finding 3: an activity's time span far beyond the measurements changes
+/// nothing of the fit (its runs stop at the last measurement). Before, each run went to
+/// t_end = 9000 s, and the motion the measurements were read from was sampled 2.25 s apart.
+#[test]
+fn a_time_span_far_beyond_the_measurements_gives_the_same_fit() {
+    let a = find("elastic-pendulum").unwrap();
+    let (t, r) = measured("elastic-pendulum", &["k=12"], "R", 60, 2.0);
+    let short = params_from_text(a, ["t_end=2.5"]).unwrap();
+    let long = params_from_text(a, ["t_end=9000"]).unwrap();
+    let f = fit_activity(a, &short, &["k"], "R", &t, &r).unwrap();
+    let g = fit_activity(a, &long, &["k"], "R", &t, &r).unwrap();
+    // Exact data: k is recovered, from either span, to the fit's own precision.
+    assert!((f.params[0].value - 12.0).abs() < 1e-6, "{:?}", f.params);
+    assert!((g.params[0].value - 12.0).abs() < 1e-6, "{:?}", g.params);
+}

@@ -289,14 +289,24 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     let (xc, yc) = (pick("x")?, pick("y")?);
     // The measured column is compared with the activity's motion column of that name, in
     // that column's SI unit (the CLI's `dynlab fit --activity` does the same).
+    // The probe names the motion's columns: a run to the first measurement after t = 0
+    // is enough where the activity has a time span (the fit's runs stop at the last).
+    let t = in_si(xc, Dimension::Time)?;
+    let mut probe_params = base.clone();
+    if let Some(&first) = t.iter().find(|&&v| v > 0.0)
+        && a.params().iter().any(|p| p.name == "t_end")
+        && probe_params.opt("t_end").is_some_and(|end| end > first)
+    {
+        probe_params.set_number("t_end", first)?;
+    }
     let probe_numerics = dynlab_activities::Numerics {
         samples: Some(2),
         max_steps: Some(crate::MAX_STEPS),
         ..Default::default()
     };
     let probe = a
-        .run(&base, &probe_numerics)
-        .map_err(|e| crate::api::run_error(a, &base, &probe_numerics, e))?;
+        .run(&probe_params, &probe_numerics)
+        .map_err(|e| crate::api::run_error(a, &probe_params, &probe_numerics, e))?;
     let motion = probe.motion();
     let Some(model_column) = motion.column(&yc.name) else {
         let have: Vec<&str> = motion.columns.iter().map(|c| c.name).collect();
@@ -314,7 +324,6 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
         .into_iter()
         .find(|d| d.si_unit() == model_column.unit)
         .unwrap_or(Dimension::Dimensionless);
-    let t = in_si(xc, Dimension::Time)?;
     let y = in_si(yc, dim)?;
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let f = dynlab_analysis::model_fit::fit_activity_within(

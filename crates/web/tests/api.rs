@@ -687,25 +687,38 @@ async fn work_past_the_time_limit_stops_and_frees_its_worker() {
     cheap_run_is_computed(one_worker).await;
 }
 
-/// Finding 3: a fit's runs are held to the server's step limit too (each of its runs went
-/// to t_end = 9000 s with the core's 10⁶ steps, for about 100 s, and held its worker);
-/// the refusal names t_end.
+/// Finding 3: a fit with t_end = 9000 s held its worker for about 100 s (every run went
+/// there with the core's 10⁶ steps); its runs now stop at the last measurement, so it is
+/// answered at once, with the estimate of the same fit at a short span.
 #[tokio::test]
-async fn a_fit_whose_runs_are_too_long_is_refused_naming_t_end() {
-    let costly = json!({
-        "columns": [
-            {"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
-            {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]},
-        ],
-        "x": "t", "y": "R",
-        "activity": "elastic-pendulum", "estimate": ["k"], "params": {"t_end": 9000},
-    });
+async fn a_fit_with_a_long_time_span_is_answered_at_once() {
+    let fit = |t_end: f64| {
+        json!({
+            "columns": [
+                {"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
+                {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]},
+            ],
+            "x": "t", "y": "R",
+            "activity": "elastic-pendulum", "estimate": ["k"], "params": {"t_end": t_end},
+        })
+    };
     let t0 = std::time::Instant::now();
-    let (status, field, error) = post("/api/fit/activity", costly).await.refusal();
-    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
-    assert_eq!(field, "t_end", "{error}");
-    assert!(error.contains(&MAX_STEPS.to_string()), "{error}");
-    assert!(t0.elapsed() < std::time::Duration::from_secs(5));
+    let long = post("/api/fit/activity", fit(9000.0)).await;
+    assert!(
+        t0.elapsed() < std::time::Duration::from_secs(5),
+        "{:?}",
+        t0.elapsed()
+    );
+    let short = post("/api/fit/activity", fit(2.5)).await;
+    assert_eq!(long.status, StatusCode::OK);
+    assert_eq!(short.status, StatusCode::OK);
+    let k = |a: &Answer| a.json()["params"][0]["value"].as_f64().unwrap_or(f64::NAN);
+    assert!(
+        (k(&long) - k(&short)).abs() <= 1e-9 * k(&short),
+        "{} {}",
+        k(&long),
+        k(&short)
+    );
 }
 
 /// A request whose client goes away (its future is dropped) cancels its work.
