@@ -2,9 +2,9 @@
 # The server's budgets under load (issue 18), from second processes on loopback (wrk):
 #   1. 64 connections for 30 s on a run route (the activities' mix, bench/load.lua) and
 #      then on a model route (the damped-oscillator example through /api/models/run);
-#   2. 400 connections sending expensive requests for 20 s (an activity fit whose every
-#      run goes to t_end = 9000 s, stopped by its 10 s budget) while 4 more connections
-#      ask for cheap things (a parameter table, and a run) and are timed;
+#   2. 400 connections sending expensive requests for 20 s (a model run of 1.9·10⁵ fixed
+#      steps, each with 300 sines in its force: about 3.5 s of computation) while 4 more
+#      connections ask for cheap things (a parameter table, and a run) and are timed;
 #   3. 1200 models with unique 61 kB names, one after the other;
 # with the server's resident memory (RSS) before and after each phase.
 # Usage: bash bench/budgets.sh [PORT]
@@ -26,10 +26,12 @@ import json, sys
 work = sys.argv[1]
 model = open("models/damped-oscillator.toml").read()
 json.dump({"model": model, "samples": 200}, open(f"{work}/model.json", "w"))
-json.dump({"columns": [{"name": "t", "unit": "s", "values": [0, 0.5, 1, 1.5, 2]},
-                       {"name": "R", "unit": "m", "values": [0.5, 0.52, 0.55, 0.5, 0.48]}],
-           "x": "t", "y": "R", "activity": "elastic-pendulum", "estimate": ["k"],
-           "params": {"t_end": 9000}}, open(f"{work}/costly.json", "w"))
+force = " + ".join(f"sin(x + {k})" for k in range(300))
+slow = ('[model]\nid = "slow"\nt_end = "190 s"\n[params]\na = "0.001 m/s^2"\n'
+        '[state]\nx = "1 m"\nv = "0 m/s"\n[equations]\n"x\'" = "v"\n'
+        f'"v\'" = "-a*({force})"\n')
+json.dump({"model": slow, "method": "rk4", "dt": 1e-3, "samples": 50},
+          open(f"{work}/costly.json", "w"))
 json.dump({"samples": 200}, open(f"{work}/cheap-run.json", "w"))
 PY
 echo "== $(nproc) cores, $(date -u +%FT%TZ), dynlab $(git rev-parse --short HEAD); server at rest: $(rss)"
@@ -39,8 +41,8 @@ echo "   server: $(rss)"
 echo "== 1b. model route (/api/models/run, damped oscillator): 64 connections, 30 s"
 wrk -t2 -c64 -d30s --latency -s bench/route.lua "$url" -- POST /api/models/run "$work/model.json" | report
 echo "   server: $(rss)"
-echo "== 2. 400 connections of expensive fits for 20 s, beside 2 + 2 connections of cheap requests"
-wrk -t2 -c400 -d20s --timeout 15s -s bench/route.lua "$url" -- POST /api/fit/activity "$work/costly.json" > "$work/costly.txt" &
+echo "== 2. 400 connections of expensive model runs for 20 s, beside 2 + 2 connections of cheap requests"
+wrk -t2 -c400 -d20s --timeout 15s -s bench/route.lua "$url" -- POST /api/models/run "$work/costly.json" > "$work/costly.txt" &
 costly=$!
 sleep 2
 # Both cheap loads during the flood, for 15 of its 20 s.
@@ -49,7 +51,7 @@ table=$!
 wrk -t1 -c2 -d15s --timeout 15s --latency -s bench/route.lua "$url" -- POST /api/activities/pendulum-g/run "$work/cheap-run.json" > "$work/run.txt" &
 run=$!
 wait $costly $table $run
-echo "   the expensive fits:"; report < "$work/costly.txt"
+echo "   the expensive runs:"; report < "$work/costly.txt"
 echo "   meanwhile, a parameter table (GET /api/activities/pendulum-g):"; report < "$work/table.txt"
 echo "   meanwhile, a pendulum-g run:"; report < "$work/run.txt"
 echo "   server just after: $(rss)"
