@@ -290,7 +290,7 @@ impl Expr {
     /// `abs`, `sign`, `min` and `max` are differentiated piecewise.
     ///
     /// Without a limit: for expressions whose size is already bounded. Untrusted ones
-    /// go through [`Expr::derivative_within`], which the loader uses.
+    /// go through `Expr::derivative_within`, which the loader uses.
     ///
     /// ```
     /// use dynlab_model::expr::Expr;

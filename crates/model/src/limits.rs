@@ -5,15 +5,15 @@
 //! multiplies its terms, and a second derivative of a long coupled T makes n² entries of
 //! a mass matrix. So everything whose cost grows faster than the file — the derivation,
 //! the simplifier, the compiler, the check of one model against another — draws on a
-//! [`Work`] allowance counted in the units it actually spends (expression nodes made or
-//! visited, bytes of the keys the simplifier prints), and stops with [`Stop::Limit`]
+//! `Work` allowance counted in the units it actually spends (expression nodes made or
+//! visited, bytes of the keys the simplifier prints), and stops with `Stop::Limit`
 //! when the allowance is gone. Whatever it had built is dropped on the way out, so the
 //! memory goes with it.
 //!
 //! The same counter watches the request's budget (`dynlab_core::budget`): every
 //! [`CHECK_EVERY`] units it calls [`dynlab_core::budget::check`], so a server's time
 //! limit, or a client that went away, stops a derivation or a simplification part way
-//! ([`Stop::Time`]) as it stops a solver.
+//! (`Stop::Time`) as it stops a solver.
 //!
 //! The limits are far above what a course's mechanism needs (a double pendulum has 2
 //! coordinates and derives in about 1 400 units; a course rarely goes beyond 6

@@ -55,8 +55,8 @@ mod models;
 pub mod server;
 
 pub use api::{
-    DEFAULT_SAMPLES, Limits, MAX_SAMPLES, MAX_STEPS, RunRequest, default_samples, run_json,
-    run_json_bytes, scene_json,
+    DEFAULT_SAMPLES, Limits, MAX_ANSWER_BYTES, MAX_PLOT_POINTS, MAX_SAMPLES, MAX_SCENE_SHAPES,
+    MAX_STEPS, RunRequest, default_samples, run_json, run_json_bytes, scene_json,
 };
 pub use error::ApiError;
 pub use fit::fit_json;
