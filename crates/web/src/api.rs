@@ -15,7 +15,9 @@ use axum::response::{IntoResponse, Response};
 use dynlab_activities::param::Value as ParamValue;
 use dynlab_activities::param::{Bound, Default as ParamDefault, Kind, closest};
 use dynlab_activities::units::{Dimension, parse_quantity};
-use dynlab_activities::{Activity, ActivityError, Numerics, Params, all, find, report, view};
+use dynlab_activities::{
+    Activity, ActivityError, Numerics, Outcome, Params, all, find, report, view,
+};
 use dynlab_core::Method;
 use dynlab_core::SolveError;
 use dynlab_core::budget::Budget;
@@ -272,7 +274,8 @@ impl<'a> RunRequest<'a> {
             atol,
             samples: Some(samples),
             max_steps: Some(MAX_STEPS),
-            // The handlers put the server's own limit here (`Limits::run_timeout`).
+            // Each solve's own limit, where no request budget stops it first (the server's
+            // handlers run under one: `compute`).
             max_seconds: Some(RUN_TIMEOUT.as_secs_f64()),
         };
         numerics.check()?;
@@ -280,12 +283,21 @@ impl<'a> RunRequest<'a> {
     }
 }
 
-impl RunRequest<'_> {
-    /// The request with the server's wall-time limit per solve, so that a run over it
-    /// stops (and frees its worker) rather than only going unanswered.
-    pub fn within(mut self, timeout: std::time::Duration) -> Self {
-        self.numerics.max_seconds = Some(timeout.as_secs_f64());
-        self
+impl<'a> RunRequest<'a> {
+    /// Runs the request on `activity`, as every route does: a failure is refused naming
+    /// the field to change ([`run_error`]), and so is an outcome with a value that is not
+    /// finite (`Outcome::finite`), naming the parameter furthest from its default.
+    pub fn run(&self, activity: &'a dyn Activity) -> Result<Outcome<'a>, ApiError> {
+        let outcome = activity
+            .run(&self.params, &self.numerics)
+            .map_err(|e| run_error(activity, &self.params, &self.numerics, e))?;
+        outcome.finite(activity).map_err(|message| {
+            ApiError::invalid(
+                &extreme_param(&self.params).unwrap_or_else(|| "params".into()),
+                message,
+            )
+        })?;
+        Ok(outcome)
     }
 }
 
@@ -613,7 +625,10 @@ pub(crate) fn run_error(
 /// plots (checked before the run), [`MAX_SCENE_SHAPES`] shapes in its animation (checked
 /// on the first frame, before the others are drawn) and [`MAX_ANSWER_BYTES`] in all;
 /// beyond them the request is refused naming `samples` and the most it may ask for.
-pub fn run_json_bytes(activity: &dyn Activity, req: &RunRequest) -> Result<Vec<u8>, ApiError> {
+pub fn run_json_bytes<'a>(
+    activity: &'a dyn Activity,
+    req: &RunRequest<'a>,
+) -> Result<Vec<u8>, ApiError> {
     let samples = req.numerics.samples.unwrap_or(DEFAULT_SAMPLES).max(2);
     let curves: usize = activity.plots().iter().map(|p| p.series.len()).sum();
     if curves.saturating_mul(samples) > MAX_PLOT_POINTS {
@@ -625,15 +640,7 @@ pub fn run_json_bytes(activity: &dyn Activity, req: &RunRequest) -> Result<Vec<u
             "points",
         ));
     }
-    let outcome = activity
-        .run(&req.params, &req.numerics)
-        .map_err(|e| run_error(activity, &req.params, &req.numerics, e))?;
-    if let Err(message) = outcome.finite(activity) {
-        return Err(ApiError::invalid(
-            &extreme_param(&req.params).unwrap_or_else(|| "params".into()),
-            message,
-        ));
-    }
+    let outcome = req.run(activity)?;
     let motion = outcome.motion();
     if motion.rows() > 0 {
         let per_frame =
@@ -808,7 +815,7 @@ pub async fn run(
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &raw)?.within(limits.run_timeout);
+    let req = RunRequest::parse(a, &raw)?;
     let (bytes, seconds) = compute(&limits, move || {
         let t0 = std::time::Instant::now();
         let v = run_json_bytes(a, &req)?;
@@ -829,11 +836,9 @@ pub async fn csv(
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &raw)?.within(limits.run_timeout);
+    let req = RunRequest::parse(a, &raw)?;
     let bytes = compute(&limits, move || {
-        let outcome = a
-            .run(&req.params, &req.numerics)
-            .map_err(|e| run_error(a, &req.params, &req.numerics, e))?;
+        let outcome = req.run(a)?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
             status: StatusCode::INTERNAL_SERVER_ERROR,
@@ -869,11 +874,9 @@ pub async fn xlsx(
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
-    let req = RunRequest::parse(a, &raw)?.within(limits.run_timeout);
+    let req = RunRequest::parse(a, &raw)?;
     let bytes = compute(&limits, move || {
-        let outcome = a
-            .run(&req.params, &req.numerics)
-            .map_err(|e| run_error(a, &req.params, &req.numerics, e))?;
+        let outcome = req.run(a)?;
         let run = dynlab_render::xlsx::Run {
             name: "",
             params: &req.params,

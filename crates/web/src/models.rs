@@ -21,8 +21,7 @@
 
 use crate::Limits;
 use crate::api::{
-    JsonBody, RunRequest, compute, csv_response, detail_json, json_response, run_error,
-    run_json_bytes,
+    JsonBody, RunRequest, compute, csv_response, detail_json, json_response, run_json_bytes,
 };
 use crate::error::ApiError;
 use axum::Json;
@@ -207,10 +206,9 @@ pub async fn run(
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
-    let timeout = limits.run_timeout;
     let (bytes, seconds) = with_model(&limits, text, move |a| {
         let t0 = std::time::Instant::now();
-        let req = run_request(&a, fields)?.within(timeout);
+        let req = run_request(&a, fields)?;
         let v = run_json_bytes(&a, &req)?;
         Ok((v, t0.elapsed().as_secs_f64()))
     })
@@ -228,12 +226,9 @@ pub async fn csv(
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
-    let timeout = limits.run_timeout;
     let (id, bytes) = with_model(&limits, text, move |a| {
-        let req = run_request(&a, fields)?.within(timeout);
-        let outcome = a
-            .run(&req.params, &req.numerics)
-            .map_err(|e| run_error(&a, &req.params, &req.numerics, e))?;
+        let req = run_request(&a, fields)?;
+        let outcome = req.run(&a)?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
             status: StatusCode::INTERNAL_SERVER_ERROR,

@@ -158,19 +158,28 @@ impl Idle {
         }
     }
 
-    /// Restarts the clock after progress.
-    fn progressed(&mut self) {
-        self.timer.as_mut().reset(Instant::now() + self.timeout);
-    }
-
-    /// `Pending` from the stream: an error once the connection has been idle too long.
-    fn check_idle(&mut self, cx: &mut Context<'_>) -> Poll<std::io::Error> {
-        match self.timer.as_mut().poll(cx) {
-            Poll::Ready(()) => Poll::Ready(std::io::Error::new(
-                std::io::ErrorKind::TimedOut,
-                "the connection was idle too long",
-            )),
-            Poll::Pending => Poll::Pending,
+    /// What the stream answered, with the clock restarted after progress (`Ready`) and
+    /// an error once the connection has been idle too long (`Pending` past the timeout).
+    fn watched<T>(
+        &mut self,
+        cx: &mut Context<'_>,
+        polled: Poll<std::io::Result<T>>,
+        progress: bool,
+    ) -> Poll<std::io::Result<T>> {
+        match polled {
+            Poll::Ready(r) => {
+                if progress {
+                    self.timer.as_mut().reset(Instant::now() + self.timeout);
+                }
+                Poll::Ready(r)
+            }
+            Poll::Pending => match self.timer.as_mut().poll(cx) {
+                Poll::Ready(()) => Poll::Ready(Err(std::io::Error::new(
+                    std::io::ErrorKind::TimedOut,
+                    "the connection was idle too long",
+                ))),
+                Poll::Pending => Poll::Pending,
+            },
         }
     }
 }
@@ -182,13 +191,8 @@ impl AsyncRead for Idle {
         buf: &mut ReadBuf<'_>,
     ) -> Poll<std::io::Result<()>> {
         let this = &mut *self;
-        match Pin::new(&mut this.stream).poll_read(cx, buf) {
-            Poll::Ready(r) => {
-                this.progressed();
-                Poll::Ready(r)
-            }
-            Poll::Pending => this.check_idle(cx).map(Err),
-        }
+        let polled = Pin::new(&mut this.stream).poll_read(cx, buf);
+        this.watched(cx, polled, true)
     }
 }
 
@@ -199,21 +203,14 @@ impl AsyncWrite for Idle {
         buf: &[u8],
     ) -> Poll<std::io::Result<usize>> {
         let this = &mut *self;
-        match Pin::new(&mut this.stream).poll_write(cx, buf) {
-            Poll::Ready(r) => {
-                this.progressed();
-                Poll::Ready(r)
-            }
-            Poll::Pending => this.check_idle(cx).map(Err),
-        }
+        let polled = Pin::new(&mut this.stream).poll_write(cx, buf);
+        this.watched(cx, polled, true)
     }
 
     fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
         let this = &mut *self;
-        match Pin::new(&mut this.stream).poll_flush(cx) {
-            Poll::Ready(r) => Poll::Ready(r),
-            Poll::Pending => this.check_idle(cx).map(Err),
-        }
+        let polled = Pin::new(&mut this.stream).poll_flush(cx);
+        this.watched(cx, polled, false)
     }
 
     fn poll_shutdown(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<std::io::Result<()>> {
@@ -226,13 +223,8 @@ impl AsyncWrite for Idle {
         bufs: &[std::io::IoSlice<'_>],
     ) -> Poll<std::io::Result<usize>> {
         let this = &mut *self;
-        match Pin::new(&mut this.stream).poll_write_vectored(cx, bufs) {
-            Poll::Ready(r) => {
-                this.progressed();
-                Poll::Ready(r)
-            }
-            Poll::Pending => this.check_idle(cx).map(Err),
-        }
+        let polled = Pin::new(&mut this.stream).poll_write_vectored(cx, bufs);
+        this.watched(cx, polled, true)
     }
 
     fn is_write_vectored(&self) -> bool {

@@ -932,17 +932,15 @@ async fn video_page_and_its_scripts_are_served_under_the_policy() {
 }
 
 #[test]
-fn every_server_run_carries_the_servers_time_limit() {
-    // The limit is in the run itself, so an over-long solve stops and frees its worker
-    // rather than only going unanswered.
+fn a_parsed_run_carries_the_servers_time_limit_per_solve() {
+    // Outside a request's budget (the fuzz target, a library user) a solve still stops at
+    // the server's 10 s; inside one, the budget stops it at the server's limit
+    // (`work_past_the_time_limit_stops_and_frees_its_worker`).
     let a = find("elastic-pendulum").unwrap();
-    let req = dynlab_web::RunRequest::parse(a, b"{}")
-        .unwrap()
-        .within(std::time::Duration::from_secs(3));
-    assert_eq!(req.numerics.max_seconds, Some(3.0));
-    let opts = req.numerics.options();
-    let (deadline, seconds) = opts.deadline.expect("a deadline");
-    assert_eq!(seconds, 3.0);
+    let req = dynlab_web::RunRequest::parse(a, b"{}").unwrap();
+    assert_eq!(req.numerics.max_seconds, Some(10.0));
+    let (deadline, seconds) = req.numerics.options().deadline.expect("a deadline");
+    assert_eq!(seconds, 10.0);
     assert!(deadline > std::time::Instant::now());
 }
 
@@ -1072,13 +1070,16 @@ async fn a_fit_that_overflows_is_refused_not_answered_with_nulls() {
 /// refused naming that parameter, not answered with null results.
 #[tokio::test]
 async fn results_that_overflow_are_refused_naming_the_parameter() {
-    let (status, field, error) = post(
-        "/api/activities/slider-crank/run",
-        json!({"params": {"omega0": 1e200}}),
-    )
-    .await
-    .refusal();
-    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{error}");
-    assert_eq!(field, "omega0");
-    assert!(error.contains("comes out"), "{error}");
+    // The run, and the same run's downloads: none passes the infinity off as a number.
+    for route in ["run", "csv", "xlsx"] {
+        let (status, field, error) = post(
+            &format!("/api/activities/slider-crank/{route}"),
+            json!({"params": {"omega0": 1e200}}),
+        )
+        .await
+        .refusal();
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{route}: {error}");
+        assert_eq!(field, "omega0", "{route}");
+        assert!(error.contains("comes out"), "{route}: {error}");
+    }
 }
