@@ -54,7 +54,7 @@ use crate::activity::{
 };
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
 use crate::pendulum_g::elliptic_k;
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec};
 use dynlab_core::{FnSystem, solve};
 use std::f64::consts::PI;
@@ -66,7 +66,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m_b",
         symbol: "m_b",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(0.0026),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -75,7 +75,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "M",
         symbol: "M",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(1.2),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -84,7 +84,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "block_l",
         symbol: "ℓ_block",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.3048),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -93,7 +93,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "block_h",
         symbol: "h_block",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.0889),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -102,7 +102,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "l_rod",
         symbol: "ℓ_rod",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(1.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -111,7 +111,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m_rod",
         symbol: "m_rod",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(0.089),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -120,7 +120,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "r_b",
         symbol: "r_b",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Derived("l_rod + block_h/2"),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -129,7 +129,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "phi_max",
         symbol: "φ_max",
-        kind: Kind::Quantity(Angle),
+        kind: Kind::Quantity(Dimension::ANGLE),
         default: Default::Number(14.0 * PI / 180.0),
         min: Bound::Exclusive(0.0),
         max: Bound::Inclusive(PI),
@@ -138,7 +138,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "g",
         symbol: "g",
-        kind: Kind::Quantity(Acceleration),
+        kind: Kind::Quantity(Dimension::ACCELERATION),
         default: Default::Number(9.81),
         min: Bound::Exclusive(0.0),
         max: Bound::None,

@@ -25,7 +25,7 @@ use crate::activity::{
     polar_table,
 };
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec, circle};
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
 
@@ -36,7 +36,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m",
         symbol: "m",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(0.25),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -45,7 +45,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "k",
         symbol: "k",
-        kind: Kind::Quantity(Stiffness),
+        kind: Kind::Quantity(Dimension::STIFFNESS),
         default: Default::Number(10.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -54,7 +54,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "L0",
         symbol: "L₀",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.5),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -63,7 +63,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "g",
         symbol: "g",
-        kind: Kind::Quantity(Acceleration),
+        kind: Kind::Quantity(Dimension::ACCELERATION),
         default: Default::Number(9.81),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -72,7 +72,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "R0",
         symbol: "R(0)",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.75),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -81,7 +81,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "theta0",
         symbol: "θ(0)",
-        kind: Kind::Quantity(Angle),
+        kind: Kind::Quantity(Dimension::ANGLE),
         default: Default::Number(0.0),
         min: Bound::None,
         max: Bound::None,
@@ -90,7 +90,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "Rdot0",
         symbol: "Ṙ(0)",
-        kind: Kind::Quantity(Speed),
+        kind: Kind::Quantity(Dimension::SPEED),
         default: Default::Number(0.0),
         min: Bound::None,
         max: Bound::None,
@@ -99,7 +99,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "thetadot0",
         symbol: "θ̇(0)",
-        kind: Kind::Quantity(AngularSpeed),
+        kind: Kind::Quantity(Dimension::ANGULAR_SPEED),
         default: Default::Number(0.0),
         min: Bound::None,
         max: Bound::None,
@@ -108,7 +108,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "t_end",
         symbol: "t_end",
-        kind: Kind::Quantity(Time),
+        kind: Kind::Quantity(Dimension::TIME),
         default: Default::Number(10.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,

@@ -6,6 +6,7 @@
 //! by [`crate::units`], and are checked against the range before any physics runs.
 
 use crate::units::{Dimension, parse_number, parse_quantity};
+use std::borrow::Cow;
 use std::fmt;
 
 /// What kind of value a parameter takes.
@@ -68,10 +69,10 @@ pub struct ParamSpec<'a> {
 
 impl ParamSpec<'_> {
     /// The SI unit values are given in ("" for pure numbers).
-    pub fn unit(&self) -> &'static str {
+    pub fn unit(&self) -> Cow<'static, str> {
         match self.kind {
             Kind::Quantity(d) | Kind::List(d) => d.si_unit(),
-            Kind::Integer | Kind::Choice(_) => "",
+            Kind::Integer | Kind::Choice(_) => Cow::Borrowed(""),
         }
     }
 

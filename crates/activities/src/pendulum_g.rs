@@ -49,7 +49,7 @@ use crate::activity::{
     Activity, ActivityError, Numerics, Outcome, ResultSpec, Table, for_each_point,
 };
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec};
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
 use std::f64::consts::PI;
@@ -61,7 +61,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "L",
         symbol: "L",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(5.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -70,7 +70,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "theta0",
         symbol: "θ₀",
-        kind: Kind::Quantity(Angle),
+        kind: Kind::Quantity(Dimension::ANGLE),
         default: Default::Number(15.0 * PI / 180.0),
         min: Bound::Exclusive(0.0),
         max: Bound::Exclusive(PI),
@@ -79,7 +79,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "g",
         symbol: "g",
-        kind: Kind::Quantity(Acceleration),
+        kind: Kind::Quantity(Dimension::ACCELERATION),
         default: Default::Number(9.81),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -88,7 +88,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "T_measured",
         symbol: "T",
-        kind: Kind::Quantity(Time),
+        kind: Kind::Quantity(Dimension::TIME),
         default: Default::Unset,
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -97,7 +97,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "sigma_T",
         symbol: "σ_T",
-        kind: Kind::Quantity(Time),
+        kind: Kind::Quantity(Dimension::TIME),
         default: Default::Unset,
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -106,7 +106,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "sigma_L",
         symbol: "σ_L",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Unset,
         min: Bound::Inclusive(0.0),
         max: Bound::None,

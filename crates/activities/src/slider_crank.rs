@@ -98,7 +98,7 @@
 
 use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params, fmt_num};
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Shape, Source, Style, TrailSpec};
 use std::f64::consts::PI;
 
@@ -111,7 +111,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "omega0",
         symbol: "ω0",
-        kind: Kind::Quantity(AngularSpeed),
+        kind: Kind::Quantity(Dimension::ANGULAR_SPEED),
         default: Default::Number(3000.0 * TWO_PI / 60.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -120,7 +120,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "tau",
         symbol: "τ",
-        kind: Kind::Quantity(Time),
+        kind: Kind::Quantity(Dimension::TIME),
         default: Default::Number(1.0 / 3.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -129,7 +129,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "r",
         symbol: "r",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.05),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -138,7 +138,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "l",
         symbol: "l",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.15),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -147,7 +147,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "d",
         symbol: "d",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.05),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -156,7 +156,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m_rod",
         symbol: "m_rod",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(0.5),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -165,7 +165,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "I_D",
         symbol: "I_D",
-        kind: Kind::Quantity(MomentOfInertia),
+        kind: Kind::Quantity(Dimension::MOMENT_OF_INERTIA),
         default: Default::Number(0.001),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -174,7 +174,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m_piston",
         symbol: "m_piston",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(0.4),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -183,7 +183,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "I_A",
         symbol: "I_A",
-        kind: Kind::Quantity(MomentOfInertia),
+        kind: Kind::Quantity(Dimension::MOMENT_OF_INERTIA),
         default: Default::Number(0.0),
         min: Bound::Inclusive(0.0),
         max: Bound::None,
@@ -210,7 +210,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "t_end",
         symbol: "t_end",
-        kind: Kind::Quantity(Time),
+        kind: Kind::Quantity(Dimension::TIME),
         default: Default::Number(1.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,

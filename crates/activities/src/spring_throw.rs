@@ -50,7 +50,7 @@ use crate::activity::{
     Activity, ActivityError, Numerics, Outcome, ResultSpec, Table, for_each_point,
 };
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Shape, Source, Style, TrailSpec};
 use dynlab_core::{Direction, Event, SecondOrder, Status, System, solve};
 
@@ -77,12 +77,26 @@ const fn quantity(
 }
 
 const PARAMS: &[ParamSpec] = &[
-    quantity("m1", "m₁", Mass, 1.0, Bound::Exclusive(0.0), "mass 1"),
-    quantity("m2", "m₂", Mass, 0.5, Bound::Exclusive(0.0), "mass 2"),
+    quantity(
+        "m1",
+        "m₁",
+        Dimension::MASS,
+        1.0,
+        Bound::Exclusive(0.0),
+        "mass 1",
+    ),
+    quantity(
+        "m2",
+        "m₂",
+        Dimension::MASS,
+        0.5,
+        Bound::Exclusive(0.0),
+        "mass 2",
+    ),
     quantity(
         "k",
         "k",
-        Stiffness,
+        Dimension::STIFFNESS,
         500.0,
         Bound::Exclusive(0.0),
         "rod stiffness",
@@ -90,7 +104,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "L0",
         "L₀",
-        Length,
+        Dimension::LENGTH,
         0.5,
         Bound::Exclusive(0.0),
         "undeformed rod length",
@@ -98,7 +112,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "g",
         "g",
-        Acceleration,
+        Dimension::ACCELERATION,
         9.81,
         Bound::Inclusive(0.0),
         "gravity (0 is allowed: the throw in free space)",
@@ -106,7 +120,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "x1",
         "x₁(0)",
-        Length,
+        Dimension::LENGTH,
         0.0,
         Bound::None,
         "initial x of mass 1",
@@ -114,7 +128,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "y1",
         "y₁(0)",
-        Length,
+        Dimension::LENGTH,
         2.0,
         Bound::Exclusive(0.0),
         "initial height of mass 1 above the ground",
@@ -122,7 +136,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "x2",
         "x₂(0)",
-        Length,
+        Dimension::LENGTH,
         0.5,
         Bound::None,
         "initial x of mass 2",
@@ -130,7 +144,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "y2",
         "y₂(0)",
-        Length,
+        Dimension::LENGTH,
         2.0,
         Bound::Exclusive(0.0),
         "initial height of mass 2 above the ground",
@@ -138,7 +152,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "vx1",
         "vx₁(0)",
-        Speed,
+        Dimension::SPEED,
         8.0,
         Bound::None,
         "initial horizontal velocity of mass 1",
@@ -146,7 +160,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "vy1",
         "vy₁(0)",
-        Speed,
+        Dimension::SPEED,
         8.0,
         Bound::None,
         "initial vertical velocity of mass 1",
@@ -154,7 +168,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "vx2",
         "vx₂(0)",
-        Speed,
+        Dimension::SPEED,
         8.0,
         Bound::None,
         "initial horizontal velocity of mass 2",
@@ -162,7 +176,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "vy2",
         "vy₂(0)",
-        Speed,
+        Dimension::SPEED,
         14.0,
         Bound::None,
         "initial vertical velocity of mass 2",
@@ -170,7 +184,7 @@ const PARAMS: &[ParamSpec] = &[
     quantity(
         "t_end",
         "t_end",
-        Time,
+        Dimension::TIME,
         10.0,
         Bound::Exclusive(0.0),
         "end of the integration when no mass reaches the ground first",

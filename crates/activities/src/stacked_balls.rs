@@ -36,7 +36,7 @@
 
 use crate::activity::{Activity, ActivityError, Numerics, Outcome, ResultSpec, Table};
 use crate::param::{Bound, Default, Kind, ParamError, ParamSpec, Params};
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Shape, Source, Style};
 
 /// The activity.
@@ -58,7 +58,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m",
         symbol: "mᵢ",
-        kind: Kind::List(Mass),
+        kind: Kind::List(Dimension::MASS),
         default: Default::List(&[0.60, 0.06, 0.02]),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -67,7 +67,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "e",
         symbol: "eᵢ",
-        kind: Kind::List(Dimensionless),
+        kind: Kind::List(Dimension::DIMENSIONLESS),
         default: Default::List(&[0.80, 0.85, 0.90]),
         min: Bound::Inclusive(0.0),
         max: Bound::Inclusive(1.0),
@@ -76,7 +76,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "h",
         symbol: "h",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(1.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -85,7 +85,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "g",
         symbol: "g",
-        kind: Kind::Quantity(Acceleration),
+        kind: Kind::Quantity(Dimension::ACCELERATION),
         default: Default::Number(9.81),
         min: Bound::Exclusive(0.0),
         max: Bound::None,

@@ -6,8 +6,8 @@
 //! normaliser in front of it. uom's `FromStr` for a quantity reads exactly
 //! `"<number> <unit>"`: one space, one unit spelled as uom spells it (`"rad/s"`,
 //! `"°"`, `"kg · m²"`), and the unit must already be of that quantity. Students
-//! type `3000rpm`, `14deg`, `0.3 N*s/m` or `5 lbf/in`, so a value goes through
-//! three steps:
+//! type `3000rpm`, `14deg`, `0.3 N*s/m`, `0.4 kg/m` or `5 lbf/in`, so a value goes
+//! through three steps:
 //!
 //! 1. **Number.** The leading number is read by hand, because uom's number
 //!    parsing is `f64::from_str`, which accepts `inf` and `NaN` and knows no
@@ -17,124 +17,241 @@
 //!    space multiply; everything after a single `/` divides; `^n`, `²`, `³`
 //!    raise). Each factor goes through [`ALIASES`] to uom's own spelling and is
 //!    looked up by asking uom to parse `"1 <unit>"` as each quantity it could
-//!    be. Composing factors ourselves is what lets `N·s/m` or `lbf/in` work
-//!    although uom has no quantity or unit of those names.
-//! 3. **Dimension.** The exponents of m, kg, s and rad of the factors must add
-//!    up to the expected [`Dimension`]; otherwise the refusal names what the
-//!    value is instead ("expects an angular speed; '3 ft' is a length").
+//!    be. Composing factors ourselves is what lets `N·s/m`, `kg/m` or
+//!    `N·m·s/rad` work although uom has no quantity or unit of those names.
+//! 3. **Dimension.** A [`Dimension`] is any product of powers of the metre, the
+//!    kilogram, the second and the radian, so every unit expression has one.
+//!    The exponents of the factors must add up to the expected dimension;
+//!    otherwise the refusal names what the value is instead ("expects an
+//!    angular speed; '3 ft' is a length"). [`parse_any`] reads a value of
+//!    whatever dimension its unit has (a model file's `c = "0.4 kg/m"`).
 //!
 //! The radian is kept as a dimension of its own (SI calls it dimensionless) so
 //! that an angle is not accepted as a ratio and `Hz` is not silently taken as
-//! `rad/s`. The one place uom's numbers are not used is `EXACT`: uom 0.38
+//! `rad/s`. Torque and energy share their dimension (N·m = J), so they are one
+//! [`Dimension`]. The one place uom's numbers are not used is `EXACT`: uom 0.38
 //! stores a few US customary units rounded to 7 digits.
 
-use serde::Serialize;
+use std::borrow::Cow;
+use std::fmt;
 
-/// The physical dimension a parameter is measured in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-pub enum Dimension {
-    Dimensionless,
-    Length,
-    Mass,
-    Time,
-    Angle,
-    AngularSpeed,
-    Speed,
-    Acceleration,
-    Force,
-    /// N/m
-    Stiffness,
-    /// N·s/m
-    Damping,
-    /// N·m
-    Torque,
-    /// kg·m²
-    MomentOfInertia,
-    Energy,
-    Power,
-}
+/// A physical dimension: the exponents of the metre, kilogram, second and radian.
+///
+/// The dimensions the activities use have names (`Dimension::SPEED`); any other
+/// product of powers is a dimension too.
+///
+/// ```
+/// use dynlab_activities::units::Dimension;
+///
+/// let drag = Dimension::FORCE / Dimension::SPEED.powi(2); // c in c·v²
+/// assert_eq!(drag, Dimension::new(-1, 1, 0, 0));
+/// assert_eq!(drag.si_unit(), "kg/m");
+/// assert_eq!(Dimension::STIFFNESS.si_unit(), "N/m");
+/// assert_eq!(Dimension::new(2, 1, -1, -1).si_unit(), "N·m·s/rad");
+/// ```
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Dimension([i8; 4]);
 
-/// Exponents of metre, kilogram, second and radian.
-type Dims = [i64; 4];
+/// The named dimensions: value, SI unit, and the words that fit "expects ...".
+const NAMED: &[(Dimension, &str, &str)] = &[
+    (Dimension::DIMENSIONLESS, "", "a dimensionless number"),
+    (Dimension::LENGTH, "m", "a length"),
+    (Dimension::MASS, "kg", "a mass"),
+    (Dimension::TIME, "s", "a time"),
+    (Dimension::ANGLE, "rad", "an angle"),
+    (Dimension::ANGULAR_SPEED, "rad/s", "an angular speed"),
+    (Dimension::SPEED, "m/s", "a speed"),
+    (Dimension::ACCELERATION, "m/s²", "an acceleration"),
+    (Dimension::FORCE, "N", "a force"),
+    (Dimension::STIFFNESS, "N/m", "a stiffness"),
+    (Dimension::DAMPING, "N·s/m", "a damping coefficient"),
+    (Dimension::ENERGY, "J", "a torque or an energy"),
+    (Dimension::MOMENT_OF_INERTIA, "kg·m²", "a moment of inertia"),
+    (Dimension::POWER, "W", "a power"),
+    (
+        Dimension::ANGULAR_ACCELERATION,
+        "rad/s²",
+        "an angular acceleration",
+    ),
+    (Dimension::FREQUENCY, "Hz", "a frequency"),
+    (Dimension::AREA, "m²", "an area"),
+    (Dimension::VOLUME, "m³", "a volume"),
+];
 
 impl Dimension {
-    /// Every dimension, in declaration order.
-    pub const ALL: [Dimension; 15] = [
-        Dimension::Dimensionless,
-        Dimension::Length,
-        Dimension::Mass,
-        Dimension::Time,
-        Dimension::Angle,
-        Dimension::AngularSpeed,
-        Dimension::Speed,
-        Dimension::Acceleration,
-        Dimension::Force,
-        Dimension::Stiffness,
-        Dimension::Damping,
-        Dimension::Torque,
-        Dimension::MomentOfInertia,
-        Dimension::Energy,
-        Dimension::Power,
-    ];
+    pub const DIMENSIONLESS: Self = Self::new(0, 0, 0, 0);
+    pub const LENGTH: Self = Self::new(1, 0, 0, 0);
+    pub const MASS: Self = Self::new(0, 1, 0, 0);
+    pub const TIME: Self = Self::new(0, 0, 1, 0);
+    pub const ANGLE: Self = Self::new(0, 0, 0, 1);
+    pub const ANGULAR_SPEED: Self = Self::new(0, 0, -1, 1);
+    pub const ANGULAR_ACCELERATION: Self = Self::new(0, 0, -2, 1);
+    pub const SPEED: Self = Self::new(1, 0, -1, 0);
+    pub const ACCELERATION: Self = Self::new(1, 0, -2, 0);
+    pub const FORCE: Self = Self::new(1, 1, -2, 0);
+    /// N/m
+    pub const STIFFNESS: Self = Self::new(0, 1, -2, 0);
+    /// N·s/m
+    pub const DAMPING: Self = Self::new(0, 1, -1, 0);
+    /// N·m, the same dimension as [`Dimension::ENERGY`].
+    pub const TORQUE: Self = Self::new(2, 1, -2, 0);
+    /// kg·m²
+    pub const MOMENT_OF_INERTIA: Self = Self::new(2, 1, 0, 0);
+    pub const ENERGY: Self = Self::new(2, 1, -2, 0);
+    pub const POWER: Self = Self::new(2, 1, -3, 0);
+    /// Cycles (or anything counted) per second: not an angular speed.
+    pub const FREQUENCY: Self = Self::new(0, 0, -1, 0);
+    pub const AREA: Self = Self::new(2, 0, 0, 0);
+    pub const VOLUME: Self = Self::new(3, 0, 0, 0);
 
-    /// The SI unit values of this dimension are stored in (`""` when dimensionless).
-    pub fn si_unit(self) -> &'static str {
-        match self {
-            Dimension::Dimensionless => "",
-            Dimension::Length => "m",
-            Dimension::Mass => "kg",
-            Dimension::Time => "s",
-            Dimension::Angle => "rad",
-            Dimension::AngularSpeed => "rad/s",
-            Dimension::Speed => "m/s",
-            Dimension::Acceleration => "m/s²",
-            Dimension::Force => "N",
-            Dimension::Stiffness => "N/m",
-            Dimension::Damping => "N·s/m",
-            Dimension::Torque => "N·m",
-            Dimension::MomentOfInertia => "kg·m²",
-            Dimension::Energy => "J",
-            Dimension::Power => "W",
+    /// The named dimensions, each once (torque is energy's dimension).
+    pub const ALL: [Dimension; 18] = {
+        let mut all = [Dimension::DIMENSIONLESS; 18];
+        let mut i = 0;
+        while i < NAMED.len() {
+            all[i] = NAMED[i].0;
+            i += 1;
+        }
+        all
+    };
+
+    /// The dimension m^`m` · kg^`kg` · s^`s` · rad^`rad`.
+    pub const fn new(m: i8, kg: i8, s: i8, rad: i8) -> Self {
+        Self([m, kg, s, rad])
+    }
+
+    /// The exponents of m, kg, s and rad.
+    pub fn exponents(self) -> [i8; 4] {
+        self.0
+    }
+
+    /// The dimension of a power.
+    #[must_use]
+    pub fn powi(self, n: i32) -> Self {
+        let n = n.clamp(-127, 127) as i8;
+        Self(self.0.map(|e| e.saturating_mul(n)))
+    }
+
+    /// The square root, where every exponent is even (`m²/s²` → `m/s`).
+    pub fn sqrt(self) -> Option<Self> {
+        self.0
+            .iter()
+            .all(|e| e % 2 == 0)
+            .then(|| Self(self.0.map(|e| e / 2)))
+    }
+
+    /// The dimension of a unit expression (`"kg/m"`, `"N·s/m"`, `""` for plain
+    /// numbers), if it can be read.
+    pub fn of_unit(unit: &str) -> Option<Self> {
+        if unit.trim().is_empty() {
+            return Some(Self::DIMENSIONLESS);
+        }
+        parse_any(&format!("1 {unit}")).ok().map(|(_, d)| d)
+    }
+
+    /// True for plain numbers (and not for angles).
+    pub fn is_dimensionless(self) -> bool {
+        self == Self::DIMENSIONLESS
+    }
+
+    fn named(self) -> Option<&'static (Dimension, &'static str, &'static str)> {
+        NAMED.iter().find(|(d, ..)| *d == self)
+    }
+
+    /// The SI unit values of this dimension are stored in (`""` when
+    /// dimensionless): the usual name where there is one (`N/m`), otherwise
+    /// the shortest product of N, m, kg, s and rad (`kg/m`, `N·m·s/rad`).
+    /// Everything after the `/` divides, as [`parse_quantity`] reads it.
+    pub fn si_unit(self) -> Cow<'static, str> {
+        match self.named() {
+            Some((_, unit, _)) => Cow::Borrowed(unit),
+            None => Cow::Owned(self.composed_unit()),
         }
     }
 
     /// The dimension in words, with its article, to fit "expects ...".
-    pub fn describe(self) -> &'static str {
-        match self {
-            Dimension::Dimensionless => "a dimensionless number",
-            Dimension::Length => "a length",
-            Dimension::Mass => "a mass",
-            Dimension::Time => "a time",
-            Dimension::Angle => "an angle",
-            Dimension::AngularSpeed => "an angular speed",
-            Dimension::Speed => "a speed",
-            Dimension::Acceleration => "an acceleration",
-            Dimension::Force => "a force",
-            Dimension::Stiffness => "a stiffness",
-            Dimension::Damping => "a damping coefficient",
-            Dimension::Torque => "a torque",
-            Dimension::MomentOfInertia => "a moment of inertia",
-            Dimension::Energy => "an energy",
-            Dimension::Power => "a power",
+    pub fn describe(self) -> Cow<'static, str> {
+        match self.named() {
+            Some((_, _, words)) => Cow::Borrowed(words),
+            None => Cow::Owned(format!("a quantity in {}", self.composed_unit())),
         }
     }
 
-    fn dims(self) -> Dims {
-        match self {
-            Dimension::Dimensionless => [0, 0, 0, 0],
-            Dimension::Length => [1, 0, 0, 0],
-            Dimension::Mass => [0, 1, 0, 0],
-            Dimension::Time => [0, 0, 1, 0],
-            Dimension::Angle => [0, 0, 0, 1],
-            Dimension::AngularSpeed => [0, 0, -1, 1],
-            Dimension::Speed => [1, 0, -1, 0],
-            Dimension::Acceleration => [1, 0, -2, 0],
-            Dimension::Force => [1, 1, -2, 0],
-            Dimension::Stiffness => [0, 1, -2, 0],
-            Dimension::Damping => [0, 1, -1, 0],
-            Dimension::Torque | Dimension::Energy => [2, 1, -2, 0],
-            Dimension::MomentOfInertia => [2, 1, 0, 0],
-            Dimension::Power => [2, 1, -3, 0],
+    /// `kg/m`, or `N·m·s/rad` when writing newtons makes it shorter.
+    fn composed_unit(self) -> String {
+        let [m, kg, s, rad] = self.0.map(i32::from);
+        let base = [("N", 0), ("kg", kg), ("m", m), ("s", s), ("rad", rad)];
+        let with_newtons = [
+            ("N", kg),
+            ("kg", 0),
+            ("m", m - kg),
+            ("s", s + 2 * kg),
+            ("rad", rad),
+        ];
+        let size = |u: &[(&str, i32)]| u.iter().map(|(_, e)| e.abs()).sum::<i32>();
+        let units = if kg > 0 && size(&with_newtons) < size(&base) {
+            with_newtons
+        } else {
+            base
+        };
+        let power = |unit: &str, e: i32| match e {
+            1 => unit.to_string(),
+            2 => format!("{unit}²"),
+            3 => format!("{unit}³"),
+            _ => format!("{unit}^{e}"),
+        };
+        let part = |sign: i32| {
+            units
+                .iter()
+                .filter(|(_, e)| e * sign > 0)
+                .map(|&(u, e)| power(u, e * sign))
+                .collect::<Vec<_>>()
+                .join("·")
+        };
+        match (part(1), part(-1)) {
+            (n, d) if d.is_empty() => n,
+            (n, d) if n.is_empty() => format!("1/{d}"),
+            (n, d) => format!("{n}/{d}"),
+        }
+    }
+}
+
+/// The dimension of a product. Exponents saturate far beyond anything physical
+/// (±127) rather than wrap.
+impl std::ops::Mul for Dimension {
+    type Output = Self;
+    fn mul(self, other: Self) -> Self {
+        Self(std::array::from_fn(|i| {
+            self.0[i].saturating_add(other.0[i])
+        }))
+    }
+}
+
+/// The dimension of a quotient.
+impl std::ops::Div for Dimension {
+    type Output = Self;
+    fn div(self, other: Self) -> Self {
+        Self(std::array::from_fn(|i| {
+            self.0[i].saturating_sub(other.0[i])
+        }))
+    }
+}
+
+impl fmt::Debug for Dimension {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.si_unit() {
+            unit if unit.is_empty() => f.write_str("Dimension(1)"),
+            unit => write!(f, "Dimension({unit})"),
+        }
+    }
+}
+
+impl fmt::Display for Dimension {
+    /// The SI unit (`kg/m`), `1` when dimensionless.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.si_unit() {
+            unit if unit.is_empty() => f.write_str("1"),
+            unit => f.write_str(&unit),
         }
     }
 }
@@ -157,28 +274,30 @@ pub enum UnitError {
         text: String,
     },
     /// Finite as typed, but not once converted to SI (`1e308 mi`).
-    #[error("expects {}; '{text}' is too large to convert to SI units", .expected.describe())]
-    TooLarge { expected: Dimension, text: String },
+    #[error("expects {}; '{text}' is too large to convert to SI units", what(.expected))]
+    TooLarge {
+        expected: Option<Dimension>,
+        text: String,
+    },
     #[error("expects a plain number; '{text}' has text after the number")]
     TextAfterNumber { text: String },
-    #[error("expects {}; unknown unit '{unit}' in '{text}'", .expected.describe())]
+    #[error("expects {}; unknown unit '{unit}' in '{text}'", what(.expected))]
     UnknownUnit {
-        expected: Dimension,
+        expected: Option<Dimension>,
         unit: String,
         text: String,
     },
-    /// `found` is what the value is ("a length"), when it has a name; `hint`
-    /// says how to write what the student probably meant.
+    /// `found` is what the value is ("a length"); `hint` says how to write
+    /// what the student probably meant.
     #[error(
-        "expects {}; '{text}' is {}{}",
+        "expects {}; '{text}' is {found}{}",
         .expected.describe(),
-        found_phrase(.found, .expected),
         hint_phrase(.hint)
     )]
     WrongDimension {
         expected: Dimension,
         text: String,
-        found: Option<&'static str>,
+        found: Cow<'static, str>,
         hint: Option<&'static str>,
     },
     /// Hz counts cycles; an angular speed could mean cycles or radians per second.
@@ -189,8 +308,8 @@ pub enum UnitError {
     AmbiguousFrequency { text: String },
 }
 
-fn what(expected: &Option<Dimension>) -> &'static str {
-    expected.map_or("a number", Dimension::describe)
+fn what(expected: &Option<Dimension>) -> Cow<'static, str> {
+    expected.map_or(Cow::Borrowed("a number"), Dimension::describe)
 }
 
 fn number_kind(expected: &Option<Dimension>) -> &'static str {
@@ -199,10 +318,6 @@ fn number_kind(expected: &Option<Dimension>) -> &'static str {
     } else {
         "a number"
     }
-}
-
-fn found_phrase(found: &Option<&'static str>, expected: &Dimension) -> String {
-    found.map_or_else(|| format!("not {}", expected.describe()), str::to_string)
 }
 
 fn hint_phrase(hint: &Option<&'static str>) -> String {
@@ -314,22 +429,22 @@ impl Kind {
         Kind::Ratio,
     ];
 
-    fn dims(self) -> Dims {
+    fn dimension(self) -> Dimension {
         match self {
-            Kind::Length => Dimension::Length.dims(),
-            Kind::Mass => Dimension::Mass.dims(),
-            Kind::Time => Dimension::Time.dims(),
-            Kind::Angle => Dimension::Angle.dims(),
-            Kind::Velocity => Dimension::Speed.dims(),
-            Kind::AngularVelocity => Dimension::AngularSpeed.dims(),
-            Kind::Acceleration => Dimension::Acceleration.dims(),
-            Kind::Force => Dimension::Force.dims(),
-            Kind::Torque => Dimension::Torque.dims(),
-            Kind::MomentOfInertia => Dimension::MomentOfInertia.dims(),
-            Kind::Energy => Dimension::Energy.dims(),
-            Kind::Power => Dimension::Power.dims(),
-            Kind::Frequency => FREQUENCY,
-            Kind::Ratio => Dimension::Dimensionless.dims(),
+            Kind::Length => Dimension::LENGTH,
+            Kind::Mass => Dimension::MASS,
+            Kind::Time => Dimension::TIME,
+            Kind::Angle => Dimension::ANGLE,
+            Kind::Velocity => Dimension::SPEED,
+            Kind::AngularVelocity => Dimension::ANGULAR_SPEED,
+            Kind::Acceleration => Dimension::ACCELERATION,
+            Kind::Force => Dimension::FORCE,
+            Kind::Torque => Dimension::TORQUE,
+            Kind::MomentOfInertia => Dimension::MOMENT_OF_INERTIA,
+            Kind::Energy => Dimension::ENERGY,
+            Kind::Power => Dimension::POWER,
+            Kind::Frequency => Dimension::FREQUENCY,
+            Kind::Ratio => Dimension::DIMENSIONLESS,
         }
     }
 
@@ -361,8 +476,6 @@ impl Kind {
     }
 }
 
-const FREQUENCY: Dims = [0, 0, -1, 0];
-
 /// One factor of a unit expression: `s` in `N·s/m` is `{ "s", Time, 1.0, 1 }`.
 #[derive(Debug)]
 struct Factor {
@@ -388,13 +501,13 @@ enum UnitProblem {
 /// ```
 /// use dynlab_activities::units::{Dimension, parse_quantity};
 ///
-/// let omega0 = parse_quantity("3000rpm", Dimension::AngularSpeed).unwrap();
+/// let omega0 = parse_quantity("3000rpm", Dimension::ANGULAR_SPEED).unwrap();
 /// assert!((omega0 - 100.0 * std::f64::consts::PI).abs() < 1e-9);
-/// let length = parse_quantity("15 ft", Dimension::Length).unwrap();
+/// let length = parse_quantity("15 ft", Dimension::LENGTH).unwrap();
 /// assert!((length - 4.572).abs() < 1e-12);
-/// assert_eq!(parse_quantity("1/4", Dimension::Time), Ok(0.25));
+/// assert_eq!(parse_quantity("1/4", Dimension::TIME), Ok(0.25));
 ///
-/// let err = parse_quantity("3 ft", Dimension::AngularSpeed).unwrap_err();
+/// let err = parse_quantity("3 ft", Dimension::ANGULAR_SPEED).unwrap_err();
 /// assert_eq!(err.to_string(), "expects an angular speed; '3 ft' is a length");
 /// ```
 pub fn parse_quantity(text: &str, dim: Dimension) -> Result<f64, UnitError> {
@@ -403,18 +516,60 @@ pub fn parse_quantity(text: &str, dim: Dimension) -> Result<f64, UnitError> {
     if unit.is_empty() {
         return Ok(number);
     }
-    let factors = parse_unit(unit).map_err(|problem| match problem {
+    let factors = read_unit(unit, text, Some(dim))?;
+    check_dimension(&factors, dim, text)?;
+    in_si(number, &factors, text, Some(dim))
+}
+
+/// Converts `text`, a number optionally followed by a unit of any dimension,
+/// to its SI value and the dimension its unit has. A bare number is
+/// dimensionless.
+///
+/// ```
+/// use dynlab_activities::units::{Dimension, parse_any};
+///
+/// let (c, dim) = parse_any("0.4 kg/m").unwrap();
+/// assert_eq!((c, dim), (0.4, Dimension::new(-1, 1, 0, 0)));
+/// let (k, dim) = parse_any("5 lbf/in").unwrap();
+/// assert!((k - 875.634).abs() < 1e-3 && dim == Dimension::STIFFNESS);
+/// assert_eq!(parse_any("2.5"), Ok((2.5, Dimension::DIMENSIONLESS)));
+/// ```
+pub fn parse_any(text: &str) -> Result<(f64, Dimension), UnitError> {
+    let text = text.trim();
+    let (number, unit) = split_number(text, None)?;
+    if unit.is_empty() {
+        return Ok((number, Dimension::DIMENSIONLESS));
+    }
+    let factors = read_unit(unit, text, None)?;
+    Ok((in_si(number, &factors, text, None)?, dimension_of(&factors)))
+}
+
+/// The factors of the unit part of `text`, or why they cannot be read.
+fn read_unit(
+    unit: &str,
+    text: &str,
+    expected: Option<Dimension>,
+) -> Result<Vec<Factor>, UnitError> {
+    parse_unit(unit).map_err(|problem| match problem {
         UnitProblem::Malformed => UnitError::NotANumber {
-            expected: Some(dim),
+            expected,
             text: text.to_string(),
         },
         UnitProblem::Unknown(unit) => UnitError::UnknownUnit {
-            expected: dim,
+            expected,
             unit,
             text: text.to_string(),
         },
-    })?;
-    check_dimension(&factors, dim, text)?;
+    })
+}
+
+/// `number` of the unit `factors`, in SI; refused if that overflows.
+fn in_si(
+    number: f64,
+    factors: &[Factor],
+    text: &str,
+    expected: Option<Dimension>,
+) -> Result<f64, UnitError> {
     let si = factors
         .iter()
         .fold(number, |acc, f| acc * f.si_value.powi(f.power));
@@ -422,7 +577,7 @@ pub fn parse_quantity(text: &str, dim: Dimension) -> Result<f64, UnitError> {
         Ok(si)
     } else {
         Err(UnitError::TooLarge {
-            expected: dim,
+            expected,
             text: text.to_string(),
         })
     }
@@ -520,7 +675,11 @@ fn parse_unit(unit: &str) -> Result<Vec<Factor>, UnitProblem> {
         Some((n, d)) => (n, Some(d)),
         None => (unit, None),
     };
-    let mut factors = parse_product(numerator, 1)?;
+    // "1/s": a numerator of just 1 has no factors.
+    let mut factors = match (numerator.trim(), denominator) {
+        ("1", Some(_)) => Vec::new(),
+        _ => parse_product(numerator, 1)?,
+    };
     if let Some(denominator) = denominator {
         factors.extend(parse_product(denominator, -1)?);
     }
@@ -593,80 +752,62 @@ fn look_up(unit: &str) -> Option<(Kind, f64)> {
         .find_map(|&kind| kind.si_value_of_one(unit).map(|v| (kind, v)))
 }
 
-fn dims_of(factors: &[Factor]) -> Dims {
-    factors.iter().fold([0; 4], |mut dims, f| {
-        for (d, k) in dims.iter_mut().zip(f.kind.dims()) {
-            *d += k * i64::from(f.power);
-        }
-        dims
+fn dimension_of(factors: &[Factor]) -> Dimension {
+    factors.iter().fold(Dimension::DIMENSIONLESS, |d, f| {
+        d * f.kind.dimension().powi(f.power)
     })
 }
 
 fn check_dimension(factors: &[Factor], expected: Dimension, text: &str) -> Result<(), UnitError> {
-    let dims = dims_of(factors);
-    // N·m is both a torque and an energy, but a torque typed in joules or
-    // watt-hours is a mix-up worth pointing out.
-    let energy_named = factors
-        .iter()
-        .any(|f| matches!(f.kind, Kind::Energy | Kind::Power));
-    if dims == expected.dims() && !(expected == Dimension::Torque && energy_named) {
+    let found = dimension_of(factors);
+    if found == expected {
         return Ok(());
     }
-    if expected == Dimension::AngularSpeed && dims == FREQUENCY {
+    if expected == Dimension::ANGULAR_SPEED && found == Dimension::FREQUENCY {
         return Err(UnitError::AmbiguousFrequency {
             text: text.to_string(),
         });
     }
+    // Torque and energy are one dimension; a value typed in joules or watt-hours
+    // is an energy, one typed as N·m could be either.
+    let energy_named = factors
+        .iter()
+        .any(|f| matches!(f.kind, Kind::Energy | Kind::Power));
+    let words = if found == Dimension::ENERGY && energy_named {
+        Cow::Borrowed("an energy")
+    } else {
+        found.describe()
+    };
     Err(UnitError::WrongDimension {
         expected,
         text: text.to_string(),
-        found: describe_dims(dims, energy_named),
-        hint: misreading_hint(factors, dims, expected),
+        found: words,
+        hint: misreading_hint(factors, found, expected),
     })
-}
-
-/// What a value of these dimensions is, in words, if it has a common name.
-fn describe_dims(dims: Dims, energy_named: bool) -> Option<&'static str> {
-    if dims == Dimension::Torque.dims() {
-        return Some(if energy_named {
-            "an energy"
-        } else {
-            "a torque or an energy"
-        });
-    }
-    if let Some(dim) = Dimension::ALL.iter().find(|d| d.dims() == dims) {
-        return Some(dim.describe());
-    }
-    match dims {
-        FREQUENCY => Some("a frequency"),
-        [2, 0, 0, 0] => Some("an area"),
-        [3, 0, 0, 0] => Some("a volume"),
-        _ => None,
-    }
 }
 
 /// A hint from [`MISREADINGS`] if reading that unit as what was probably meant
 /// gives the expected dimension (`100 lb` for a force).
-fn misreading_hint(factors: &[Factor], dims: Dims, expected: Dimension) -> Option<&'static str> {
+fn misreading_hint(
+    factors: &[Factor],
+    found: Dimension,
+    expected: Dimension,
+) -> Option<&'static str> {
     MISREADINGS.iter().find_map(|&(unit, meant, hint)| {
         let factor = factors.iter().find(|f| f.unit == unit)?;
-        let power: i64 = factors
+        let power: i32 = factors
             .iter()
             .filter(|f| f.unit == unit)
-            .map(|f| i64::from(f.power))
+            .map(|f| f.power)
             .sum();
-        let mut reread = dims;
-        for ((d, m), k) in reread.iter_mut().zip(meant.dims()).zip(factor.kind.dims()) {
-            *d += power * (m - k);
-        }
-        (power != 0 && reread == expected.dims()).then_some(hint)
+        let reread = found * meant.dimension().powi(power) / factor.kind.dimension().powi(power);
+        (power != 0 && reread == expected).then_some(hint)
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use Dimension::*;
     use proptest::prelude::*;
     use std::f64::consts::PI;
 
@@ -695,99 +836,107 @@ mod tests {
     fn units_every_spelling_matches_its_si_twin() {
         let cases: &[(&str, Dimension, f64)] = &[
             // Angular speed.
-            ("3000rpm", AngularSpeed, 3000.0 * RPM),
-            ("3000 rpm", AngularSpeed, 3000.0 * RPM),
-            ("3000 RPM", AngularSpeed, 3000.0 * RPM),
-            ("3000 r/min", AngularSpeed, 3000.0 * RPM),
-            ("3000 rev/min", AngularSpeed, 3000.0 * RPM),
-            ("1 rev/s", AngularSpeed, 2.0 * PI),
-            ("1 rps", AngularSpeed, 2.0 * PI),
-            ("2 rad/s", AngularSpeed, 2.0),
-            ("30 deg/s", AngularSpeed, 30.0 * DEG),
-            ("30 °/s", AngularSpeed, 30.0 * DEG),
-            ("2", AngularSpeed, 2.0),
+            ("3000rpm", Dimension::ANGULAR_SPEED, 3000.0 * RPM),
+            ("3000 rpm", Dimension::ANGULAR_SPEED, 3000.0 * RPM),
+            ("3000 RPM", Dimension::ANGULAR_SPEED, 3000.0 * RPM),
+            ("3000 r/min", Dimension::ANGULAR_SPEED, 3000.0 * RPM),
+            ("3000 rev/min", Dimension::ANGULAR_SPEED, 3000.0 * RPM),
+            ("1 rev/s", Dimension::ANGULAR_SPEED, 2.0 * PI),
+            ("1 rps", Dimension::ANGULAR_SPEED, 2.0 * PI),
+            ("2 rad/s", Dimension::ANGULAR_SPEED, 2.0),
+            ("30 deg/s", Dimension::ANGULAR_SPEED, 30.0 * DEG),
+            ("30 °/s", Dimension::ANGULAR_SPEED, 30.0 * DEG),
+            ("2", Dimension::ANGULAR_SPEED, 2.0),
             // Length.
-            ("15ft", Length, 15.0 * FOOT),
-            ("15 ft", Length, 15.0 * FOOT),
-            ("15 feet", Length, 15.0 * FOOT),
-            ("12 in", Length, 12.0 * IN),
-            ("12in", Length, 12.0 * IN),
-            ("2 cm", Length, 0.02),
-            ("5 mm", Length, 0.005),
-            ("1.5 mi", Length, 1.5 * MILE),
-            ("-2.5e-1 m", Length, -0.25),
-            ("  0.5  ", Length, 0.5),
+            ("15ft", Dimension::LENGTH, 15.0 * FOOT),
+            ("15 ft", Dimension::LENGTH, 15.0 * FOOT),
+            ("15 feet", Dimension::LENGTH, 15.0 * FOOT),
+            ("12 in", Dimension::LENGTH, 12.0 * IN),
+            ("12in", Dimension::LENGTH, 12.0 * IN),
+            ("2 cm", Dimension::LENGTH, 0.02),
+            ("5 mm", Dimension::LENGTH, 0.005),
+            ("1.5 mi", Dimension::LENGTH, 1.5 * MILE),
+            ("-2.5e-1 m", Dimension::LENGTH, -0.25),
+            ("  0.5  ", Dimension::LENGTH, 0.5),
             // Mass.
-            ("250 g", Mass, 0.25),
-            ("1.2 kg", Mass, 1.2),
-            ("2 lb", Mass, 2.0 * POUND),
-            ("2 lbs", Mass, 2.0 * POUND),
-            ("2 pounds", Mass, 2.0 * POUND),
-            ("8 oz", Mass, 8.0 * POUND / 16.0),
-            ("1 slug", Mass, POUND_FORCE / FOOT),
+            ("250 g", Dimension::MASS, 0.25),
+            ("1.2 kg", Dimension::MASS, 1.2),
+            ("2 lb", Dimension::MASS, 2.0 * POUND),
+            ("2 lbs", Dimension::MASS, 2.0 * POUND),
+            ("2 pounds", Dimension::MASS, 2.0 * POUND),
+            ("8 oz", Dimension::MASS, 8.0 * POUND / 16.0),
+            ("1 slug", Dimension::MASS, POUND_FORCE / FOOT),
             // Time.
-            ("1/3 s", Time, 1.0 / 3.0),
-            ("1 / 3 s", Time, 1.0 / 3.0),
-            ("1/3", Time, 1.0 / 3.0),
-            ("1/3s", Time, 1.0 / 3.0),
-            ("500 ms", Time, 0.5),
-            ("2 min", Time, 120.0),
-            ("1 h", Time, 3600.0),
-            ("3 sec", Time, 3.0),
+            ("1/3 s", Dimension::TIME, 1.0 / 3.0),
+            ("1 / 3 s", Dimension::TIME, 1.0 / 3.0),
+            ("1/3", Dimension::TIME, 1.0 / 3.0),
+            ("1/3s", Dimension::TIME, 1.0 / 3.0),
+            ("500 ms", Dimension::TIME, 0.5),
+            ("2 min", Dimension::TIME, 120.0),
+            ("1 h", Dimension::TIME, 3600.0),
+            ("3 sec", Dimension::TIME, 3.0),
             // Angle.
-            ("14deg", Angle, 14.0 * DEG),
-            ("14°", Angle, 14.0 * DEG),
-            ("14 °", Angle, 14.0 * DEG),
-            ("14 degrees", Angle, 14.0 * DEG),
-            ("0.5 rev", Angle, PI),
-            ("1", Angle, 1.0),
+            ("14deg", Dimension::ANGLE, 14.0 * DEG),
+            ("14°", Dimension::ANGLE, 14.0 * DEG),
+            ("14 °", Dimension::ANGLE, 14.0 * DEG),
+            ("14 degrees", Dimension::ANGLE, 14.0 * DEG),
+            ("0.5 rev", Dimension::ANGLE, PI),
+            ("1", Dimension::ANGLE, 1.0),
             // Speed.
-            ("3 m/s", Speed, 3.0),
-            ("60 mph", Speed, 60.0 * MILE / 3600.0),
-            ("100 km/h", Speed, 100_000.0 / 3600.0),
-            ("10 ft/s", Speed, 10.0 * FOOT),
+            ("3 m/s", Dimension::SPEED, 3.0),
+            ("60 mph", Dimension::SPEED, 60.0 * MILE / 3600.0),
+            ("100 km/h", Dimension::SPEED, 100_000.0 / 3600.0),
+            ("10 ft/s", Dimension::SPEED, 10.0 * FOOT),
             // Acceleration.
-            ("9.81 m/s^2", Acceleration, 9.81),
-            ("9.81 m/s²", Acceleration, 9.81),
-            ("9.81 m s^-2", Acceleration, 9.81),
-            ("32.2 ft/s^2", Acceleration, 32.2 * FOOT),
-            ("1 g0", Acceleration, G0),
+            ("9.81 m/s^2", Dimension::ACCELERATION, 9.81),
+            ("9.81 m/s²", Dimension::ACCELERATION, 9.81),
+            ("9.81 m s^-2", Dimension::ACCELERATION, 9.81),
+            ("32.2 ft/s^2", Dimension::ACCELERATION, 32.2 * FOOT),
+            ("1 g0", Dimension::ACCELERATION, G0),
             // Force.
-            ("100 lbf", Force, 100.0 * POUND_FORCE),
-            ("5 N", Force, 5.0),
-            ("2 kN", Force, 2000.0),
-            ("1 kg*m/s^2", Force, 1.0),
+            ("100 lbf", Dimension::FORCE, 100.0 * POUND_FORCE),
+            ("5 N", Dimension::FORCE, 5.0),
+            ("2 kN", Dimension::FORCE, 2000.0),
+            ("1 kg*m/s^2", Dimension::FORCE, 1.0),
             // Stiffness and damping.
-            ("10 N/m", Stiffness, 10.0),
-            ("5 lbf/in", Stiffness, 5.0 * POUND_FORCE / IN),
-            ("0.3 N*s/m", Damping, 0.3),
-            ("0.3 N·s/m", Damping, 0.3),
-            ("0.3 N⋅s/m", Damping, 0.3),
-            ("0.3 N s/m", Damping, 0.3),
-            ("2 lbf*s/ft", Damping, 2.0 * POUND_FORCE / FOOT),
+            ("10 N/m", Dimension::STIFFNESS, 10.0),
+            ("5 lbf/in", Dimension::STIFFNESS, 5.0 * POUND_FORCE / IN),
+            ("0.3 N*s/m", Dimension::DAMPING, 0.3),
+            ("0.3 N·s/m", Dimension::DAMPING, 0.3),
+            ("0.3 N⋅s/m", Dimension::DAMPING, 0.3),
+            ("0.3 N s/m", Dimension::DAMPING, 0.3),
+            ("2 lbf*s/ft", Dimension::DAMPING, 2.0 * POUND_FORCE / FOOT),
             // Torque.
-            ("5 N*m", Torque, 5.0),
-            ("5 N m", Torque, 5.0),
-            ("5 N·m", Torque, 5.0),
-            ("5 Nm", Torque, 5.0),
-            ("3 lbf*ft", Torque, 3.0 * POUND_FORCE * FOOT),
-            ("3 ft*lbf", Torque, 3.0 * POUND_FORCE * FOOT),
+            ("5 N*m", Dimension::TORQUE, 5.0),
+            ("5 N m", Dimension::TORQUE, 5.0),
+            ("5 N·m", Dimension::TORQUE, 5.0),
+            ("5 Nm", Dimension::TORQUE, 5.0),
+            ("3 lbf*ft", Dimension::TORQUE, 3.0 * POUND_FORCE * FOOT),
+            ("3 ft*lbf", Dimension::TORQUE, 3.0 * POUND_FORCE * FOOT),
             // Moment of inertia.
-            ("0.001 kg*m^2", MomentOfInertia, 0.001),
-            ("0.001 kg·m²", MomentOfInertia, 0.001),
-            ("10 g*cm^2", MomentOfInertia, 10.0 * 1e-3 * 1e-4),
-            ("2 lb*ft^2", MomentOfInertia, 2.0 * POUND * FOOT * FOOT),
+            ("0.001 kg*m^2", Dimension::MOMENT_OF_INERTIA, 0.001),
+            ("0.001 kg·m²", Dimension::MOMENT_OF_INERTIA, 0.001),
+            (
+                "10 g*cm^2",
+                Dimension::MOMENT_OF_INERTIA,
+                10.0 * 1e-3 * 1e-4,
+            ),
+            (
+                "2 lb*ft^2",
+                Dimension::MOMENT_OF_INERTIA,
+                2.0 * POUND * FOOT * FOOT,
+            ),
             // Energy and power.
-            ("1 kJ", Energy, 1000.0),
-            ("5 J", Energy, 5.0),
-            ("5 N*m", Energy, 5.0),
-            ("2 ft*lbf", Energy, 2.0 * FOOT * POUND_FORCE),
-            ("3 hp", Power, 3.0 * HORSEPOWER),
-            ("746 W", Power, 746.0),
-            ("2 kW", Power, 2000.0),
+            ("1 kJ", Dimension::ENERGY, 1000.0),
+            ("5 J", Dimension::ENERGY, 5.0),
+            ("5 N*m", Dimension::ENERGY, 5.0),
+            ("2 ft*lbf", Dimension::ENERGY, 2.0 * FOOT * POUND_FORCE),
+            ("3 hp", Dimension::POWER, 3.0 * HORSEPOWER),
+            ("746 W", Dimension::POWER, 746.0),
+            ("2 kW", Dimension::POWER, 2000.0),
             // Dimensionless.
-            ("0.25", Dimensionless, 0.25),
-            ("5 %", Dimensionless, 0.05),
+            ("0.25", Dimension::DIMENSIONLESS, 0.25),
+            ("5 %", Dimension::DIMENSIONLESS, 0.05),
         ];
         for &(text, dim, want) in cases {
             assert_close(text, dim, want);
@@ -827,60 +976,67 @@ mod tests {
         let cases = [
             (
                 "3 ft",
-                AngularSpeed,
+                Dimension::ANGULAR_SPEED,
                 "expects an angular speed; '3 ft' is a length",
             ),
             (
                 "3 m/s",
-                AngularSpeed,
+                Dimension::ANGULAR_SPEED,
                 "expects an angular speed; '3 m/s' is a speed",
             ),
             (
                 "3000 rpm",
-                Speed,
+                Dimension::SPEED,
                 "expects a speed; '3000 rpm' is an angular speed",
             ),
             (
                 "2 rad",
-                Dimensionless,
+                Dimension::DIMENSIONLESS,
                 "expects a dimensionless number; '2 rad' is an angle",
             ),
             (
                 "5 %",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '5 %' is a dimensionless number",
             ),
-            ("5 J", Torque, "expects a torque; '5 J' is an energy"),
             (
                 "5 N*m",
-                Force,
+                Dimension::FORCE,
                 "expects a force; '5 N*m' is a torque or an energy",
             ),
-            ("50 Hz", Time, "expects a time; '50 Hz' is a frequency"),
-            ("3 m^2", Length, "expects a length; '3 m^2' is an area"),
+            (
+                "50 Hz",
+                Dimension::TIME,
+                "expects a time; '50 Hz' is a frequency",
+            ),
+            (
+                "3 m^2",
+                Dimension::LENGTH,
+                "expects a length; '3 m^2' is an area",
+            ),
             (
                 "3 kg*m",
-                Length,
-                "expects a length; '3 kg*m' is not a length",
+                Dimension::LENGTH,
+                "expects a length; '3 kg*m' is a quantity in kg·m",
             ),
             (
                 "100 lb",
-                Force,
+                Dimension::FORCE,
                 "expects a force; '100 lb' is a mass (for pound-force write 'lbf')",
             ),
             (
                 "5 lb/in",
-                Stiffness,
-                "expects a stiffness; '5 lb/in' is not a stiffness (for pound-force write 'lbf')",
+                Dimension::STIFFNESS,
+                "expects a stiffness; '5 lb/in' is a quantity in kg/m (for pound-force write 'lbf')",
             ),
             (
                 "2 g",
-                Acceleration,
+                Dimension::ACCELERATION,
                 "expects an acceleration; '2 g' is a mass (for standard gravity write 'g0')",
             ),
             (
                 "50 Hz",
-                AngularSpeed,
+                Dimension::ANGULAR_SPEED,
                 "expects an angular speed; '50 Hz' is a frequency, which is ambiguous for a \
                  rotation (revolutions or radians per second?): write it in rpm, rev/s or rad/s",
             ),
@@ -895,102 +1051,114 @@ mod tests {
         let cases = [
             (
                 "abc",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; 'abc' is not a number with a unit",
             ),
             (
                 "m",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; 'm' is not a number with a unit",
             ),
             (
                 "- 3 m",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '- 3 m' is not a number with a unit",
             ),
             (
                 "3 m//s",
-                Speed,
+                Dimension::SPEED,
                 "expects a speed; '3 m//s' is not a number with a unit",
             ),
             (
                 "3 m/s/s",
-                Acceleration,
+                Dimension::ACCELERATION,
                 "expects an acceleration; '3 m/s/s' is not a number with a unit",
             ),
             (
                 "3 m^",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '3 m^' is not a number with a unit",
             ),
             (
                 "3 m^99",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '3 m^99' is not a number with a unit",
             ),
             (
                 "3,5 m",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '3,5 m' is not a number with a unit",
             ),
             (
                 "3 /s",
-                AngularSpeed,
+                Dimension::ANGULAR_SPEED,
                 "expects an angular speed; '3 /s' is not a number with a unit",
             ),
             (
                 "3 kgg",
-                Mass,
+                Dimension::MASS,
                 "expects a mass; unknown unit 'kgg' in '3 kgg'",
             ),
             (
                 "3 furlongs",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; unknown unit 'furlongs' in '3 furlongs'",
             ),
             (
                 "3 kgg^2",
-                Mass,
+                Dimension::MASS,
                 "expects a mass; unknown unit 'kgg' in '3 kgg^2'",
             ),
             (
                 "1/0 m",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '1/0 m' is not a finite number",
             ),
             (
                 "0/0",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '0/0' is not a finite number",
             ),
             (
                 "nan",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; 'nan' is not a finite number",
             ),
             (
                 "NaN m",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; 'NaN m' is not a finite number",
             ),
-            ("inf", Mass, "expects a mass; 'inf' is not a finite number"),
+            (
+                "inf",
+                Dimension::MASS,
+                "expects a mass; 'inf' is not a finite number",
+            ),
             (
                 "-infinity rpm",
-                AngularSpeed,
+                Dimension::ANGULAR_SPEED,
                 "expects an angular speed; '-infinity rpm' is not a finite number",
             ),
             (
                 "1e999 m",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '1e999 m' is not a finite number",
             ),
             (
                 "1e308 mi",
-                Length,
+                Dimension::LENGTH,
                 "expects a length; '1e308 mi' is too large to convert to SI units",
             ),
-            ("", Length, "expects a length, but the value is empty"),
-            ("   ", Torque, "expects a torque, but the value is empty"),
+            (
+                "",
+                Dimension::LENGTH,
+                "expects a length, but the value is empty",
+            ),
+            (
+                "   ",
+                Dimension::TORQUE,
+                "expects a torque or an energy, but the value is empty",
+            ),
         ];
         for (text, dim, want) in cases {
             assert_eq!(message(text, dim), want, "{text:?} as {dim:?}");
@@ -1029,6 +1197,59 @@ mod tests {
         );
     }
 
+    #[test]
+    fn units_any_product_of_powers_is_a_dimension() {
+        // Quadratic drag's c (F = c·v²), a rotational damper, an impulse.
+        let cases: &[(&str, [i8; 4], f64, &str)] = &[
+            ("0.4 kg/m", [-1, 1, 0, 0], 0.4, "kg/m"),
+            ("0.05 N*m*s/rad", [2, 1, -1, -1], 0.05, "N·m·s/rad"),
+            ("3 N*s", [1, 1, -1, 0], 3.0, "N·s"),
+            (
+                "2 lbf*s^2/ft^2",
+                [-1, 1, 0, 0],
+                2.0 * POUND_FORCE / FOOT / FOOT,
+                "kg/m",
+            ),
+            ("4 1/s", [0, 0, -1, 0], 4.0, "Hz"),
+            ("1 rad/s^2", [0, 0, -2, 1], 1.0, "rad/s²"),
+            ("2 m^2/s", [2, 0, -1, 0], 2.0, "m²/s"),
+            ("5 kg/m^3", [-3, 1, 0, 0], 5.0, "kg/m³"),
+            ("1 1/m^4", [-4, 0, 0, 0], 1.0, "1/m^4"),
+        ];
+        for &(text, exponents, want, unit) in cases {
+            let [m, kg, s, rad] = exponents;
+            let dim = Dimension::new(m, kg, s, rad);
+            let (value, found) = parse_any(text).unwrap();
+            assert_eq!(found, dim, "{text}");
+            assert!((value - want).abs() <= 1e-12 * want, "{text}: {value}");
+            assert_close(text, dim, want);
+            assert_eq!(dim.si_unit(), unit, "{text}");
+            assert_eq!(Dimension::of_unit(unit), Some(dim), "{unit}");
+        }
+        assert_eq!(
+            message("0.4 kg/m", Dimension::DAMPING),
+            "expects a damping coefficient; '0.4 kg/m' is a quantity in kg/m"
+        );
+        assert_eq!(
+            message("0.4 N*s/m", Dimension::new(-1, 1, 0, 0)),
+            "expects a quantity in kg/m; '0.4 N*s/m' is a damping coefficient"
+        );
+        assert_eq!(
+            parse_any("3 kgg").unwrap_err().to_string(),
+            "expects a number; unknown unit 'kgg' in '3 kgg'"
+        );
+    }
+
+    #[test]
+    fn units_dimension_arithmetic_matches_the_units() {
+        let d = Dimension::FORCE / Dimension::SPEED.powi(2);
+        assert_eq!(d, Dimension::of_unit("kg/m").unwrap());
+        assert_eq!(Dimension::SPEED * Dimension::TIME, Dimension::LENGTH);
+        assert_eq!(Dimension::AREA.sqrt(), Some(Dimension::LENGTH));
+        assert_eq!(Dimension::LENGTH.sqrt(), None);
+        assert_eq!(Dimension::ENERGY, Dimension::TORQUE);
+    }
+
     proptest! {
         #[test]
         fn units_never_panic_on_any_text(text in any::<String>(), d in 0..Dimension::ALL.len()) {
@@ -1051,9 +1272,23 @@ mod tests {
         }
 
         #[test]
+        fn units_every_dimension_round_trips_through_its_si_unit(
+            e in proptest::array::uniform4(-4i8..=4),
+            x in -1e6f64..1e6,
+        ) {
+            let dim = Dimension::new(e[0], e[1], e[2], e[3]);
+            let text = format!("{x} {}", dim.si_unit());
+            let got = parse_quantity(&text, dim);
+            prop_assert!(got.is_ok(), "{text}: {got:?}");
+            let got = got.unwrap_or(f64::NAN);
+            prop_assert!((got - x).abs() <= 1e-12 * x.abs(), "{text}: {got}");
+            prop_assert_eq!(parse_any(&text).map(|(_, d)| d), Ok(dim));
+        }
+
+        #[test]
         fn units_metres_round_trip(x in any::<f64>().prop_filter("finite", |x| x.is_finite())) {
-            prop_assert_eq!(parse_quantity(&format!("{x} m"), Length), Ok(x));
-            prop_assert_eq!(parse_quantity(&format!("{x:e}m"), Length), Ok(x));
+            prop_assert_eq!(parse_quantity(&format!("{x} m"), Dimension::LENGTH), Ok(x));
+            prop_assert_eq!(parse_quantity(&format!("{x:e}m"), Dimension::LENGTH), Ok(x));
             prop_assert_eq!(parse_number(&format!("{x}")), Ok(x));
         }
     }

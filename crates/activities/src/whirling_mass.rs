@@ -22,7 +22,7 @@ use crate::activity::{
     Activity, ActivityError, Numerics, Outcome, PolarSense, ResultSpec, polar_table,
 };
 use crate::param::{Bound, Default, Kind, ParamSpec, Params};
-use crate::units::Dimension::*;
+use crate::units::Dimension;
 use crate::view::{PlotSpec, Row, Series, Shape, Source, Style, TrailSpec, circle};
 use dynlab_core::events::brent;
 use dynlab_core::{Direction, Event, SecondOrder, System, solve};
@@ -34,7 +34,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "m",
         symbol: "m",
-        kind: Kind::Quantity(Mass),
+        kind: Kind::Quantity(Dimension::MASS),
         default: Default::Number(0.25),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -43,7 +43,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "c",
         symbol: "c",
-        kind: Kind::Quantity(Damping),
+        kind: Kind::Quantity(Dimension::DAMPING),
         default: Default::Number(0.3),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -52,7 +52,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "k",
         symbol: "k",
-        kind: Kind::Quantity(Stiffness),
+        kind: Kind::Quantity(Dimension::STIFFNESS),
         default: Default::Number(100.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -61,7 +61,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "L",
         symbol: "L",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.5),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -70,7 +70,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "M",
         symbol: "M",
-        kind: Kind::Quantity(Torque),
+        kind: Kind::Quantity(Dimension::TORQUE),
         default: Default::Number(5.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -79,7 +79,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "R0",
         symbol: "R(0)",
-        kind: Kind::Quantity(Length),
+        kind: Kind::Quantity(Dimension::LENGTH),
         default: Default::Number(0.1),
         min: Bound::Exclusive(0.0),
         max: Bound::None,
@@ -88,7 +88,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "theta0",
         symbol: "θ(0)",
-        kind: Kind::Quantity(Angle),
+        kind: Kind::Quantity(Dimension::ANGLE),
         default: Default::Number(0.0),
         min: Bound::None,
         max: Bound::None,
@@ -97,7 +97,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "Rdot0",
         symbol: "Ṙ(0)",
-        kind: Kind::Quantity(Speed),
+        kind: Kind::Quantity(Dimension::SPEED),
         default: Default::Number(0.0),
         min: Bound::None,
         max: Bound::None,
@@ -106,7 +106,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "thetadot0",
         symbol: "θ̇(0)",
-        kind: Kind::Quantity(AngularSpeed),
+        kind: Kind::Quantity(Dimension::ANGULAR_SPEED),
         default: Default::Number(0.0),
         min: Bound::None,
         max: Bound::None,
@@ -115,7 +115,7 @@ const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "t_end",
         symbol: "t_end",
-        kind: Kind::Quantity(Time),
+        kind: Kind::Quantity(Dimension::TIME),
         default: Default::Number(5.0),
         min: Bound::Exclusive(0.0),
         max: Bound::None,

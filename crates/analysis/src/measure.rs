@@ -84,30 +84,30 @@ pub struct PendulumAnalysis {
 /// `total` (time); optional `sigma_L`, `sigma_T` (or `sigma_total`) and `theta0`.
 pub fn trials_from(table: &Table) -> Result<Vec<Trial>, AnalysisError> {
     let n = table.rows();
-    let l = table.require("L", Dimension::Length, "pendulum length")?;
+    let l = table.require("L", Dimension::LENGTH, "pendulum length")?;
     let zeros = || vec![0.0; n];
     let sigma_l = table
-        .quantity("sigma_L", Dimension::Length)?
+        .quantity("sigma_L", Dimension::LENGTH)?
         .unwrap_or_else(zeros);
     let theta0 = table
-        .quantity("theta0", Dimension::Angle)?
+        .quantity("theta0", Dimension::ANGLE)?
         .unwrap_or_else(zeros);
-    let (t, sigma_t) = match table.quantity("T", Dimension::Time)? {
+    let (t, sigma_t) = match table.quantity("T", Dimension::TIME)? {
         Some(t) => (
             t,
             table
-                .quantity("sigma_T", Dimension::Time)?
+                .quantity("sigma_T", Dimension::TIME)?
                 .unwrap_or_else(zeros),
         ),
         None => {
             let swings = table.require(
                 "N",
-                Dimension::Dimensionless,
+                Dimension::DIMENSIONLESS,
                 "number of swings timed (with 'total')",
             )?;
-            let total = table.require("total", Dimension::Time, "the time of N swings")?;
+            let total = table.require("total", Dimension::TIME, "the time of N swings")?;
             let sigma_total = table
-                .quantity("sigma_total", Dimension::Time)?
+                .quantity("sigma_total", Dimension::TIME)?
                 .unwrap_or_else(zeros);
             if let Some(i) = swings.iter().position(|&s| s < 1.0 || s.fract() != 0.0) {
                 return Err(AnalysisError::new(
@@ -317,9 +317,9 @@ pub struct BallE {
 /// e per ball from a table: `h_drop`, `h_rebound` (lengths), optional `ball` (a name or
 /// number; rows of one ball are repeated drops) and `sigma_h` (length).
 pub fn restitution(table: &Table) -> Result<Vec<BallE>, AnalysisError> {
-    let hd = table.require("h_drop", Dimension::Length, "drop height")?;
-    let hr = table.require("h_rebound", Dimension::Length, "rebound height")?;
-    let sigma_h = table.quantity("sigma_h", Dimension::Length)?;
+    let hd = table.require("h_drop", Dimension::LENGTH, "drop height")?;
+    let hr = table.require("h_rebound", Dimension::LENGTH, "rebound height")?;
+    let sigma_h = table.quantity("sigma_h", Dimension::LENGTH)?;
     let names: Vec<String> = match table.column("ball") {
         Some(c) => c.cells.clone(),
         None => (1..=hd.len()).map(|i| i.to_string()).collect(),

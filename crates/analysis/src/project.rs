@@ -19,7 +19,7 @@
 //!   "calibration": {"stick": [{"x": 0, "y": 0}, {"x": 200, "y": 0}], "length": "1 m"},
 //!   "tracks": [{"name": "ball", "points": [[0, 10, 100], [5, 30, 60]]}]}"#;
 //! let table = VideoProject::parse(text).unwrap().table(None).unwrap();
-//! let y = table.quantity("y", dynlab_activities::units::Dimension::Length).unwrap().unwrap();
+//! let y = table.quantity("y", dynlab_activities::units::Dimension::LENGTH).unwrap().unwrap();
 //! assert_eq!(y, vec![0.0, 0.2]); // 40 px up at 200 px/m
 //! ```
 
@@ -228,7 +228,7 @@ impl VideoProject {
         let metres_per_pixel = match stick.as_slice() {
             [a, b] => {
                 let length = match cal.get("length") {
-                    Some(Value::String(s)) => parse_quantity(s, Dimension::Length)
+                    Some(Value::String(s)) => parse_quantity(s, Dimension::LENGTH)
                         .map_err(|e| err("calibration.length", format!("'{s}' {e}")))?,
                     Some(Value::Number(n)) => n.as_f64().unwrap_or(f64::NAN),
                     _ => 1.0,

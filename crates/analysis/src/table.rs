@@ -19,7 +19,7 @@
 //! use dynlab_analysis::table::Table;
 //! use dynlab_activities::units::Dimension;
 //! let t = Table::parse("L [ft],T [s]\n15,4.3\n20,4.95\n").unwrap();
-//! let l = t.quantity("L", Dimension::Length).unwrap().unwrap();
+//! let l = t.quantity("L", Dimension::LENGTH).unwrap().unwrap();
 //! assert!((l[0] - 4.572).abs() < 1e-12);
 //! ```
 

@@ -46,18 +46,18 @@ const M_PER_PX: f64 = 1.5 * 0.3048 / 300.0;
 fn positions_are_metres_from_the_origin_with_y_up_and_frames_in_order() {
     let t = table(&base());
     close(
-        &column(&t, "frame", Dimension::Dimensionless),
+        &column(&t, "frame", Dimension::DIMENSIONLESS),
         &[1.0, 4.0, 7.0],
         0.0,
     );
-    close(&column(&t, "t", Dimension::Time), &[0.0, 0.1, 0.2], 1e-15);
+    close(&column(&t, "t", Dimension::TIME), &[0.0, 0.1, 0.2], 1e-15);
     close(
-        &column(&t, "x", Dimension::Length),
+        &column(&t, "x", Dimension::LENGTH),
         &[300.0 * M_PER_PX, 0.0, 150.0 * M_PER_PX],
         1e-15,
     );
     close(
-        &column(&t, "y", Dimension::Length),
+        &column(&t, "y", Dimension::LENGTH),
         &[300.0 * M_PER_PX, 0.0, 150.0 * M_PER_PX],
         1e-15,
     );
@@ -73,13 +73,13 @@ fn a_rotated_axis_and_a_slow_motion_rate() {
     p["recorded_fps"] = json!(240);
     let t = table(&p);
     close(
-        &column(&t, "t", Dimension::Time),
+        &column(&t, "t", Dimension::TIME),
         &[0.0, 3.0 / 240.0, 6.0 / 240.0],
         1e-15,
     );
     // (400, 100): 300 px right of the origin and 300 px above it.
-    let x = column(&t, "x", Dimension::Length);
-    let y = column(&t, "y", Dimension::Length);
+    let x = column(&t, "x", Dimension::LENGTH);
+    let y = column(&t, "y", Dimension::LENGTH);
     close(&[x[0], y[0]], &[300.0 * M_PER_PX, -300.0 * M_PER_PX], 1e-15);
 }
 
@@ -115,11 +115,11 @@ fn angles_about_the_pivot_from_the_downward_vertical_are_continuous() {
         .collect();
     p["tracks"] = json!([{"name": "bob", "points": points}]);
     let t = table(&p);
-    close(&column(&t, "theta", Dimension::Angle), &angles, 1e-12);
+    close(&column(&t, "theta", Dimension::ANGLE), &angles, 1e-12);
     // The distance to the pivot is the same in every frame.
     let (x, y) = (
-        column(&t, "x", Dimension::Length),
-        column(&t, "y", Dimension::Length),
+        column(&t, "x", Dimension::LENGTH),
+        column(&t, "y", Dimension::LENGTH),
     );
     let (px, py) = ((320.0 - 100.0) * M_PER_PX, (400.0 - 240.0) * M_PER_PX);
     for (x, y) in x.iter().zip(&y) {

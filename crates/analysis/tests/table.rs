@@ -21,7 +21,7 @@ fn a_semicolon_file_with_decimal_commas_reads_as_the_comma_file() {
     let a = Table::parse(&excel).unwrap();
     let b = Table::parse(COMMAS).unwrap();
     assert_eq!(a, b);
-    for (name, dim) in [("L", Dimension::Length), ("total", Dimension::Time)] {
+    for (name, dim) in [("L", Dimension::LENGTH), ("total", Dimension::TIME)] {
         assert_eq!(
             a.quantity(name, dim).unwrap(),
             b.quantity(name, dim).unwrap()
@@ -52,7 +52,7 @@ fn tabs_and_points_in_a_semicolon_file_are_read_too() {
 #[test]
 fn a_decimal_comma_in_a_comma_file_says_how_to_write_it() {
     let t = Table::parse("L [m]\tT [s]\n2,5\t3\n").unwrap();
-    let e = t.quantity("L", Dimension::Length).unwrap_err();
+    let e = t.quantity("L", Dimension::LENGTH).unwrap_err();
     assert!(e.message.contains("'2,5' is not a number"), "{e}");
     assert!(e.message.contains("';'"), "{e}");
 }

@@ -12,6 +12,7 @@ use dynlab_analysis::model_fit::fit_activity;
 use dynlab_analysis::project::VideoProject;
 use dynlab_analysis::table::Table;
 use serde_json::json;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// Which experiment a table comes from.
@@ -376,13 +377,10 @@ fn fit_activity_command(args: &FitArgs, id: &str) -> Result<(), Failure> {
             have.join(", ")
         )));
     };
-    let dim = Dimension::ALL
-        .into_iter()
-        .find(|d| d.si_unit() == model_column.unit)
-        .unwrap_or(Dimension::Dimensionless);
+    let dim = Dimension::of_unit(model_column.unit).unwrap_or(Dimension::DIMENSIONLESS);
     let table = read(&args.file, args.track.as_deref())?;
     let t = table
-        .require(&args.x, Dimension::Time, "the times of the measurements")
+        .require(&args.x, Dimension::TIME, "the times of the measurements")
         .map_err(bad)?;
     let y = table
         .require(&args.y, dim, "the measured values")
@@ -392,7 +390,7 @@ fn fit_activity_command(args: &FitArgs, id: &str) -> Result<(), Failure> {
         a.params()
             .iter()
             .find(|s| s.name == n)
-            .map_or("", |s| s.unit())
+            .map_or(Cow::Borrowed(""), |s| s.unit())
     };
     if args.json {
         let out = json!({

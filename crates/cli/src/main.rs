@@ -244,7 +244,7 @@ fn parse_numerics(
         .map_err(|e| Failure::Input(format!("--method: {e}")))?;
     let dt = match dt {
         Some(text) => Some(
-            parse_quantity(text, Dimension::Time)
+            parse_quantity(text, Dimension::TIME)
                 .map_err(|e| Failure::Input(format!("--dt {e}")))?,
         ),
         None if !method.is_adaptive() => Some(1e-3),

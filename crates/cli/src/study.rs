@@ -60,7 +60,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         .dt
         .split(',')
         .map(|t| {
-            parse_quantity(t, Dimension::Time).map_err(|e| Failure::Input(format!("--dt {e}")))
+            parse_quantity(t, Dimension::TIME).map_err(|e| Failure::Input(format!("--dt {e}")))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let plan = Plan::new(methods, dts);

@@ -8,7 +8,7 @@ use crate::limits::{
     MAX_STATES, Stop, Work, exhausted_message, grouped,
 };
 use dynlab_activities::param::closest;
-use dynlab_activities::units::{Dimension, parse_quantity};
+use dynlab_activities::units::{Dimension, UnitError, parse_any, parse_quantity};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use toml::Spanned;
@@ -505,12 +505,10 @@ impl Loader<'_> {
     }
 }
 
-/// The dimension and SI value of a number typed with a unit: the first dimension whose
-/// units it parses as. Plain numbers are dimensionless.
-fn quantity(text: &str) -> Option<(Dimension, f64)> {
-    Dimension::ALL
-        .iter()
-        .find_map(|&d| parse_quantity(text, d).ok().map(|v| (d, v)))
+/// The dimension and SI value of a number typed with a unit of any dimension
+/// (`0.4 kg/m`). Plain numbers are dimensionless.
+fn quantity(text: &str) -> Result<(Dimension, f64), UnitError> {
+    parse_any(text).map(|(v, d)| (d, v))
 }
 
 /// True when `text` starts like a number (so it is meant as a quantity, not an
@@ -576,18 +574,14 @@ impl Model {
                 Some(u) => format!("{} {u}", value.text()),
                 None => value.text(),
             };
-            let (dimension, v) = quantity(&text).ok_or_else(|| {
+            let (dimension, v) = quantity(&text).map_err(|e| {
                 l.err_at(
                     span.clone(),
                     &field,
                     format!(
-                        "{field}: '{text}' is not a number with a unit dynlab knows; expected e.g. \"0.25 kg\", \"10 N/m\", \"9.81 m/s^2\" (units of {}) or a plain number in SI units",
-                        Dimension::ALL
-                            .iter()
-                            .map(|d| d.si_unit())
-                            .filter(|u| !u.is_empty())
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        "{field}: '{text}' is not a number with a unit dynlab knows ({e}); \
+                         write e.g. \"0.25 kg\", \"10 N/m\", \"0.4 kg/m\", \"9.81 m/s^2\" \
+                         or a plain number in SI units"
                     ),
                 )
             })?;
@@ -613,7 +607,7 @@ impl Model {
             let (v, at) = match &m.t_end {
                 Some(t) => {
                     let text = t.get_ref().text();
-                    let v = parse_quantity(&text, Dimension::Time).map_err(|e| {
+                    let v = parse_quantity(&text, Dimension::TIME).map_err(|e| {
                         l.err_at(t.span(), "model.t_end", format!("model.t_end {e}"))
                     })?;
                     (v, t.span())
@@ -626,7 +620,7 @@ impl Model {
             params.push(Param {
                 name: "t_end".into(),
                 value: v,
-                dimension: Dimension::Time,
+                dimension: Dimension::TIME,
                 meaning: "end of the integration".into(),
                 range: Some([f64::MIN_POSITIVE, f64::INFINITY]),
             });
@@ -731,8 +725,9 @@ impl Model {
                         RawState::Full(f) => with_unit(&f.initial.text(), f.unit.as_deref()),
                     };
                     let rest = quantity(&position)
-                        .map(|(d, _)| format!("0 {}/s", d.si_unit()))
-                        .filter(|t| quantity(t).is_some())
+                        .ok()
+                        .map(|(d, _)| format!("0 {}", (d / Dimension::TIME).si_unit()))
+                        .filter(|t| quantity(t).is_ok())
                         .map_or(NumOrText::Num(0.0), NumOrText::Text);
                     raw.state
                         .insert(v, Spanned::new(at.clone(), RawState::Short(rest)));
@@ -894,9 +889,10 @@ impl Model {
             let text = initial.text();
             let numeric = matches!(initial, NumOrText::Num(_)) || starts_numeric(&text);
             let mut state_unit = unit.clone().unwrap_or_default();
-            let ic = if numeric && quantity(&with_unit(&text, unit.as_deref())).is_some() {
-                let (dim, v) = quantity(&with_unit(&text, unit.as_deref()))
-                    .unwrap_or((Dimension::Dimensionless, 0.0));
+            let typed = numeric
+                .then(|| quantity(&with_unit(&text, unit.as_deref())).ok())
+                .flatten();
+            let ic = if let Some((dim, v)) = typed {
                 if unit.is_none() {
                     state_unit = dim.si_unit().to_string();
                 }

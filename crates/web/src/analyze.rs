@@ -99,11 +99,11 @@ fn pendulum_json(table: &Table) -> Result<Value, ApiError> {
     let a = pendulum(&trials).map_err(refused)?;
     // N swings in a total time, echoed as read when the table has them.
     let swings = table
-        .quantity("N", Dimension::Dimensionless)
+        .quantity("N", Dimension::DIMENSIONLESS)
         .map_err(refused)?;
-    let total = table.quantity("total", Dimension::Time).map_err(refused)?;
+    let total = table.quantity("total", Dimension::TIME).map_err(refused)?;
     let sigma_total = table
-        .quantity("sigma_total", Dimension::Time)
+        .quantity("sigma_total", Dimension::TIME)
         .map_err(refused)?;
     let timed_directly = table.column("T").is_some();
     let rows: Vec<Value> = a

@@ -107,9 +107,9 @@ pub(crate) fn detail_json(a: &dyn Activity) -> Value {
         .map(|p| {
             let (kind, dimension, choices) = match p.kind {
                 Kind::Quantity(d) => ("quantity", d.describe(), Value::Null),
-                Kind::Integer => ("integer", "a whole number", Value::Null),
+                Kind::Integer => ("integer", "a whole number".into(), Value::Null),
                 Kind::List(d) => ("list", d.describe(), Value::Null),
-                Kind::Choice(words) => ("choice", "a word", json!(words)),
+                Kind::Choice(words) => ("choice", "a word".into(), json!(words)),
             };
             let default_si = match p.default {
                 ParamDefault::Number(v) => json!(v),
@@ -244,7 +244,7 @@ impl<'a> RunRequest<'a> {
         let dt = match fields.get("dt") {
             None | Some(Value::Null) => (!method.is_adaptive()).then_some(DEFAULT_DT),
             Some(Value::String(s)) => {
-                let dt = parse_quantity(s, Dimension::Time)
+                let dt = parse_quantity(s, Dimension::TIME)
                     .map_err(|e| ApiError::invalid("dt", e.to_string()))?;
                 Some(positive("dt", &json!(dt))?)
             }

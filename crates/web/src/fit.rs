@@ -22,6 +22,7 @@ use axum::extract::Extension;
 use dynlab_activities::units::{Dimension, parse_quantity};
 use dynlab_analysis::fit::{Model, fit as fit_curve};
 use serde_json::{Map, Value, json};
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// The request's top-level fields.
@@ -291,7 +292,7 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
     // that column's SI unit (the CLI's `dynlab fit --activity` does the same).
     // The probe names the motion's columns: a run to the first measurement after t = 0
     // is enough where the activity has a time span (the fit's runs stop at the last).
-    let t = in_si(xc, Dimension::Time)?;
+    let t = in_si(xc, Dimension::TIME)?;
     let mut probe_params = base.clone();
     if let Some(&first) = t.iter().find(|&&v| v > 0.0)
         && a.params().iter().any(|p| p.name == "t_end")
@@ -320,10 +321,7 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
             ),
         ));
     };
-    let dim = Dimension::ALL
-        .into_iter()
-        .find(|d| d.si_unit() == model_column.unit)
-        .unwrap_or(Dimension::Dimensionless);
+    let dim = Dimension::of_unit(model_column.unit).unwrap_or(Dimension::DIMENSIONLESS);
     let y = in_si(yc, dim)?;
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let f = dynlab_analysis::model_fit::fit_activity_within(
@@ -347,7 +345,7 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
         a.params()
             .iter()
             .find(|s| s.name == n)
-            .map_or("", |s| s.unit())
+            .map_or(Cow::Borrowed(""), |s| s.unit())
     };
     // The fitted motion at the measurement times: measured minus residual.
     let fitted: Vec<f64> = y.iter().zip(&f.residuals).map(|(v, r)| v - r).collect();

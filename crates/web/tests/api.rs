@@ -115,7 +115,7 @@ async fn detail_carries_the_parameter_table_results_and_plots() {
         for (p, spec) in params.iter().zip(act.params()) {
             assert_eq!(p["name"], spec.name);
             assert_eq!(p["symbol"], spec.symbol);
-            assert_eq!(p["unit"], spec.unit());
+            assert_eq!(p["unit"], *spec.unit());
             assert_eq!(p["default"], spec.default_text());
             assert_eq!(p["range"], spec.range_text());
             assert_eq!(p["meaning"], spec.meaning);

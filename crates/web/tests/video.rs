@@ -628,11 +628,11 @@ fn check_project_reader(m: &Measured) {
         .expect("the project reads");
     let page = Table::parse(&m.csv).expect("the CSV parses");
     for (name, dim) in [
-        ("frame", Dimension::Dimensionless),
-        ("t", Dimension::Time),
-        ("x", Dimension::Length),
-        ("y", Dimension::Length),
-        ("theta", Dimension::Angle),
+        ("frame", Dimension::DIMENSIONLESS),
+        ("t", Dimension::TIME),
+        ("x", Dimension::LENGTH),
+        ("y", Dimension::LENGTH),
+        ("theta", Dimension::ANGLE),
     ] {
         let a = ours.quantity(name, dim).expect("SI").expect(name);
         let b = page.quantity(name, dim).expect("SI").expect(name);
