@@ -73,7 +73,7 @@ const NAMED: &[(Dimension, &str, &str)] = &[
         "rad/s²",
         "an angular acceleration",
     ),
-    (Dimension::FREQUENCY, "Hz", "a frequency"),
+    (Dimension::FREQUENCY, "1/s", "a frequency"),
     (Dimension::AREA, "m²", "an area"),
     (Dimension::VOLUME, "m³", "a volume"),
 ];
@@ -1210,7 +1210,8 @@ mod tests {
                 2.0 * POUND_FORCE / FOOT / FOOT,
                 "kg/m",
             ),
-            ("4 1/s", [0, 0, -1, 0], 4.0, "Hz"),
+            ("4 1/s", [0, 0, -1, 0], 4.0, "1/s"),
+            ("4 Hz", [0, 0, -1, 0], 4.0, "1/s"),
             ("1 rad/s^2", [0, 0, -2, 1], 1.0, "rad/s²"),
             ("2 m^2/s", [2, 0, -1, 0], 2.0, "m²/s"),
             ("5 kg/m^3", [-3, 1, 0, 0], 5.0, "kg/m³"),

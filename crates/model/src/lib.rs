@@ -46,6 +46,7 @@
 pub mod builtin;
 pub mod check;
 pub mod compile;
+mod dims;
 pub mod expr;
 pub mod file;
 pub mod limits;

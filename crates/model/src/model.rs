@@ -1265,6 +1265,7 @@ impl Model {
             let known: Vec<&str> = known.iter().map(String::as_str).collect();
             model.lagrange = Some(derive(&l, &model, lag.get_ref(), &known, &output_sizes)?);
         }
+        crate::dims::check(&model)?;
         Ok(model)
     }
 

@@ -108,3 +108,123 @@ fn a_rotational_damper_in_newton_metre_seconds_per_radian_decays_exponentially()
     let v = number(a, &a.defaults(), "final_omega");
     assert!((v - exact).abs() < 1e-9 * exact, "{v} vs {exact}");
 }
+
+/// The refusal of `text` with `from` replaced by `to`.
+fn refusal(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "{from}");
+    let changed = text.replace(from, to);
+    match dynlab_model::Model::parse(&changed) {
+        Ok(_) => panic!("{to:?} was accepted"),
+        Err(e) => e.message,
+    }
+}
+
+#[test]
+fn a_term_of_the_wrong_dimension_is_refused_with_the_term() {
+    // Linear where the drag is quadratic: c/m*ydot is 1/s, not m/s².
+    let m = refusal(DROP, "c/m*ydot*abs(ydot)", "c/m*ydot");
+    assert_eq!(
+        m,
+        "y'': the term `c/m*ydot` is in 1/s (c in kg/m, m in kg, ydot in m/s), \
+         but `y''` is in m/s²: a term of the wrong dimension"
+    );
+    // A torque where an angular acceleration is due: the J is missing.
+    let m = refusal(FLYWHEEL, "-b*omega/J", "-b*omega");
+    assert!(
+        m.contains("the term `-b*omega` is in J") && m.contains("`omega'` is in rad/s²"),
+        "{m}"
+    );
+    // The argument of a function must be a plain number or an angle.
+    let m = refusal(DROP, "-g - c/m*ydot*abs(ydot)", "-g*cos(y)");
+    assert!(
+        m.contains("the term `y` is in m") && m.contains("the argument of cos"),
+        "{m}"
+    );
+    // Terms of a sum inside a product must agree with each other.
+    let m = refusal(DROP, "-g - c/m*ydot*abs(ydot)", "-g*(ydot + m)/ydot");
+    assert!(
+        m.contains("the term `m` is in kg (m in kg), but the term `ydot` is in m/s"),
+        "{m}"
+    );
+}
+
+#[test]
+fn the_radian_a_plain_number_and_a_free_literal_are_not_mistakes() {
+    // θ'' = −(g/l) sin θ: rad/s² on the left, 1/s² on the right.
+    let pendulum = r#"
+[model]
+id = "pendulum"
+t_end = "5 s"
+[params]
+g = "9.81 m/s^2"
+l = "2 ft"
+mu = 0.1
+[state]
+theta = "10 deg"
+thetadot = "0 rad/s"
+[equations]
+"theta''" = "-g/l*sin(theta) - mu*thetadot + 0*(theta - 1)*g/l"
+[outputs]
+x = { expr = "l*sin(theta)", unit = "m" }
+drop = { expr = "l - l*cos(theta) + 2*x - x", unit = "m" }
+"#;
+    dynlab_model::Model::parse(pendulum).unwrap_or_else(|e| panic!("{}", e.render("p")));
+    let m = refusal(pendulum, "-g/l*sin(theta)", "-g*sin(theta)");
+    assert!(
+        m.contains("the term `-g*sin(theta)` is in m/s² (g in m/s², theta in rad)"),
+        "{m}"
+    );
+    let m = refusal(pendulum, "l - l*cos(theta)", "l - cos(theta)");
+    assert!(
+        m.contains("the term `cos(theta)` is in a plain number"),
+        "{m}"
+    );
+    // The same pendulum in plain SI numbers: nothing to check, nothing refused.
+    let plain = pendulum
+        .replace("\"9.81 m/s^2\"", "9.81")
+        .replace("\"2 ft\"", "0.6")
+        .replace("\"10 deg\"", "0.17")
+        .replace("\"0 rad/s\"", "0")
+        .replace("-g/l*sin(theta)", "-g*sin(theta)");
+    dynlab_model::Model::parse(&plain).unwrap_or_else(|e| panic!("{}", e.render("p")));
+}
+
+#[test]
+fn energies_and_units_of_outputs_are_checked_in_lagrangian_models() {
+    let oscillator = r#"
+[model]
+id = "oscillator"
+t_end = "5 s"
+[params]
+m = "1 kg"
+k = "10 N/m"
+c = "0.5 N*s/m"
+[state]
+x = "0.1 m"
+[lagrangian]
+coordinates = ["x"]
+T = "m*xdot^2/2"
+V = "k*x^2/2"
+[lagrangian.forces]
+x = "-c*xdot"
+[outputs]
+E = { expr = "m*xdot^2/2 + k*x^2/2", unit = "J" }
+"#;
+    dynlab_model::Model::parse(oscillator).unwrap_or_else(|e| panic!("{}", e.render("o")));
+    let m = refusal(oscillator, "k*x^2/2\"", "k*x/2\"");
+    assert!(
+        m.contains("the term `k*x/2` is in N") && m.contains("the potential energy V is in J"),
+        "{m}"
+    );
+    let m = refusal(oscillator, "-c*xdot", "-c*xdot^2");
+    assert!(
+        m.contains("the term `-c*xdot^2` is in W")
+            && m.contains("Q_x, a generalized force on x, is in N"),
+        "{m}"
+    );
+    let m = refusal(oscillator, "m*xdot^2/2 + k*x^2/2\"", "m*xdot^2/2 + k*x\"");
+    assert!(
+        m.contains("the term `k*x` is in N") && m.contains("E by its unit is in J"),
+        "{m}"
+    );
+}
