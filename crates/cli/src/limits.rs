@@ -61,6 +61,18 @@ pub const MAX_WORKBOOK_CELLS: usize = 2_000_000;
 /// A model file (TOML): the largest in the repository is 9 KB.
 pub const MAX_MODEL_BYTES: u64 = 1 << 20;
 
+/// A worksheet file (TOML): the library's own bound, [`dynlab_worksheet::MAX_BYTES`].
+pub const MAX_WORKSHEET_BYTES: u64 = dynlab_worksheet::MAX_BYTES as u64;
+
+/// `worksheet check --seeds`: keys computed. A key of the slowest shipped worksheet
+/// (elastic pendulum: a few DOP853 and Euler runs) takes about 10 ms, so this many take
+/// a minute or two.
+pub const MAX_WORKSHEET_SEEDS: usize = 10_000;
+
+/// `answer --tried` and `--earlier`: entries of a team's history (a question allows at
+/// most [`dynlab_worksheet::MAX_ATTEMPTS`] attempts, so more only repeat).
+pub const MAX_ANSWER_HISTORY: usize = 100;
+
 /// A measurement table (CSV) or a video project: 100 000 rows of a few columns, the most
 /// an analysis reads ([`dynlab_analysis::table::MAX_ROWS`]), are about 5 MB.
 pub const MAX_DATA_BYTES: u64 = 16 << 20;
@@ -90,6 +102,11 @@ pub fn samples(text: &str) -> Result<usize, String> {
 /// The value parser of `check --samples`.
 pub fn check_samples(text: &str) -> Result<usize, String> {
     count(text, 1, MAX_CHECK_SAMPLES, "points")
+}
+
+/// The value parser of `worksheet check --seeds`.
+pub fn worksheet_seeds(text: &str) -> Result<u64, String> {
+    count(text, 1, MAX_WORKSHEET_SEEDS, "seeds").map(|n| n as u64)
 }
 
 /// The value parser of `sweep --threads`.

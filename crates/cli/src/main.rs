@@ -11,6 +11,7 @@ mod limits;
 mod output;
 mod solve;
 mod study;
+mod worksheet;
 
 use clap::{Parser, Subcommand};
 use dynlab_activities::param::closest;
@@ -74,6 +75,10 @@ enum Command {
     /// Check your equations of motion: compare them at many random states and parameters
     /// with a reference (a Lagrangian model file, another model file, or an activity).
     Check(solve::CheckArgs),
+    /// Worksheets (docs/worksheets.md): validate one, print a team's key, print a sheet.
+    Worksheet(worksheet::WorksheetArgs),
+    /// Check a team's answer to one worksheet question: the verdict the web page gives.
+    Answer(worksheet::AnswerArgs),
 }
 
 #[derive(clap::Args)]
@@ -521,6 +526,8 @@ fn main() -> ExitCode {
         Command::Fit(args) => analyze::fit_command(args),
         Command::Solve(args) => solve::solve(args),
         Command::Check(args) => solve::check(args),
+        Command::Worksheet(args) => worksheet::worksheet(args),
+        Command::Answer(args) => worksheet::answer(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -20,7 +20,9 @@ use serde::Serialize;
 pub struct Unit {
     /// The unit as written (`deg`, `m/s`, `""` for a pure number).
     pub text: String,
-    dim: Dimension,
+    /// None for the units the parser has no dimension for yet (rad/s², kg·m²/s): read
+    /// only as written, see [`FALLBACK`].
+    dim: Option<Dimension>,
     /// The SI value of one of this unit (π/180 for `deg`).
     pub si: f64,
 }
@@ -57,13 +59,37 @@ fn is_pure(dim: Dimension) -> bool {
     dimension_of("") == Some(dim)
 }
 
+// TODO(units): drop once Dimension is a general product of powers (units.rs knows
+// angular accelerations and angular momenta then).
+/// SI units of results that [`Dimension`] has no variant for. They are accepted as
+/// written (spaces, `*`, `^2` and `²` aside), with a bare number read in them.
+const FALLBACK: &[&str] = &["rad/s²", "kg·m²/s"];
+
+/// A unit's spelling with spaces dropped and `*`, `.`, `^2`, `^3` written `·`, `²`, `³`.
+fn normalise(unit: &str) -> String {
+    unit.replace(' ', "")
+        .replace("**", "^")
+        .replace(['*', '.', '⋅'], "·")
+        .replace("^2", "²")
+        .replace("^3", "³")
+}
+
 impl Unit {
     /// The unit spelled `text` (`deg`, `ft/s`, `N*m`, `""`).
     pub fn parse(text: &str) -> Result<Unit, String> {
         let text = text.trim();
-        let dim = dimension_of(text).ok_or_else(|| {
-            format!("'{text}' is not a unit dynlab knows (try 'm/s', 'deg', 'rpm', 'N*m')")
-        })?;
+        let Some(dim) = dimension_of(text) else {
+            if let Some(f) = FALLBACK.iter().find(|f| normalise(text) == normalise(f)) {
+                return Ok(Unit {
+                    text: (*f).to_string(),
+                    dim: None,
+                    si: 1.0,
+                });
+            }
+            return Err(format!(
+                "'{text}' is not a unit dynlab knows (try 'm/s', 'deg', 'rpm', 'N*m')"
+            ));
+        };
         let si = if text.is_empty() {
             1.0
         } else {
@@ -74,24 +100,27 @@ impl Unit {
         }
         Ok(Unit {
             text: text.to_string(),
-            dim,
+            dim: Some(dim),
             si,
         })
     }
 
     /// True when values of `other` can be given in this unit (`ft/s` and `m/s`).
     pub fn same_dimension(&self, other: &Unit) -> bool {
-        if other.text.is_empty() {
-            is_pure(self.dim)
-        } else {
-            parse_quantity(&format!("1 {}", other.text), self.dim).is_ok()
+        match (self.dim, other.dim) {
+            (Some(d), Some(_)) if other.text.is_empty() => is_pure(d),
+            (Some(d), Some(_)) => parse_quantity(&format!("1 {}", other.text), d).is_ok(),
+            _ => normalise(&self.text) == normalise(&other.text),
         }
     }
 
     /// What kind of quantity it measures.
     pub fn family(&self) -> Family {
-        let is = |u: &str| parse_quantity(u, self.dim).is_ok();
-        if is_pure(self.dim) {
+        let Some(dim) = self.dim else {
+            return Family::Other;
+        };
+        let is = |u: &str| parse_quantity(u, dim).is_ok();
+        if is_pure(dim) {
             Family::Other
         } else if is("1 rad") {
             Family::Angle
@@ -105,8 +134,11 @@ impl Unit {
     }
 
     /// The quantity in words, with its article ("an angle").
-    pub fn describe(&self) -> &'static str {
-        self.dim.describe()
+    pub fn describe(&self) -> String {
+        match self.dim {
+            Some(d) => d.describe().to_string(),
+            None => format!("a quantity in {}", self.text),
+        }
     }
 
     /// A value in this unit, converted to SI.
@@ -140,7 +172,25 @@ impl Unit {
                 Err(format!("'{}' is too large", text.trim()))
             };
         }
-        parse_quantity(text, self.dim).map_err(|e| e.to_string())
+        match self.dim {
+            Some(d) => parse_quantity(text, d).map_err(|e| e.to_string()),
+            None => {
+                // The number, then exactly this unit.
+                let t = text.trim();
+                let split = t
+                    .char_indices()
+                    .find(|(_, c)| !(c.is_ascii_digit() || "+-.eE".contains(*c)))
+                    .map_or(t.len(), |(i, _)| i);
+                let (number, unit) = t.split_at(split);
+                match (parse_number(number), normalise(unit) == normalise(&self.text)) {
+                    (Ok(v), true) => Ok(self.to_si(v)),
+                    _ => Err(format!(
+                        "expects a number in {}; '{t}' is not (this quantity is read only in {})",
+                        self.text, self.text
+                    )),
+                }
+            }
+        }
     }
 }
 

@@ -844,7 +844,8 @@ fn load_question(
     let mut set = Vec::new();
     for (name, v) in &q.set {
         let t = v.text();
-        assign(&mut p, name, &t).map_err(|m| err(at(&format!("set.{name}")), m))?;
+        let exact = crate::variant::exact_values(base, &t);
+        assign(&mut p, name, &exact).map_err(|m| err(at(&format!("set.{name}")), m))?;
         set.push((name.clone(), t));
     }
     let kind = match kind_name {

@@ -101,8 +101,11 @@ impl Worksheet {
             assign(&mut p, &g.param, &format!("{:?}", g.si))
                 .map_err(|m| format!("variant.{}: {m}", g.param))?;
         }
+        // A question's `set` may use the variant's values: `e = "{e_1}, {e_2}"`.
+        let base = p.clone();
         for (name, text) in question_set {
-            assign(&mut p, name, text).map_err(|m| format!("set.{name}: {m}"))?;
+            let text = exact_values(&base, text);
+            assign(&mut p, name, &text).map_err(|m| format!("set.{name}: {m}"))?;
         }
         self.activity.check(&p).map_err(|e| e.to_string())?;
         Ok(p)
@@ -128,6 +131,39 @@ impl Worksheet {
         out.push_str(rest);
         out
     }
+}
+
+/// `text` with every `{name}` replaced by that parameter's SI value, every digit kept.
+pub(crate) fn exact_values(p: &Params, text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let after = &rest[open + 1..];
+        let Some(close) = after.find('}') else {
+            out.push_str(&rest[open..]);
+            return out;
+        };
+        let name = after[..close].trim();
+        let v = match p.specs().iter().find(|s| s.name == name).map(|_| p.get(name)) {
+            Some(Value::Number(v)) => Some(*v),
+            _ => name.rsplit_once('_').and_then(|(base, i)| {
+                let i = i.parse::<usize>().ok()?.checked_sub(1)?;
+                p.specs().iter().find(|s| s.name == base)?;
+                match p.get(base) {
+                    Value::List(xs) => xs.get(i).copied(),
+                    _ => None,
+                }
+            }),
+        };
+        match v {
+            Some(v) => out.push_str(&format!("{v:?}")),
+            None => out.push_str(&format!("{{{name}}}")),
+        }
+        rest = &after[close + 1..];
+    }
+    out.push_str(rest);
+    out
 }
 
 fn value_text(variant: &Variant, params: Option<&Params>, name: &str) -> String {
