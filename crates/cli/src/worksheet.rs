@@ -162,7 +162,12 @@ fn key(file: &Path, seed: u64, json: bool) -> Result<(), Failure> {
         println!();
     }
     println!("Key:");
-    let width = key.answers.iter().map(|a| a.question.len()).max().unwrap_or(4);
+    let width = key
+        .answers
+        .iter()
+        .map(|a| a.question.len())
+        .max()
+        .unwrap_or(4);
     for (i, a) in key.answers.iter().enumerate() {
         let how = match &a.answer {
             KeyAnswer::Numeric { numerics, .. } => format!("  ({numerics})"),
@@ -187,7 +192,9 @@ fn print(file: &Path, seed: u64, html: &Path, json: bool) -> Result<(), Failure>
     if json {
         println!(
             "{}",
-            to_json(&serde_json::json!({"wrote": html.display().to_string(), "bytes": page.len(), "seed": seed}))?
+            to_json(
+                &serde_json::json!({"wrote": html.display().to_string(), "bytes": page.len(), "seed": seed})
+            )?
         );
     } else {
         println!(
@@ -200,7 +207,10 @@ fn print(file: &Path, seed: u64, html: &Path, json: bool) -> Result<(), Failure>
 
 /// `dynlab answer ...`
 pub fn answer(args: &AnswerArgs) -> Result<(), Failure> {
-    for (flag, n) in [("--tried", args.tried.len()), ("--earlier", args.earlier.len())] {
+    for (flag, n) in [
+        ("--tried", args.tried.len()),
+        ("--earlier", args.earlier.len()),
+    ] {
         if n > limits::MAX_ANSWER_HISTORY {
             return Err(Failure::Input(format!(
                 "{flag}: at most {} entries, got {n}",
@@ -216,7 +226,9 @@ pub fn answer(args: &AnswerArgs) -> Result<(), Failure> {
     }
     for e in &args.earlier {
         let (id, text) = e.split_once('=').ok_or_else(|| {
-            Failure::Input(format!("--earlier {e}: expected ID=TEXT, e.g. max_R=\"0.93 m\""))
+            Failure::Input(format!(
+                "--earlier {e}: expected ID=TEXT, e.g. max_R=\"0.93 m\""
+            ))
         })?;
         if ws.question(id.trim()).is_none() {
             return Err(Failure::Input(format!(

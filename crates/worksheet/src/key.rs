@@ -15,11 +15,11 @@
 //! Euler is asked. A mistake whose value lies within the tolerance of the key is dropped:
 //! it could never be told apart from a right answer.
 
-use crate::quantity::{Family, fmt_sig};
+use crate::quantity::{Family, Unit, fmt_sig};
 use crate::sheet::{ChoiceAnswer, NumericSpec, QuestionKind, Worksheet};
 use crate::variant::{Given, Variant};
 use dynlab_activities::param::{Value, fmt_num};
-use dynlab_activities::{Numerics, Outcome, Params, ResultValue};
+use dynlab_activities::{Activity, Numerics, Outcome, Params, ResultValue};
 use dynlab_core::Method;
 use dynlab_model::compile::eval_once;
 use dynlab_model::expr::Expr;
@@ -251,8 +251,14 @@ const COUNTERPARTS: &[(&str, &str, &str, MistakeKind)] = &[
 ];
 
 /// The names a run gives an expression: results (list elements as `key_1`, …) and
-/// numeric parameters (list elements as `name_1`, …). Missing results have no value.
-pub(crate) fn scope(outcome: &Outcome, params: &Params) -> BTreeMap<String, f64> {
+/// numeric parameters (list elements as `name_1`, …), all in SI units: a result the
+/// activity reports in another unit (`power_hp`, in hp) is converted. Missing results have
+/// no value.
+pub(crate) fn scope(
+    activity: &dyn Activity,
+    outcome: &Outcome,
+    params: &Params,
+) -> BTreeMap<String, f64> {
     let mut s = BTreeMap::new();
     for (spec, v) in params.iter() {
         match v {
@@ -268,13 +274,19 @@ pub(crate) fn scope(outcome: &Outcome, params: &Params) -> BTreeMap<String, f64>
         }
     }
     for (key, v) in &outcome.results {
+        let si = activity
+            .results()
+            .iter()
+            .find(|r| r.key == *key)
+            .and_then(|r| Unit::parse(r.unit).ok())
+            .map_or(1.0, |u| u.si);
         match v {
             ResultValue::Number(x) => {
-                s.insert(key.to_string(), *x);
+                s.insert(key.to_string(), x * si);
             }
             ResultValue::List(xs) => {
                 for (i, x) in xs.iter().enumerate() {
-                    s.insert(format!("{key}_{}", i + 1), *x);
+                    s.insert(format!("{key}_{}", i + 1), x * si);
                 }
             }
             ResultValue::Missing => {}
@@ -352,7 +364,7 @@ impl Runs<'_> {
                 .run(&p, numerics)
                 .map_err(|e| format!("the run ({}) failed: {e}", describe(numerics)))?;
             out.finite(self.ws.activity)?;
-            Ok((scope(&out, &p), out.stats.is_some()))
+            Ok((scope(self.ws.activity, &out, &p), out.stats.is_some()))
         })();
         self.done.push((id, r.clone()));
         r

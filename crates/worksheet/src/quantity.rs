@@ -182,7 +182,10 @@ impl Unit {
                     .find(|(_, c)| !(c.is_ascii_digit() || "+-.eE".contains(*c)))
                     .map_or(t.len(), |(i, _)| i);
                 let (number, unit) = t.split_at(split);
-                match (parse_number(number), normalise(unit) == normalise(&self.text)) {
+                match (
+                    parse_number(number),
+                    normalise(unit) == normalise(&self.text),
+                ) {
                     (Ok(v), true) => Ok(self.to_si(v)),
                     _ => Err(format!(
                         "expects a number in {}; '{t}' is not (this quantity is read only in {})",

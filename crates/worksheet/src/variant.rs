@@ -145,7 +145,12 @@ pub(crate) fn exact_values(p: &Params, text: &str) -> String {
             return out;
         };
         let name = after[..close].trim();
-        let v = match p.specs().iter().find(|s| s.name == name).map(|_| p.get(name)) {
+        let v = match p
+            .specs()
+            .iter()
+            .find(|s| s.name == name)
+            .map(|_| p.get(name))
+        {
             Some(Value::Number(v)) => Some(*v),
             _ => name.rsplit_once('_').and_then(|(base, i)| {
                 let i = i.parse::<usize>().ok()?.checked_sub(1)?;
