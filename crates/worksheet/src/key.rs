@@ -337,21 +337,20 @@ pub(crate) fn describe(n: &Numerics) -> String {
     }
 }
 
+/// A run's scope and whether the activity integrates, or why the run failed.
+type RunResult = Result<(BTreeMap<String, f64>, bool), String>;
+
 /// The runs of one key, each computed once.
 struct Runs<'w> {
     ws: &'w Worksheet,
     variant: &'w Variant,
-    done: Vec<(String, Result<(BTreeMap<String, f64>, bool), String>)>,
+    done: Vec<(String, RunResult)>,
 }
 
 impl Runs<'_> {
     /// The scope of a run with these extra parameters and numerics, and whether the
     /// activity integrates (an Euler run means something).
-    fn get(
-        &mut self,
-        set: &[(String, String)],
-        numerics: &Numerics,
-    ) -> Result<(BTreeMap<String, f64>, bool), String> {
+    fn get(&mut self, set: &[(String, String)], numerics: &Numerics) -> RunResult {
         let id = format!("{set:?} {}", describe(numerics));
         if let Some((_, r)) = self.done.iter().find(|(k, _)| *k == id) {
             return r.clone();

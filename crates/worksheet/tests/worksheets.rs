@@ -3,7 +3,7 @@
 //! physics (units converted by hand, the small-angle period from its formula, Euler runs
 //! made here), over many seeds.
 
-use dynlab_activities::{Activity, Numerics, params_from_text};
+use dynlab_activities::{Numerics, params_from_text};
 use dynlab_core::Method;
 use dynlab_worksheet::{
     DrawRule, History, KeyAnswer, MistakeKind, QuestionKind, Status, Unit, Worksheet, check_answer,
