@@ -90,7 +90,7 @@ fn nest(f: &str, depth: usize, inner: &str) -> String {
 
 fn one_coordinate(t: &str) -> String {
     format!(
-        "[model]\nid = \"b\"\n[state]\nx = \"0.1 m\"\n[lagrangian]\ncoordinates = [\"x\"]\nT = \"{t}\"\nV = \"x^2/2\"\n"
+        "[model]\nid = \"b\"\n[state]\nx = 0.1\n[lagrangian]\ncoordinates = [\"x\"]\nT = \"{t}\"\nV = \"x^2/2\"\n"
     )
 }
 

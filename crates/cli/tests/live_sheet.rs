@@ -312,7 +312,7 @@ thetadot = "0 rad/s"
 x = { expr = "R*sin(theta)", unit = "m" }
 y = { expr = "-R*cos(theta)", unit = "m" }
 angle = { expr = "atan2(x, -y)", unit = "rad" }
-E = { expr = "m1*(R*thetadot)^2/2 - m1*g*R*cos(theta) + -thetadot^2 + pi*0", unit = "J" }
+E = { expr = "m1*(R*thetadot)^2/2 - m1*g*R*cos(theta) + -thetadot^2*m1*R^2 + pi*0", unit = "J" }
 "#;
 
 #[test]

@@ -197,7 +197,7 @@ fn division_by_zero_at_run_time_is_an_error_naming_t() {
     let path = write(
         &dir,
         "divide.toml",
-        "[model]\nid = \"divide\"\n[state]\nx = \"1 m\"\ny = \"0 m\"\n[equations]\n\"x'\" = \"-1\"\n\"y'\" = \"1/x\"\n",
+        "[model]\nid = \"divide\"\n[state]\nx = 1\ny = 0\n[equations]\n\"x'\" = \"-1\"\n\"y'\" = \"1/x\"\n",
     );
     let o = dynlab(&[
         "solve", &path, "--method", "euler", "--dt", "0.25", "--json",

@@ -16,6 +16,8 @@
 //!   every product it is part of; unknown terms are not compared.
 //! - A number literal is *free*: dimensionless as a factor (`2*x`), and taking
 //!   whatever dimension its sum has (`x - 1`), as students write offsets in SI.
+//!   So is a function's value (`sin θ`, `exp(-t/tau)`, an angle from `atan2`):
+//!   `V = 1 - cos(q)` in a file without units is not a mistake.
 //! - The radian is dimensionless here (θ'' = −(g/l) sin θ is rad/s² on the left
 //!   and 1/s² on the right), though units keep it apart for typed values.
 //! - `x^n` needs a literal `n` to have a dimension; a fractional power of a
@@ -29,7 +31,8 @@ use dynlab_activities::units::Dimension;
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Dim {
     Known(Dimension),
-    /// A number literal: dimensionless in a product, anything in a sum.
+    /// A pure number (a literal, a function's value): dimensionless in a
+    /// product, anything in a sum.
     Free,
     Unknown,
 }
@@ -152,16 +155,16 @@ impl<'m> Checker<'m> {
                     | Func::Log10 => {
                         let what = format!("the argument of {}", f.name());
                         self.dimensionless(&args[0], dims[0], &what)?;
-                        Dim::Known(Dimension::DIMENSIONLESS)
+                        Dim::Free
                     }
                     Func::Asin | Func::Acos | Func::Atan => {
                         let what = format!("the argument of {}", f.name());
                         self.dimensionless(&args[0], dims[0], &what)?;
-                        Dim::Known(Dimension::ANGLE)
+                        Dim::Free
                     }
                     Func::Atan2 => {
                         agree(&args[1], dims[1], dims[0], "atan2's first argument")?;
-                        Dim::Known(Dimension::ANGLE)
+                        Dim::Free
                     }
                     Func::Min | Func::Max => {
                         let what = format!("{}'s first argument", f.name());
@@ -173,7 +176,7 @@ impl<'m> Checker<'m> {
                         }
                     }
                     Func::Abs => dims[0],
-                    Func::Sign => Dim::Known(Dimension::DIMENSIONLESS),
+                    Func::Sign => Dim::Free,
                     Func::Sqrt => match dims[0] {
                         Dim::Known(d) => d.sqrt().map_or(Dim::Unknown, Dim::Known),
                         other => other,

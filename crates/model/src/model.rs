@@ -526,7 +526,7 @@ impl Model {
     /// [model]
     /// id = "decay"
     /// [params]
-    /// k = "2 N/m"
+    /// k = "2 1/s"
     /// [state]
     /// x = "1 m"
     /// [equations]
@@ -726,6 +726,7 @@ impl Model {
                     };
                     let rest = quantity(&position)
                         .ok()
+                        .filter(|(d, _)| !d.is_dimensionless())
                         .map(|(d, _)| format!("0 {}", (d / Dimension::TIME).si_unit()))
                         .filter(|t| quantity(t).is_ok())
                         .map_or(NumOrText::Num(0.0), NumOrText::Text);

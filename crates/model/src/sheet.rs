@@ -939,7 +939,7 @@ mod tests {
 
     #[test]
     fn names_that_collide_in_a_case_blind_spreadsheet_are_told_apart() {
-        let text = "[model]\nid = \"c\"\n[params]\nl = \"1 m\"\nL = \"2 m\"\nR = \"3 m\"\n[state]\nx = \"0 m\"\n[equations]\n\"x'\" = \"l + L + R\"\n";
+        let text = "[model]\nid = \"c\"\n[params]\nl = \"1 m\"\nL = \"2 m\"\nR = \"3 m\"\n[state]\nx = 0\n[equations]\n\"x'\" = \"l + L + R\"\n";
         let model = Model::parse(text).unwrap();
         let names = defined_names(&model);
         let lower: HashSet<String> = names.iter().map(|n| n.to_lowercase()).collect();

@@ -49,7 +49,7 @@ fn nest(f: &str, depth: usize, inner: &str) -> String {
 /// A one-coordinate Lagrangian model with kinetic energy `t`.
 fn one_coordinate(t: &str, v: &str) -> String {
     format!(
-        "[model]\nid = \"b\"\n[state]\nx = \"0.1 m\"\n[lagrangian]\ncoordinates = [\"x\"]\nT = \"{t}\"\nV = \"{v}\"\n"
+        "[model]\nid = \"b\"\n[state]\nx = 0.1\n[lagrangian]\ncoordinates = [\"x\"]\nT = \"{t}\"\nV = \"{v}\"\n"
     )
 }
 

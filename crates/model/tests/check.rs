@@ -66,8 +66,9 @@ fn wrong_equations_are_caught_and_named() {
     for (from, to, off) in [
         // The Coriolis term with the wrong sign.
         ("- 2*Rdot*thetadot", "+ 2*Rdot*thetadot", "theta''"),
-        // k instead of k/m.
-        ("- k/m*(R - L0)", "- k*(R - L0)", "R''"),
+        // A factor of 2 too many. (k instead of k/m is a term of the wrong dimension,
+        // refused when the file is read: see tests/units.rs.)
+        ("- k/m*(R - L0)", "- 2*k/m*(R - L0)", "R''"),
         // sin and cos exchanged in the gravity terms.
         ("g*sin(theta) - k", "g*cos(theta) - k", "R''"),
         // The centripetal term forgotten.

@@ -191,8 +191,8 @@ id = "divides"
 t_end = "2 s"
 
 [state]
-x = "1 m"
-y = "0 m"
+x = 1
+y = 0
 
 [equations]
 "x'" = "-1"

@@ -311,13 +311,14 @@ fn a_singular_mass_matrix_is_reported_with_the_state() {
 id = "singular"
 [params]
 m = "1 kg"
+k = "2 N/m"
 [state]
 x = "0.1 m"
 y = "0.2 m"
 [lagrangian]
 coordinates = ["x", "y"]
 T = "m*(xdot + ydot)^2/2"
-V = "x^2 + y^2"
+V = "k*(x^2 + y^2)/2"
 "#;
     let a = load(text);
     let err = a.run(&a.defaults(), &Numerics::default()).unwrap_err();

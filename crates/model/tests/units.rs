@@ -174,9 +174,9 @@ drop = { expr = "l - l*cos(theta) + 2*x - x", unit = "m" }
         m.contains("the term `-g*sin(theta)` is in m/s² (g in m/s², theta in rad)"),
         "{m}"
     );
-    let m = refusal(pendulum, "l - l*cos(theta)", "l - cos(theta)");
+    let m = refusal(pendulum, "l - l*cos(theta)", "l - theta");
     assert!(
-        m.contains("the term `cos(theta)` is in a plain number"),
+        m.contains("the term `theta` is in rad (theta in rad)"),
         "{m}"
     );
     // The same pendulum in plain SI numbers: nothing to check, nothing refused.

@@ -7,12 +7,10 @@
 //! `30` means 30°). Every conversion goes through the activities' own parser, so a
 //! worksheet accepts exactly the units the command line and the web form accept.
 //!
-//! The dimension of a unit is found by asking the parser which dimension `1 <unit>`
-//! parses as. That is the only use of [`Dimension`]'s variants in this crate, so the
-//! coming change of `Dimension` (named variants becoming constants of a general product
-//! of powers) touches [`dimension_of`] and nothing else.
+//! The dimension of a unit is [`Dimension::of_unit`]: any product of powers of units
+//! the parser knows (`rad/s²`, `kg·m²/s`) has one.
 
-use dynlab_activities::units::{Dimension, parse_number, parse_quantity};
+use dynlab_activities::units::{Dimension, parse_any, parse_number, parse_quantity};
 use serde::Serialize;
 
 /// A unit values are shown in: its text as the worksheet spells it, and its size in SI.
@@ -20,9 +18,7 @@ use serde::Serialize;
 pub struct Unit {
     /// The unit as written (`deg`, `m/s`, `""` for a pure number).
     pub text: String,
-    /// None for the units the parser has no dimension for yet (rad/s², kg·m²/s): read
-    /// only as written, see [`FALLBACK`].
-    dim: Option<Dimension>,
+    dim: Dimension,
     /// The SI value of one of this unit (π/180 for `deg`).
     pub si: f64,
 }
@@ -41,104 +37,45 @@ pub enum Family {
     Other,
 }
 
-// TODO(units): replace with units::Dimension::of_unit
-/// The dimension `1 <unit>` parses as (a pure number for an empty unit).
-fn dimension_of(unit: &str) -> Option<Dimension> {
-    let unit = unit.trim();
-    if unit.is_empty() {
-        return Some(Dimension::Dimensionless);
-    }
-    let one = format!("1 {unit}");
-    Dimension::ALL
-        .into_iter()
-        .find(|d| parse_quantity(&one, *d).is_ok())
-}
-
-/// True for a pure number.
-fn is_pure(dim: Dimension) -> bool {
-    dimension_of("") == Some(dim)
-}
-
-// TODO(units): drop once Dimension is a general product of powers (units.rs knows
-// angular accelerations and angular momenta then).
-/// SI units of results that [`Dimension`] has no variant for. They are accepted as
-/// written (spaces, `*`, `^2` and `²` aside), with a bare number read in them.
-const FALLBACK: &[&str] = &["rad/s²", "kg·m²/s"];
-
-/// A unit's spelling with spaces dropped and `*`, `.`, `^2`, `^3` written `·`, `²`, `³`.
-fn normalise(unit: &str) -> String {
-    unit.replace(' ', "")
-        .replace("**", "^")
-        .replace(['*', '.', '⋅'], "·")
-        .replace("^2", "²")
-        .replace("^3", "³")
-}
-
 impl Unit {
     /// The unit spelled `text` (`deg`, `ft/s`, `N*m`, `""`).
     pub fn parse(text: &str) -> Result<Unit, String> {
         let text = text.trim();
-        let Some(dim) = dimension_of(text) else {
-            if let Some(f) = FALLBACK.iter().find(|f| normalise(text) == normalise(f)) {
-                return Ok(Unit {
-                    text: (*f).to_string(),
-                    dim: None,
-                    si: 1.0,
-                });
-            }
-            return Err(format!(
-                "'{text}' is not a unit dynlab knows (try 'm/s', 'deg', 'rpm', 'N*m')"
-            ));
-        };
-        let si = if text.is_empty() {
-            1.0
+        let (si, dim) = if text.is_empty() {
+            (1.0, Dimension::DIMENSIONLESS)
         } else {
-            parse_quantity(&format!("1 {text}"), dim).map_err(|e| e.to_string())?
+            parse_any(&format!("1 {text}")).map_err(|_| {
+                format!("'{text}' is not a unit dynlab knows (try 'm/s', 'deg', 'rpm', 'N*m')")
+            })?
         };
         if !(si.is_finite() && si > 0.0) {
             return Err(format!("'{text}' is not a usable unit"));
         }
         Ok(Unit {
             text: text.to_string(),
-            dim: Some(dim),
+            dim,
             si,
         })
     }
 
     /// True when values of `other` can be given in this unit (`ft/s` and `m/s`).
     pub fn same_dimension(&self, other: &Unit) -> bool {
-        match (self.dim, other.dim) {
-            (Some(d), Some(_)) if other.text.is_empty() => is_pure(d),
-            (Some(d), Some(_)) => parse_quantity(&format!("1 {}", other.text), d).is_ok(),
-            _ => normalise(&self.text) == normalise(&other.text),
-        }
+        self.dim == other.dim
     }
 
     /// What kind of quantity it measures.
     pub fn family(&self) -> Family {
-        let Some(dim) = self.dim else {
-            return Family::Other;
-        };
-        let is = |u: &str| parse_quantity(u, dim).is_ok();
-        if is_pure(dim) {
-            Family::Other
-        } else if is("1 rad") {
-            Family::Angle
-        } else if is("1 rad/s") {
-            Family::AngularSpeed
-        } else if is("1 kg") {
-            Family::Mass
-        } else {
-            Family::Other
+        match self.dim {
+            Dimension::ANGLE => Family::Angle,
+            Dimension::ANGULAR_SPEED => Family::AngularSpeed,
+            Dimension::MASS => Family::Mass,
+            _ => Family::Other,
         }
     }
 
     /// The quantity in words, with its article ("an angle").
     pub fn describe(&self) -> String {
-        match self.dim {
-            Some(d) => d.describe().to_string(),
-            None => format!("a quantity in {}", self.text),
-        }
+        self.dim.describe().into_owned()
     }
 
     /// A value in this unit, converted to SI.
@@ -172,28 +109,7 @@ impl Unit {
                 Err(format!("'{}' is too large", text.trim()))
             };
         }
-        match self.dim {
-            Some(d) => parse_quantity(text, d).map_err(|e| e.to_string()),
-            None => {
-                // The number, then exactly this unit.
-                let t = text.trim();
-                let split = t
-                    .char_indices()
-                    .find(|(_, c)| !(c.is_ascii_digit() || "+-.eE".contains(*c)))
-                    .map_or(t.len(), |(i, _)| i);
-                let (number, unit) = t.split_at(split);
-                match (
-                    parse_number(number),
-                    normalise(unit) == normalise(&self.text),
-                ) {
-                    (Ok(v), true) => Ok(self.to_si(v)),
-                    _ => Err(format!(
-                        "expects a number in {}; '{t}' is not (this quantity is read only in {})",
-                        self.text, self.text
-                    )),
-                }
-            }
-        }
+        parse_quantity(text, self.dim).map_err(|e| e.to_string())
     }
 }
 
@@ -251,6 +167,12 @@ mod tests {
                 .same_dimension(&Unit::parse("").unwrap())
         );
         assert!(Unit::parse("furlongs").is_err());
+        // Units of dimensions without a name are units all the same.
+        let alpha = Unit::parse("rad/s^2").unwrap();
+        assert!(alpha.same_dimension(&Unit::parse("deg/s²").unwrap()));
+        assert!((alpha.read("180 deg/s^2").unwrap() - std::f64::consts::PI).abs() < 1e-15);
+        let spin = Unit::parse("kg*m^2/s").unwrap();
+        assert!((spin.read("2 g*m^2/s").unwrap() - 0.002).abs() < 1e-15);
     }
 
     #[test]

@@ -16,6 +16,7 @@ use dynlab_core::Method;
 use dynlab_model::expr::Expr;
 use indexmap::IndexMap;
 use serde::Deserialize;
+use std::borrow::Cow;
 
 /// The largest worksheet file read (the shipped ones are 3 to 8 KB).
 pub const MAX_BYTES: usize = 256 * 1024;
@@ -331,7 +332,7 @@ fn unknown_param(p: &Params, name: &str) -> String {
 }
 
 /// The SI unit of parameter `name` (or a list's element), and whether it is a whole number.
-fn param_unit(p: &Params, name: &str) -> Option<(&'static str, bool)> {
+fn param_unit(p: &Params, name: &str) -> Option<(Cow<'static, str>, bool)> {
     let spec = match p.specs().iter().find(|s| s.name == name) {
         Some(s) => *s,
         None => {
@@ -341,7 +342,7 @@ fn param_unit(p: &Params, name: &str) -> Option<(&'static str, bool)> {
     };
     match spec.kind {
         Kind::Quantity(_) | Kind::List(_) => Some((spec.unit(), false)),
-        Kind::Integer => Some(("", true)),
+        Kind::Integer => Some((Cow::Borrowed(""), true)),
         Kind::Choice(_) => None,
     }
 }
@@ -621,8 +622,8 @@ fn load_draw(
             },
         )
     })?;
-    let unit = unit_field(&field("unit"), d.unit.as_deref().unwrap_or(si_unit))?;
-    let si = Unit::parse(si_unit).map_err(|m| err(format!("variant.{name}"), m))?;
+    let unit = unit_field(&field("unit"), d.unit.as_deref().unwrap_or(&si_unit))?;
+    let si = Unit::parse(&si_unit).map_err(|m| err(format!("variant.{name}"), m))?;
     if !unit.same_dimension(&si) {
         return Err(err(
             field("unit"),

@@ -187,7 +187,7 @@ fn value_text(variant: &Variant, params: Option<&Params>, name: &str) -> String 
     };
     if let Some(spec) = p.specs().iter().find(|s| s.name == name) {
         return match p.get(name) {
-            Value::Number(v) => with_unit(*v, spec.unit()),
+            Value::Number(v) => with_unit(*v, &spec.unit()),
             other => other.to_string(),
         };
     }
@@ -198,7 +198,7 @@ fn value_text(variant: &Variant, params: Option<&Params>, name: &str) -> String 
         && let Value::List(xs) = p.get(base)
         && let Some(v) = i.checked_sub(1).and_then(|i| xs.get(i))
     {
-        return with_unit(*v, spec.unit());
+        return with_unit(*v, &spec.unit());
     }
     format!("{{{name}}}")
 }
