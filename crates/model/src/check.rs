@@ -7,6 +7,22 @@
 //! written; a wrong sign, factor or term shows at almost every random point. The points
 //! come from a fixed seed, so a check is reproducible.
 //!
+//! Where the points lie matters as much as how many there are. A student's mistake is
+//! often right for one sign: `-c/m*ydot^2` is the drag `-c/m*ydot*abs(ydot)` while the
+//! body rises, `-k*abs(x)` is `-k*x` while x < 0. So the states are drawn in three
+//! regimes, in turn ([`Regime`]): around the start state with its signs (a quarter of the
+//! points), at the start state's magnitudes with random signs (a quarter), and far from
+//! it with random signs and magnitudes from 1/100 to 100 times each state's scale (half).
+//! Parameters keep their magnitude within ±50 % of the default and take either sign
+//! unless their `range` (in either model) forbids it: a mass with `range = [0, inf]`
+//! stays positive.
+//!
+//! A point where the reference is not finite (R = 0, a square root of a negative
+//! parameter) is left out, and so is one where only yours is not (a singular mass matrix
+//! of implicit equations, `sqrt(k/m)` at a negative m): both are counted and reported,
+//! and a check with fewer than half of its points compared is refused, naming the first
+//! state where yours was not finite and why.
+//!
 //! States and parameters are matched by name (the names of the activity or reference
 //! file). Parameters that only one side has are held at their defaults and listed.
 
@@ -21,8 +37,12 @@ use std::fmt;
 pub struct CheckOptions {
     /// Number of random points.
     pub samples: usize,
-    /// Parameters are drawn from default × [1 − spread, 1 + spread].
+    /// Parameters are drawn from ±default × [1 − spread, 1 + spread] (both signs where
+    /// their ranges allow).
     pub spread: f64,
+    /// Far points take each state's magnitude from 10^−decades to 10^decades times its
+    /// scale (its start value's magnitude, or 1 SI unit when that is zero).
+    pub decades: f64,
     /// Two derivatives a and b agree when |a − b| ≤ tolerance · (|a| + |b| + s/1000),
     /// s the reference's typical size for that equation (its root mean square over the
     /// points).
@@ -36,6 +56,7 @@ impl Default for CheckOptions {
         CheckOptions {
             samples: 1000,
             spread: 0.5,
+            decades: 2.0,
             tolerance: 1e-9,
             seed: 0x9E37_79B9_7F4A_7C15,
         }
@@ -78,6 +99,61 @@ pub struct Worst {
     pub unit: String,
 }
 
+/// A point where your equations are not finite although the reference's are.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct NotFinite {
+    /// Time, s.
+    pub t: f64,
+    /// The state, by name, with units.
+    pub state: Vec<(String, f64, String)>,
+    /// The parameter values used there (the varied ones), with units.
+    pub params: Vec<(String, f64, String)>,
+    /// Which of your equations, and what went wrong in it ("division by zero").
+    pub why: String,
+}
+
+impl fmt::Display for NotFinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let list = |v: &[(String, f64, String)]| {
+            v.iter()
+                .map(|(n, v, u)| format!("{n} = {}", with_unit(*v, u)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        write!(f, "t = {:.6} s, {}", self.t, list(&self.state))?;
+        if !self.params.is_empty() {
+            write!(f, "; {}", list(&self.params))?;
+        }
+        write!(f, ": {}", self.why)
+    }
+}
+
+/// Where the states of a point are drawn (each non-angle state independently; angles
+/// are anywhere in a turn in every regime).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Regime {
+    /// Between 0.1 and 1.9 times the start value, with its sign (±1 SI unit when it is
+    /// zero): where the motion begins.
+    Start,
+    /// The start value's magnitude × [0.1, 1.9], of either sign: the same scale, the
+    /// other side of zero (a body falling instead of rising).
+    Mirrored,
+    /// Either sign, magnitude log-uniform from 10^−decades to 10^decades times the
+    /// state's scale: far from the start, small and large.
+    Far,
+}
+
+impl Regime {
+    /// The regime of point number `k`: Start, Mirrored, Far, Far, Start, …
+    pub fn of_point(k: usize) -> Regime {
+        match k % 4 {
+            0 => Regime::Start,
+            1 => Regime::Mirrored,
+            _ => Regime::Far,
+        }
+    }
+}
+
 /// The verdict.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct CheckReport {
@@ -88,6 +164,11 @@ pub struct CheckReport {
     /// Points left out because the reference's equations are not finite there (a
     /// singular configuration such as R = 0).
     pub skipped: usize,
+    /// Points left out because yours are not finite there while the reference's are
+    /// (a singular mass matrix, `sqrt(k/m)` at a negative m).
+    pub skipped_yours: usize,
+    /// The first of those points, and why yours is not finite there.
+    pub yours_not_finite: Option<NotFinite>,
     /// One per student equation, in state order.
     pub equations: Vec<EquationCheck>,
     /// Where they differ most (None when they agree).
@@ -124,6 +205,70 @@ impl Rng {
     fn between(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
     }
+
+    /// +1 or −1, evenly.
+    fn sign(&mut self) -> f64 {
+        if self.next() < 0.5 { -1.0 } else { 1.0 }
+    }
+}
+
+/// A state's value at a random point: see [`Regime`].
+fn state_value(rng: &mut Rng, regime: Regime, angle: bool, y0: f64, decades: f64) -> f64 {
+    if angle {
+        return rng.between(-std::f64::consts::PI, std::f64::consts::PI);
+    }
+    match regime {
+        Regime::Start if y0 != 0.0 => y0 * rng.between(0.1, 1.9),
+        Regime::Start | Regime::Mirrored if y0 == 0.0 => rng.between(-1.0, 1.0),
+        Regime::Start | Regime::Mirrored => rng.sign() * y0.abs() * rng.between(0.1, 1.9),
+        Regime::Far => {
+            let scale = if y0 == 0.0 { 1.0 } else { y0.abs() };
+            rng.sign() * scale * 10f64.powf(rng.between(-decades, decades))
+        }
+    }
+}
+
+/// A parameter's value at a random point: magnitude |default| × [1 − spread, 1 + spread]
+/// ([−1, 1] when the default is zero), of either sign where `range` allows it. When the
+/// range excludes that whole band, a value of the band clamped into the range.
+fn parameter_value(rng: &mut Rng, default: f64, range: [f64; 2], spread: f64) -> f64 {
+    let (small, big) = if default == 0.0 {
+        (0.0, 1.0)
+    } else {
+        (
+            default.abs() * (1.0 - spread),
+            default.abs() * (1.0 + spread),
+        )
+    };
+    let [lo, hi] = range;
+    let positive = (small.max(lo), big.min(hi));
+    let negative = ((-big).max(lo), (-small).min(hi));
+    let fits = |(a, b): (f64, f64)| a <= b;
+    let band = match (fits(positive), fits(negative)) {
+        (true, true) if rng.next() < 0.5 => negative,
+        (true, _) => positive,
+        (false, true) => negative,
+        (false, false) => {
+            let v = default * rng.between(1.0 - spread, 1.0 + spread);
+            return v.clamp(lo, hi);
+        }
+    };
+    rng.between(band.0, band.1)
+}
+
+/// The range both models allow parameter `name` (unbounded when neither gives one).
+fn shared_range(a: &Model, b: &Model, name: &str) -> [f64; 2] {
+    let of = |m: &Model| {
+        m.params
+            .iter()
+            .find(|p| p.name == name)
+            .and_then(|p| p.range)
+            .unwrap_or([f64::NEG_INFINITY, f64::INFINITY])
+    };
+    let ([a0, a1], [b0, b1]) = (of(a), of(b));
+    let both = [a0.max(b0), a1.min(b1)];
+    // Ranges that do not meet: the reference's (`b`) decides.
+    if both[0] <= both[1] { both } else { [b0, b1] }
 }
 
 /// Is `name` one of the parameters a model makes for its run rather than its equations:
@@ -212,8 +357,35 @@ pub fn check(
     let n = theirs.len();
     let mut rng = Rng(opts.seed.max(1));
     let mut samples: Vec<Point> = Vec::new();
-    let mut skipped = 0;
-    let attempts = opts.samples * 4;
+    let (mut skipped, mut skipped_yours) = (0, 0);
+    let mut yours_not_finite: Option<NotFinite> = None;
+    let ranges: Vec<[f64; 2]> = varied
+        .iter()
+        .map(|name| shared_range(yours, reference, name))
+        .collect();
+    let unit_of = |name: &str| -> String {
+        reference
+            .params
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| p.dimension.si_unit().to_string())
+            .unwrap_or_default()
+    };
+    let named_state = |y: &[f64]| -> Vec<(String, f64, String)> {
+        reference
+            .states
+            .iter()
+            .zip(y)
+            .map(|(s, v)| (s.name.clone(), *v, s.unit.clone()))
+            .collect()
+    };
+    let named_params = |p: &[(String, f64)]| -> Vec<(String, f64, String)> {
+        p.iter().map(|(n, v)| (n.clone(), *v, unit_of(n))).collect()
+    };
+    // Points are drawn until `samples` are compared, or eight times as many were tried
+    // (a reference that is not finite on much of the space, such as sqrt(x) at both
+    // signs of x, still gets its points).
+    let attempts = opts.samples.saturating_mul(8);
     for attempt in 0..attempts {
         if samples.len() == opts.samples {
             break;
@@ -223,17 +395,13 @@ pub fn check(
         }
         // Parameters.
         let mut chosen: Vec<(String, f64)> = Vec::new();
-        for name in &varied {
+        for (name, range) in varied.iter().zip(&ranges) {
             let default = reference
                 .params
                 .iter()
                 .find(|p| &p.name == name)
                 .map_or(1.0, |p| p.value);
-            let v = if default == 0.0 {
-                rng.between(-1.0, 1.0)
-            } else {
-                default * rng.between(1.0 - opts.spread, 1.0 + opts.spread)
-            };
+            let v = parameter_value(&mut rng, default, *range, opts.spread);
             chosen.push((name.clone(), v));
         }
         let values = |m: &Model| -> Vec<f64> {
@@ -247,22 +415,12 @@ pub fn check(
                 })
                 .collect()
         };
-        // A state around the reference's initial one: angles anywhere in a turn, other
-        // quantities between 0.1 and 1.9 times it (±1 SI unit when it is zero).
+        let regime = Regime::of_point(attempt);
         let y: Vec<f64> = reference
             .states
             .iter()
             .zip(&initial_ref)
-            .map(|(s, &y0)| {
-                if s.unit == "rad" {
-                    rng.between(-std::f64::consts::PI, std::f64::consts::PI)
-                } else if y0 != 0.0 {
-                    // Same sign as the initial value (a length stays a length).
-                    y0 * rng.between(0.1, 1.9)
-                } else {
-                    rng.between(-1.0, 1.0)
-                }
-            })
+            .map(|(s, &y0)| state_value(&mut rng, regime, s.unit == "rad", y0, opts.decades))
             .collect();
         let t = rng.between(0.0, t_end);
         let mut dr = vec![0.0; n];
@@ -282,6 +440,29 @@ pub fn check(
         inputs.extend_from_slice(&y_mine);
         inputs.extend(values(yours));
         my_program.eval(t, &inputs, &mut my_regs, &mut dm_own);
+        if dm_own.iter().any(|v| !v.is_finite()) {
+            skipped_yours += 1;
+            if yours_not_finite.is_none() {
+                let why = match my_program.diagnose(t, &inputs) {
+                    Some(fault) => format!(
+                        "{}: {}",
+                        yours
+                            .equations
+                            .get(fault.output)
+                            .map_or("?", |e| e.lhs.as_str()),
+                        fault.what
+                    ),
+                    None => "a value is not finite".to_string(),
+                };
+                yours_not_finite = Some(NotFinite {
+                    t,
+                    state: named_state(&y),
+                    params: named_params(&chosen),
+                    why,
+                });
+            }
+            continue;
+        }
         // In the reference's order.
         let dm: Vec<f64> = order.iter().map(|&k| dm_own[k]).collect();
         samples.push(Point {
@@ -292,10 +473,18 @@ pub fn check(
             reference: dr,
         });
     }
-    if samples.is_empty() {
-        return Err(CheckError(format!(
-            "the reference's equations were not finite at any of {attempts} random points"
-        )));
+    let tried = samples.len() + skipped + skipped_yours;
+    if samples.len() < opts.samples.div_ceil(2) {
+        let mut msg = format!(
+            "only {} of {tried} random points could be compared (at least {} are needed): the reference's equations are not finite at {skipped}",
+            samples.len(),
+            opts.samples.div_ceil(2)
+        );
+        if let Some(nf) = &yours_not_finite {
+            msg +=
+                &format!(", yours at {skipped_yours} where the reference's are; the first: {nf}");
+        }
+        return Err(CheckError(msg));
     }
 
     // Typical size of each reference derivative: its root mean square.
@@ -313,10 +502,9 @@ pub fn check(
             // size where both are near zero (rounding there is relative to the terms,
             // which are of the typical size).
             let (a, b) = (p.yours[i], p.reference[i]);
-            let d = (a - b).abs() / (a.abs() + b.abs() + 1e-3 * rms[i]);
-            // A non-finite value of yours where the reference's is finite is a
-            // disagreement as large as any.
-            let d = if d.is_nan() { f64::INFINITY } else { d };
+            // Halved so that two values near the largest float do not overflow.
+            let (a, b) = (a / 2.0, b / 2.0);
+            let d = (a - b).abs() / (a.abs() + b.abs() + 0.5e-3 * rms[i]);
             max_rel[i] = max_rel[i].max(d);
             if worst.is_none_or(|w| d > w.2) {
                 worst = Some((k, i, d));
@@ -335,14 +523,6 @@ pub fn check(
         })
         .collect();
     let agree = equations.iter().all(|e| e.agrees);
-    let unit_of = |name: &str| -> String {
-        reference
-            .params
-            .iter()
-            .find(|p| p.name == name)
-            .map(|p| p.dimension.si_unit().to_string())
-            .unwrap_or_default()
-    };
     let worst = match worst {
         Some((k, i, _)) if !agree => {
             let p = &samples[k];
@@ -350,17 +530,8 @@ pub fn check(
             Some(Worst {
                 equation: lhs(i),
                 t: p.t,
-                state: reference
-                    .states
-                    .iter()
-                    .zip(&p.y)
-                    .map(|(s, v)| (s.name.clone(), *v, s.unit.clone()))
-                    .collect(),
-                params: p
-                    .params
-                    .iter()
-                    .map(|(n, v)| (n.clone(), *v, unit_of(n)))
-                    .collect(),
+                state: named_state(&p.y),
+                params: named_params(&p.params),
                 yours: p.yours[i],
                 reference: p.reference[i],
                 unit,
@@ -372,6 +543,8 @@ pub fn check(
         agree,
         points: samples.len(),
         skipped,
+        skipped_yours,
+        yours_not_finite,
         equations,
         worst,
         varied,
@@ -404,7 +577,7 @@ impl fmt::Display for CheckReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{} random points (t, the state and the parameters {} varied ±50 %){}",
+            "{} random points (t; the states near their start values, at the same scale of either sign, and far: 1/100 to 100 times their scale, either sign; the parameters {} varied ±50 %, of either sign where their ranges allow){}",
             self.points,
             if self.varied.is_empty() {
                 "(none)".to_string()
@@ -420,6 +593,13 @@ impl fmt::Display for CheckReport {
                 String::new()
             }
         )?;
+        if let Some(nf) = &self.yours_not_finite {
+            writeln!(
+                f,
+                "  {} points where yours is not finite but the reference is were left out; the first: {nf}",
+                self.skipped_yours
+            )?;
+        }
         for e in &self.equations {
             writeln!(
                 f,
