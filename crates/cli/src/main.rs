@@ -73,6 +73,15 @@ enum Command {
     Solve(Box<solve::SolveArgs>),
     /// Check your equations of motion: compare them at many random states and parameters
     /// with a reference (a Lagrangian model file, another model file, or an activity).
+    ///
+    /// Your file may give its equations explicitly ("x''" = "..."), implicitly, linear in
+    /// the accelerations as Lagrange's equations come out on paper
+    /// ("(M + m)*x'' + m*l*cos(phi)*phi''" = "..."), or as a [lagrangian] (T and V): all
+    /// three are checked alike. The states are sampled near the start state, at both
+    /// signs and far from it (1/100 to 100 times their scale), the parameters at both
+    /// signs unless their range forbids it, so a slip that is right only on one side of
+    /// zero (-c*v^2 for -c*v*abs(v)) is refused and the state where it is wrong shown.
+    /// Exit status 0: they agree; 1: they disagree; 2: bad input.
     Check(solve::CheckArgs),
 }
 

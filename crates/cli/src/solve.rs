@@ -55,7 +55,7 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
 /// the typed ones otherwise.
 fn latex_equations(m: &dynlab_model::Model) -> Vec<String> {
     use dynlab_model::simplify::{latex, latex_name};
-    if m.lagrange.is_some() {
+    if m.lagrange.is_some() || m.coupled.is_some() {
         return m.derived_latex();
     }
     m.equations
@@ -75,7 +75,8 @@ fn latex_equations(m: &dynlab_model::Model) -> Vec<String> {
 /// The options of `dynlab check`.
 #[derive(clap::Args)]
 pub(crate) struct CheckArgs {
-    /// Your model file, with your typed [equations].
+    /// Your model file: typed [equations] (explicit, or implicit in the accelerations) or
+    /// a [lagrangian].
     file: PathBuf,
     /// What to check against: another model file (a [lagrangian] one derives the
     /// equations from T and V), or a built-in activity id.

@@ -224,7 +224,26 @@ impl Expr {
     /// assert!(err.message.contains("expected ')'"));
     /// ```
     pub fn parse(text: &str) -> Result<Expr, SyntaxError> {
-        let tokens = lex(text)?;
+        Self::parse_lexed(text, lex(text, false)?)
+    }
+
+    /// Parses `text` in which a name may carry two primes, an acceleration (`x''`, the
+    /// name `x''`): the sides of an implicit equation, `m*x'' + c*xdot`. One prime or
+    /// three are refused (only accelerations appear in an implicit equation).
+    ///
+    /// ```
+    /// use dynlab_model::expr::Expr;
+    /// let e = Expr::parse_with_accelerations("(M + m)*x'' + m*l*cos(phi)*phi''").unwrap();
+    /// let mut names = Vec::new();
+    /// e.visit_names(&mut |n, _| names.push(n.to_string()));
+    /// assert_eq!(names, ["M", "m", "x''", "m", "l", "phi", "phi''"]);
+    /// assert!(Expr::parse_with_accelerations("x' + 1").is_err());
+    /// ```
+    pub fn parse_with_accelerations(text: &str) -> Result<Expr, SyntaxError> {
+        Self::parse_lexed(text, lex(text, true)?)
+    }
+
+    fn parse_lexed(text: &str, tokens: Vec<(Tok, Span)>) -> Result<Expr, SyntaxError> {
         let mut p = Parser {
             tokens,
             pos: 0,
@@ -684,7 +703,8 @@ impl Tok {
     }
 }
 
-fn lex(text: &str) -> Result<Vec<(Tok, Span)>, SyntaxError> {
+/// `accelerations`: a name may end in two primes (`x''`).
+fn lex(text: &str, accelerations: bool) -> Result<Vec<(Tok, Span)>, SyntaxError> {
     let b = text.as_bytes();
     let mut out = Vec::new();
     let mut i = 0;
@@ -729,6 +749,31 @@ fn lex(text: &str) -> Result<Vec<(Tok, Span)>, SyntaxError> {
             b'a'..=b'z' | b'A'..=b'Z' | b'_' => {
                 while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
                     i += 1;
+                }
+                let name_end = i;
+                while accelerations && i < b.len() && b[i] == b'\'' {
+                    i += 1;
+                }
+                let name = &text[start..name_end];
+                match i - name_end {
+                    0 | 2 => {}
+                    1 => {
+                        return Err(SyntaxError {
+                            span: Span::new(start, i),
+                            message: format!(
+                                "{name}' in an equation in the accelerations: only second derivatives ({name}'') may appear there; the rate of {name} is {name}dot, or give {name}' an equation of its own"
+                            ),
+                        });
+                    }
+                    _ => {
+                        return Err(SyntaxError {
+                            span: Span::new(start, i),
+                            message: format!(
+                                "{}: third and higher derivatives cannot appear; introduce the lower ones as states",
+                                &text[start..i]
+                            ),
+                        });
+                    }
                 }
                 Tok::Name(text[start..i].to_string())
             }

@@ -286,6 +286,11 @@ pub struct Model {
     /// them. Its coordinates are the first n states, their velocities the next n, and
     /// the right side of each velocity's equation is the acceleration `q''`.
     pub lagrange: Option<Lagrange>,
+    /// For a model whose `[equations]` are (partly) implicit, linear in the
+    /// accelerations but not solved for them: those equations and the mass matrix and
+    /// right side made from them. Its coordinates are the first n states, as for a
+    /// Lagrangian model.
+    pub coupled: Option<Coupled>,
     /// The file, for locating run-time errors.
     pub source: Source,
 }
@@ -329,6 +334,32 @@ impl Lagrange {
     }
 }
 
+/// Equations linear in the accelerations, not solved for them: M(t, q, q̇) q̈ = f(t, q, q̇)
+/// as Lagrange's equations come out on paper, each equation written with its
+/// accelerations on either side (`"(M + m)*x'' + m*l*cos(phi)*phi''" = "..."`).
+///
+/// For each equation, with r = left − right (linear in q̈, checked when the file is read):
+/// Mᵢⱼ = ∂r/∂q̈ⱼ and fᵢ = −r at q̈ = 0. A second-order coordinate with an explicit equation
+/// `q'' = g` is a row q̈ = g of the same system, so implicit equations may use its
+/// acceleration. M is solved numerically at every evaluation, by the same elimination as
+/// a Lagrangian model's ([`crate::compile::Accelerations`]).
+#[derive(Debug, Clone)]
+pub struct Coupled {
+    /// The implicit equations as written: left side, right side.
+    pub written: Vec<(Src, Src)>,
+    /// M, n × n row major, over the first n states (the second-order coordinates).
+    pub mass: Vec<Expr>,
+    /// f.
+    pub force: Vec<Expr>,
+}
+
+impl Coupled {
+    /// Number of coordinates solved for together.
+    pub fn n(&self) -> usize {
+        self.force.len()
+    }
+}
+
 /// The name that stands for coordinate q's acceleration inside a Lagrangian model's
 /// equations (`theta''`: no typed expression can contain it).
 pub fn acceleration_name(q: &str) -> String {
@@ -366,8 +397,26 @@ impl fmt::Display for Model {
     /// simplified.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let Some(lag) = &self.lagrange else {
-            for e in self.equations.iter().filter(|e| !e.implicit) {
+            for e in self
+                .equations
+                .iter()
+                .filter(|e| !e.implicit && !is_solved(e))
+            {
                 writeln!(f, "  {} = {}", e.lhs, e.rhs.text.trim())?;
+            }
+            if let Some(c) = &self.coupled {
+                for (lhs, rhs) in &c.written {
+                    writeln!(f, "  {} = {}", lhs.text.trim(), rhs.text.trim())?;
+                }
+                writeln!(
+                    f,
+                    "solved for the accelerations {} at every step",
+                    self.states[..c.n()]
+                        .iter()
+                        .map(|s| acceleration_name(&s.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )?;
             }
             return Ok(());
         };
@@ -413,6 +462,34 @@ fn hidden_note(size: usize) -> String {
 }
 
 impl Model {
+    /// How many accelerations are solved for at each evaluation (the first n states'),
+    /// for a Lagrangian model or one with implicit equations; None when every equation
+    /// is explicit.
+    pub fn n_accelerations(&self) -> Option<usize> {
+        match (&self.lagrange, &self.coupled) {
+            (Some(lag), _) => Some(lag.n()),
+            (None, Some(c)) => Some(c.n()),
+            (None, None) => None,
+        }
+    }
+
+    /// The mass matrix and right side solved for the accelerations, when there are any
+    /// ([`Model::n_accelerations`]).
+    pub fn accelerations(&self) -> Option<crate::compile::Accelerations<'_>> {
+        use crate::compile::Accelerations;
+        match (&self.lagrange, &self.coupled) {
+            (Some(lag), _) => Some(Accelerations {
+                mass: &lag.mass,
+                force: &lag.force,
+            }),
+            (None, Some(c)) => Some(Accelerations {
+                mass: &c.mass,
+                force: &c.force,
+            }),
+            (None, None) => None,
+        }
+    }
+
     /// A Lagrangian model's equations of motion, simplified for reading: for each
     /// coordinate, Σⱼ Mᵢⱼ q̈ⱼ on the left and fᵢ on the right (empty for typed models).
     ///
@@ -426,11 +503,38 @@ impl Model {
             .unwrap_or_default()
     }
 
-    /// [`Model::derived_equations`] as LaTeX, one `lhs = rhs` per coordinate.
+    /// [`Model::derived_equations`] as LaTeX, one `lhs = rhs` per coordinate; for a model
+    /// with implicit equations, its explicit equations and then the implicit ones as
+    /// written (empty for a model whose equations are all explicit).
     pub fn derived_latex(&self) -> Vec<String> {
         use crate::simplify::latex;
         let Some(lag) = &self.lagrange else {
-            return Vec::new();
+            let Some(c) = &self.coupled else {
+                return Vec::new();
+            };
+            // The explicit equations, then the implicit ones as written.
+            let mut out: Vec<String> = self
+                .equations
+                .iter()
+                .filter(|e| !e.implicit && !is_solved(e))
+                .map(|e| {
+                    // x'' is written as the acceleration of x, x' as its rate.
+                    let lhs = match e.lhs.strip_suffix("''") {
+                        Some(_) => crate::simplify::latex_name(&e.lhs),
+                        None => format!(
+                            r"\dot{{{}}}",
+                            crate::simplify::latex_name(e.lhs.trim_end_matches('\''))
+                        ),
+                    };
+                    format!("{lhs} = {}", latex(&e.rhs.expr))
+                })
+                .collect();
+            out.extend(
+                c.written
+                    .iter()
+                    .map(|(l, r)| format!("{} = {}", latex(&l.expr), latex(&r.expr))),
+            );
+            return out;
         };
         if let Some(size) = lag.hidden {
             // A LaTeX comment: pasted into a document it says why nothing is there.
@@ -487,13 +591,42 @@ impl Loader<'_> {
         fallback: usize,
         field: &str,
     ) -> Result<Src, ModelError> {
+        self.parsed_at(text, start, fallback, field, Expr::parse)
+    }
+
+    /// Parses a side of an equation, in which accelerations (`x''`) may appear, that is
+    /// the whole TOML value (or key) at `span`.
+    fn equation_side(
+        &self,
+        text: &str,
+        span: std::ops::Range<usize>,
+        field: &str,
+    ) -> Result<Src, ModelError> {
+        let start = file::content_start(self.text, span.clone());
+        self.parsed_at(
+            text,
+            start,
+            span.start,
+            field,
+            Expr::parse_with_accelerations,
+        )
+    }
+
+    fn parsed_at(
+        &self,
+        text: &str,
+        start: Option<usize>,
+        fallback: usize,
+        field: &str,
+        parse: fn(&str) -> Result<Expr, crate::expr::SyntaxError>,
+    ) -> Result<Src, ModelError> {
         let src = Src {
             expr: Expr::num(0.0),
             text: text.to_string(),
             origin: start.unwrap_or(fallback),
             exact: start.is_some(),
         };
-        match Expr::parse(text) {
+        match parse(text) {
             Ok(expr) => Ok(Src { expr, ..src }),
             Err(e) => {
                 let (offset, len) = src.locate(e.span);
@@ -642,33 +775,162 @@ impl Model {
             span: std::ops::Range<usize>,
         }
         let mut eqs: Vec<Eq> = Vec::new();
+        // Equations in the accelerations, not solved for them: both sides as written.
+        let mut implicit_eqs: Vec<ImplicitEq> = Vec::new();
         for (key, value) in &raw.equations {
             let lhs = key.get_ref().trim().to_string();
             let key_span = key.span();
             let primes = lhs.len() - lhs.trim_end_matches('\'').len();
             let name = lhs.trim_end_matches('\'').trim().to_string();
-            if primes == 0 || primes > 2 || !is_identifier(&name) {
-                return Err(l.err_at(
-                    key_span,
+            let single = (primes == 1 || primes == 2) && is_identifier(&name);
+            let field = if single {
+                lhs.clone()
+            } else {
+                implicit_field(&lhs)
+            };
+            let rhs = l.equation_side(value.get_ref(), value.span(), &field)?;
+            if single && !has_acceleration(&rhs.expr) {
+                eqs.push(Eq {
+                    name,
+                    order: primes as u8,
+                    rhs,
+                    lhs,
+                    span: key_span,
+                });
+                continue;
+            }
+            let bad_left = || {
+                l.err_at(
+                    key_span.clone(),
                     "equations",
                     format!(
-                        "equations: the left side '{lhs}' should be a state name with one or two primes, like \"x'\" or \"R''\"{}",
+                        "equations: the left side '{lhs}' should be a state name with one or two primes, like \"x'\" or \"R''\", or a side of an equation in the accelerations, like \"m*x'' + c*xdot\" = \"-k*x\"{}",
                         if primes > 2 {
                             " (third and higher derivatives: introduce the lower ones as states)"
                         } else {
                             ""
                         }
                     ),
+                )
+            };
+            if single && primes == 1 {
+                return Err(l.err_at(
+                    value.span(),
+                    &lhs,
+                    format!(
+                        "{lhs}: accelerations on the right of a first-order equation; an equation in the accelerations gives second derivatives (\"{name}''\" = \"...\", or both sides as written, \"m*x'' + c*xdot\" = \"-k*x\")"
+                    ),
                 ));
             }
-            let rhs = l.expr_value(value.get_ref(), value.span(), &lhs)?;
-            eqs.push(Eq {
-                name,
-                order: primes as u8,
+            let left = match l.equation_side(key.get_ref(), key_span.clone(), &field) {
+                Ok(left) => left,
+                // A key with primes is meant as an equation: say where it fails to parse.
+                Err(e) if lhs.contains('\'') && primes <= 2 => return Err(e),
+                Err(_) => return Err(bad_left()),
+            };
+            if !has_acceleration(&left.expr) && !has_acceleration(&rhs.expr) {
+                return Err(bad_left());
+            }
+            implicit_eqs.push(ImplicitEq {
+                field,
+                lhs: left,
                 rhs,
-                lhs,
                 span: key_span,
             });
+        }
+        // The coordinates whose accelerations the implicit equations hold, in order of
+        // appearance; those with no explicit equation get q' = qdot and qdot' = q'', the
+        // latter from solving the equations for the accelerations at each evaluation.
+        let mut coupled: Vec<(String, std::ops::Range<usize>)> = Vec::new();
+        for ie in &implicit_eqs {
+            for side in [&ie.lhs, &ie.rhs] {
+                let mut found: Vec<(String, Span)> = Vec::new();
+                side.expr.visit_names(&mut |n, span| {
+                    if let Some(q) = n.strip_suffix("''") {
+                        found.push((q.to_string(), span));
+                    }
+                });
+                for (q, span) in found {
+                    let (offset, len) = side.locate(span);
+                    if !raw.state.contains_key(&q) {
+                        let names: Vec<&str> = raw.state.keys().map(String::as_str).collect();
+                        let hint = closest(&q, &names)
+                            .map(|c| format!("did you mean {c}''? "))
+                            .unwrap_or_default();
+                        return Err(source.error(
+                            offset,
+                            len,
+                            &ie.field,
+                            format!(
+                                "{}: {q}'' is the acceleration of {q}, but [state] has no state {q}; {hint}the states are {}",
+                                ie.field,
+                                names.join(", ")
+                            ),
+                        ));
+                    }
+                    if !coupled.iter().any(|(c, _)| *c == q) {
+                        coupled.push((q, offset..offset + len));
+                    }
+                }
+            }
+        }
+        if !implicit_eqs.is_empty() {
+            let explicit: Vec<&str> = eqs
+                .iter()
+                .filter(|e| e.order == 2)
+                .map(|e| e.name.as_str())
+                .collect();
+            let unknown: Vec<&(String, std::ops::Range<usize>)> = coupled
+                .iter()
+                .filter(|(q, _)| !explicit.contains(&q.as_str()))
+                .collect();
+            if unknown.len() != implicit_eqs.len() {
+                let names: Vec<String> = unknown.iter().map(|(q, _)| format!("{q}''")).collect();
+                return Err(l.err_at(
+                    implicit_eqs[0].span.clone(),
+                    "equations",
+                    format!(
+                        "equations: {} equation{} in the accelerations for {} acceleration{} that no explicit equation gives ({}); give one equation per acceleration",
+                        implicit_eqs.len(),
+                        if implicit_eqs.len() == 1 { "" } else { "s" },
+                        unknown.len(),
+                        if unknown.len() == 1 { "" } else { "s" },
+                        if names.is_empty() {
+                            "none".to_string()
+                        } else {
+                            names.join(", ")
+                        }
+                    ),
+                ));
+            }
+            for (q, span) in unknown {
+                let acc = acceleration_name(q);
+                eqs.push(Eq {
+                    name: q.clone(),
+                    order: 2,
+                    rhs: Src {
+                        expr: Expr {
+                            kind: ExprKind::Var(acc.clone()),
+                            span: Span::default(),
+                        },
+                        text: acc.clone(),
+                        origin: span.start,
+                        exact: false,
+                    },
+                    lhs: acc,
+                    span: span.clone(),
+                });
+            }
+            let n = eqs.iter().filter(|e| e.order == 2).count();
+            if n > MAX_COORDINATES {
+                return Err(l.err_at(
+                    implicit_eqs[0].span.clone(),
+                    "equations",
+                    format!(
+                        "equations: {n} second-order coordinates in equations solved together for their accelerations; dynlab solves at most {MAX_COORDINATES} at once (the mass matrix has n² entries and is solved at every step)"
+                    ),
+                ));
+            }
         }
         let lagrangian = raw.lagrangian.take();
         if let Some(lag) = &lagrangian {
@@ -1032,15 +1294,33 @@ impl Model {
         all_names.extend(outputs.iter().map(|o| o.name.as_str()));
         all_names.extend(params.iter().map(|p| p.name.as_str()));
         for e in equations.iter().filter(|e| !e.implicit) {
-            if lagrangian.is_none() {
+            if lagrangian.is_none() && !is_solved(e) {
                 check_names(&l, &e.rhs, &e.lhs, &all_names, "")?;
+            }
+        }
+        // The accelerations that may appear in implicit equations: those of every
+        // second-order coordinate (the first n states).
+        let n_second = eqs.iter().filter(|e| e.order == 2).count();
+        let accelerations: Vec<String> = states[..n_second]
+            .iter()
+            .map(|s| acceleration_name(&s.name))
+            .collect();
+        let mut with_accelerations = all_names.clone();
+        with_accelerations.extend(accelerations.iter().map(String::as_str));
+        for ie in &implicit_eqs {
+            for side in [&ie.lhs, &ie.rhs] {
+                check_names(&l, side, &ie.field, &with_accelerations, "")?;
             }
         }
         for o in &outputs {
             check_names(&l, &o.expr, &o.name, &all_names, "")?;
         }
         check_cycles(&l, &outputs)?;
-        let output_sizes = check_inlined(&l, &outputs, &equations)?;
+        let sides: Vec<(&str, &Src)> = implicit_eqs
+            .iter()
+            .flat_map(|ie| [(ie.field.as_str(), &ie.lhs), (ie.field.as_str(), &ie.rhs)])
+            .collect();
+        let output_sizes = check_inlined(&l, &outputs, &equations, &sides)?;
 
         // Events.
         let columns: Vec<&str> = std::iter::once("t")
@@ -1263,8 +1543,12 @@ impl Model {
             scene,
             second_order: all_second,
             lagrange: None,
+            coupled: None,
             source: source.clone(),
         };
+        if !implicit_eqs.is_empty() {
+            model.coupled = Some(couple(&l, &model, implicit_eqs, n_second)?);
+        }
         if let Some(lag) = lagrangian {
             let known: Vec<&str> = known.iter().map(String::as_str).collect();
             model.lagrange = Some(derive(&l, &model, lag.get_ref(), &known, &output_sizes)?);
@@ -1277,9 +1561,9 @@ impl Model {
         if name == "t" {
             return Some(Sym::T);
         }
-        if let Some(lag) = &self.lagrange
+        if let Some(n) = self.n_accelerations()
             && let Some(q) = name.strip_suffix("''")
-            && let Some(i) = self.states[..lag.n()].iter().position(|s| s.name == q)
+            && let Some(i) = self.states[..n].iter().position(|s| s.name == q)
         {
             return Some(Sym::Accel(i));
         }
@@ -1372,6 +1656,136 @@ impl Model {
         let (line, column) = self.source.line_col(offset);
         format!("line {line}, column {column}")
     }
+}
+
+/// An equation in the accelerations as read: both sides, the field errors name (its left
+/// side, shortened), where its key is.
+struct ImplicitEq {
+    field: String,
+    lhs: Src,
+    rhs: Src,
+    span: std::ops::Range<usize>,
+}
+
+/// The field that names an implicit equation in errors: its left side in quotes,
+/// shortened to 40 characters.
+fn implicit_field(lhs: &str) -> String {
+    let short: String = lhs.chars().take(40).collect();
+    if short.len() < lhs.len() {
+        format!("\"{short}…\"")
+    } else {
+        format!("\"{lhs}\"")
+    }
+}
+
+/// Does `e` name an acceleration (`x''`)?
+fn has_acceleration(e: &Expr) -> bool {
+    let mut found = false;
+    e.visit_names(&mut |n, _| found |= n.ends_with("''"));
+    found
+}
+
+/// Is `e` the velocity equation of a coordinate whose acceleration comes from solving
+/// implicit equations (`thetadot' = theta''`, the right side its own left side)?
+fn is_solved(e: &Equation) -> bool {
+    matches!(&e.rhs.expr.kind, ExprKind::Var(v) if *v == e.lhs && v.ends_with("''"))
+}
+
+/// The degree of `e` in the accelerations (names ending in `''`): 0 or 1, or the span of
+/// the first operation that makes it nonlinear (a product of two accelerations, one
+/// inside a function, a power or a denominator).
+fn acceleration_degree(e: &Expr) -> Result<u8, Span> {
+    use crate::expr::BinOp;
+    Ok(match &e.kind {
+        ExprKind::Num(_) => 0,
+        ExprKind::Var(n) => u8::from(n.ends_with("''")),
+        ExprKind::Neg(a) => acceleration_degree(a)?,
+        ExprKind::Bin(op, a, b) => {
+            let (da, db) = (acceleration_degree(a)?, acceleration_degree(b)?);
+            match op {
+                BinOp::Add | BinOp::Sub => da.max(db),
+                BinOp::Mul if da + db <= 1 => da + db,
+                BinOp::Div if db == 0 => da,
+                BinOp::Pow if da == 0 && db == 0 => 0,
+                BinOp::Pow if db == 0 && matches!(b.kind, ExprKind::Num(v) if v == 1.0) => da,
+                _ => return Err(e.span),
+            }
+        }
+        ExprKind::Call(_, args) => {
+            for a in args {
+                if acceleration_degree(a)? > 0 {
+                    return Err(e.span);
+                }
+            }
+            0
+        }
+    })
+}
+
+/// Makes the mass matrix and right side of a model's implicit equations (see
+/// [`Coupled`]); `n` is the number of second-order coordinates (the first n states).
+fn couple(
+    l: &Loader<'_>,
+    model: &Model,
+    implicit: Vec<ImplicitEq>,
+    n: usize,
+) -> Result<Coupled, ModelError> {
+    use crate::expr::{neg, sub};
+    let accelerations: Vec<String> = model.states[..n]
+        .iter()
+        .map(|s| acceleration_name(&s.name))
+        .collect();
+    let zero = |name: &str| name.ends_with("''").then(|| Expr::num(0.0));
+    let mut mass = Vec::with_capacity(n * n);
+    let mut force = Vec::with_capacity(n);
+    // The explicit second-order equations are rows q̈ = g.
+    for (k, s) in model.states[..n].iter().enumerate() {
+        let acc = &accelerations[k];
+        let Some(e) = model
+            .equations
+            .iter()
+            .find(|e| e.lhs == *acc && !is_solved(e))
+        else {
+            continue;
+        };
+        debug_assert_eq!(model.equations[e.state].lhs, *acc, "{}", s.name);
+        mass.extend((0..n).map(|j| Expr::num(if j == k { 1.0 } else { 0.0 })));
+        force.push(e.rhs.expr.clone());
+    }
+    // Every node the derivatives make is counted, as for a Lagrangian.
+    let mut w = Work::new(MAX_DERIVATION_WORK);
+    let mut written = Vec::with_capacity(implicit.len());
+    for ie in implicit {
+        let residual = sub(ie.lhs.expr.clone(), ie.rhs.expr.clone());
+        for side in [&ie.lhs, &ie.rhs] {
+            if let Err(span) = acceleration_degree(&side.expr) {
+                let (offset, len) = side.locate(span);
+                return Err(l.src.error(
+                    offset,
+                    len,
+                    &ie.field,
+                    format!(
+                        "{}: the equation is not linear in the accelerations here ('{}'); dynlab solves M q'' = f, so each acceleration may only be multiplied by an expression of t, the state and the parameters",
+                        ie.field,
+                        side.text.get(span.start..span.end).unwrap_or(side.text.as_str())
+                    ),
+                ));
+            }
+        }
+        for acc in &accelerations {
+            let m = residual
+                .derivative_within(acc, &mut w)
+                .map_err(|stop| derivation_stopped(l, stop, &ie.field, &ie.lhs))?;
+            mass.push(m.substitute(&zero));
+        }
+        force.push(neg(residual.substitute(&zero)));
+        written.push((ie.lhs, ie.rhs));
+    }
+    Ok(Coupled {
+        written,
+        mass,
+        force,
+    })
 }
 
 /// The largest T, V or Q (nodes, outputs substituted) a Lagrangian model may have.
@@ -1698,6 +2112,7 @@ fn check_inlined(
     l: &Loader<'_>,
     outputs: &[Output],
     equations: &[Equation],
+    sides: &[(&str, &Src)],
 ) -> Result<Vec<usize>, ModelError> {
     // Outputs are acyclic (checked before): settle their depths and sizes in passes.
     let mut depth: Vec<Option<usize>> = vec![None; outputs.len()];
@@ -1744,15 +2159,19 @@ fn check_inlined(
             break;
         }
     }
-    for e in equations.iter().filter(|e| !e.implicit) {
-        let d = depth_with(&e.rhs.expr, &|n| index(n).and_then(|k| depth[k]));
+    let explicit = equations
+        .iter()
+        .filter(|e| !e.implicit)
+        .map(|e| (e.lhs.as_str(), &e.rhs));
+    for (field, src) in explicit.chain(sides.iter().copied()) {
+        // One level more for an implicit equation's left − right.
+        let d = depth_with(&src.expr, &|n| index(n).and_then(|k| depth[k])) + 1;
         if d > MAX_INLINED_DEPTH {
             return Err(l.err_at(
-                e.rhs.origin..e.rhs.origin + e.rhs.text.len(),
-                &e.lhs,
+                src.origin..src.origin + src.text.len(),
+                field,
                 format!(
-                    "{}: with the outputs it uses substituted, it is {d} levels deep (at most {MAX_INLINED_DEPTH}); use fewer chained outputs",
-                    e.lhs
+                    "{field}: with the outputs it uses substituted, it is {d} levels deep (at most {MAX_INLINED_DEPTH}); use fewer chained outputs"
                 ),
             ));
         }

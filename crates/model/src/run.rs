@@ -5,7 +5,7 @@
 //! borrow the model's own names and live and die with it. A server builds one per request
 //! and drops it with the request, so nothing a client sends outlives its request.
 
-use crate::compile::{Accelerations, CompileError, Leaf, Program, Scope};
+use crate::compile::{CompileError, Leaf, Program, Scope};
 use crate::expr::Expr;
 use crate::limits::{MAX_DERIVATION_WORK, Stop, Work, grouped};
 use crate::model::{Model, ShapeKind, Summary, Sym};
@@ -127,10 +127,7 @@ impl Model {
         let scope = Scope {
             leaf: &cached,
             shared: &shared,
-            accelerations: self.lagrange.as_ref().map(|l| Accelerations {
-                mass: &l.mass,
-                force: &l.force,
-            }),
+            accelerations: self.accelerations(),
         };
         match Program::compile_in(&refs, n_inputs, &scope) {
             Ok(p) => Ok(p),

@@ -326,6 +326,12 @@ pub fn plan(
             "a [lagrangian] model's accelerations come from solving M q'' = f at every step, which the sheet's formulas do not do: type the equations (dynlab solve FILE --show prints the derived ones) to get a live sheet",
         ));
     }
+    if model.coupled.is_some() {
+        return Err(err(
+            "equations",
+            "implicit equations (linear in the accelerations, not solved for them) are solved as M q'' = f at every step, which the sheet's formulas do not do: solve them for the accelerations and type those to get a live sheet",
+        ));
+    }
     let t_end_index = model
         .params
         .iter()
