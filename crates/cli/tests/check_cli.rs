@@ -120,3 +120,75 @@ fn check_help_says_what_may_be_checked() {
     assert!(text.contains("implicit"), "{text}");
     assert!(text.contains("both signs"), "{text}");
 }
+
+fn example(name: &str) -> String {
+    format!("{}/../../models/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn implicit_equations_are_solved_shown_and_checked() {
+    let implicit = example("double-pendulum-implicit.toml");
+    let lagrange = example("double-pendulum-lagrange.toml");
+    let o = dynlab(&["check", &implicit, "--against", &lagrange]);
+    assert!(o.status.success(), "{}{}", stdout(&o), stderr(&o));
+    // The same answers as the typed explicit file (DOP853 at 1e-12 both).
+    let answers = |file: &str| -> serde_json::Value {
+        let o = dynlab(&["solve", file, "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&stdout(&o)).unwrap()["results"].clone()
+    };
+    let (a, b) = (
+        answers(&implicit),
+        answers(&example("double-pendulum.toml")),
+    );
+    for key in ["max_theta2dot", "min_y2", "final_E"] {
+        let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+        assert!((x - y).abs() < 1e-8 * (1.0 + y.abs()), "{key}: {x} vs {y}");
+    }
+    // Shown as written, in text and LaTeX.
+    let o = dynlab(&["solve", &implicit, "--show"]);
+    assert!(
+        stdout(&o)
+            .contains("L1*cos(D)*theta1'' + L2*theta2'' = L1*sin(D)*theta1dot^2 - g*sin(theta2)"),
+        "{}",
+        stdout(&o)
+    );
+    let o = dynlab(&["solve", &implicit, "--latex"]);
+    assert!(
+        stdout(&o).contains(r"L_{2} \ddot{\theta}_{2} = "),
+        "{}",
+        stdout(&o)
+    );
+    // A wrong implicit set: refused, both coupled accelerations named.
+    let dir = scratch("implicit");
+    let wrong = dir.join("wrong.toml");
+    let text = std::fs::read_to_string(&implicit).unwrap();
+    let slipped = text.replace(
+        "\"L1*cos(D)*theta1'' + L2*theta2''\"",
+        "\"L1*cos(D)*theta1'' - L2*theta2''\"",
+    );
+    assert_ne!(slipped, text);
+    std::fs::write(&wrong, slipped).unwrap();
+    let o = dynlab(&["check", wrong.to_str().unwrap(), "--against", &lagrange]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("theta1''     DISAGREES"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        stdout(&o).contains("theta2''     DISAGREES"),
+        "{}",
+        stdout(&o)
+    );
+    // Not linear in the accelerations: bad input, exit 2, at its place.
+    let bad = text.replace("L2*theta2''\"", "L2*theta2''^2\"");
+    std::fs::write(&wrong, bad).unwrap();
+    let o = dynlab(&["check", wrong.to_str().unwrap(), "--against", &lagrange]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not linear in the accelerations"),
+        "{}",
+        stderr(&o)
+    );
+}

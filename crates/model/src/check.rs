@@ -80,7 +80,9 @@ pub struct EquationCheck {
     pub agrees: bool,
 }
 
-/// The point where the student's equations are furthest from the reference's.
+/// Where the student's equations differ from the reference's: of the points where they
+/// disagree, one in the regime nearest the start state ([`Regime`]), there the one where
+/// they differ most, and the equation that differs most at it.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Worst {
     /// The equation that differs most there.
@@ -183,6 +185,7 @@ pub struct CheckReport {
 
 /// One compared point: where, and both sides' derivatives (in the reference's order).
 struct Point {
+    regime: Regime,
     t: f64,
     y: Vec<f64>,
     params: Vec<(String, f64)>,
@@ -466,6 +469,7 @@ pub fn check(
         // In the reference's order.
         let dm: Vec<f64> = order.iter().map(|&k| dm_own[k]).collect();
         samples.push(Point {
+            regime,
             t,
             y,
             params: chosen,
@@ -495,6 +499,14 @@ pub fn check(
         })
         .collect();
     let mut max_rel = vec![0.0_f64; n];
+    // The point shown: of those that disagree, one in the regime nearest the start
+    // (a student learns more from ydot = −15 m/s than from −1900 m/s), there the one
+    // that differs most, and the equation that differs most at it.
+    let rank = |r: Regime| match r {
+        Regime::Start => 0,
+        Regime::Mirrored => 1,
+        Regime::Far => 2,
+    };
     let mut worst: Option<(usize, usize, f64)> = None;
     for (k, p) in samples.iter().enumerate() {
         for i in 0..n {
@@ -506,7 +518,11 @@ pub fn check(
             let (a, b) = (a / 2.0, b / 2.0);
             let d = (a - b).abs() / (a.abs() + b.abs() + 0.5e-3 * rms[i]);
             max_rel[i] = max_rel[i].max(d);
-            if worst.is_none_or(|w| d > w.2) {
+            let better = |w: (usize, usize, f64)| {
+                let (now, then) = (rank(p.regime), rank(samples[w.0].regime));
+                now < then || (now == then && d > w.2)
+            };
+            if d > opts.tolerance && worst.is_none_or(better) {
                 worst = Some((k, i, d));
             }
         }
@@ -626,7 +642,11 @@ impl fmt::Display for CheckReport {
         match &self.worst {
             None => writeln!(f, "agree: your equations are the reference's.")?,
             Some(w) => {
-                writeln!(f, "disagree: {} is off. Where it differs most:", w.equation)?;
+                writeln!(
+                    f,
+                    "disagree: {} is off, for example here (of the points where it is off, one nearest the start state):",
+                    w.equation
+                )?;
                 let state: Vec<String> = w
                     .state
                     .iter()
