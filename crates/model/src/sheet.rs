@@ -465,7 +465,7 @@ pub fn plan(
                 Sym::T => Some(at(col_t, if predictor { k + 1 } else { k })),
                 Sym::Param(i) => Some(names[i].clone()),
                 Sym::State(i) => Some(at(if predictor { col_pred } else { col_state } + i, k)),
-                // Refused above: no Lagrangian model reaches here.
+                // Refused above: no Lagrangian or implicit model reaches here.
                 Sym::Accel(_) => None,
                 Sym::Output(j) => {
                     if predictor {

@@ -238,7 +238,7 @@ fn perturbations(e: &Expr, states: &[String]) -> Vec<(Vec<usize>, Expr)> {
 /// state, `p` a parameter with a non-zero default.
 fn rewrite(n: &Expr, pick: u64, angle: &str, p: &str) -> Expr {
     match (&n.kind, pick % 6) {
-        (ExprKind::Bin(op @ (BinOp::Add | BinOp::Mul), a, b), _) if pick % 2 == 0 => {
+        (ExprKind::Bin(op @ (BinOp::Add | BinOp::Mul), a, b), _) if pick.is_multiple_of(2) => {
             bin(*op, (**b).clone(), (**a).clone())
         }
         (ExprKind::Bin(BinOp::Sub, a, b), _) => node(ExprKind::Neg(Box::new(bin(
