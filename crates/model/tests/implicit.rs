@@ -356,14 +356,14 @@ EQ
 #[test]
 fn the_live_sheet_refuses_implicit_equations_and_says_why() {
     let m = parse(&example("double-pendulum-implicit.toml"));
-    let e = dynlab_model::sheet::plan(
+    let Err(e) = dynlab_model::sheet::plan(
         &m,
         &m.default_values(),
         dynlab_model::sheet::Scheme::Euler,
         1e-3,
-    )
-    .err()
-    .expect("refused");
+    ) else {
+        panic!("the sheet of implicit equations was written");
+    };
     assert_eq!(e.field, "equations");
     assert!(e.message.contains("implicit equations"), "{}", e.message);
     // The explicit file of the same pendulum is written.
