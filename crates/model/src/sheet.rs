@@ -326,6 +326,12 @@ pub fn plan(
             "a [lagrangian] model's accelerations come from solving M q'' = f at every step, which the sheet's formulas do not do: type the equations (dynlab solve FILE --show prints the derived ones) to get a live sheet",
         ));
     }
+    if model.coupled.is_some() {
+        return Err(err(
+            "equations",
+            "implicit equations (linear in the accelerations, not solved for them) are solved as M q'' = f at every step, which the sheet's formulas do not do: solve them for the accelerations and type those to get a live sheet",
+        ));
+    }
     let t_end_index = model
         .params
         .iter()
@@ -459,7 +465,7 @@ pub fn plan(
                 Sym::T => Some(at(col_t, if predictor { k + 1 } else { k })),
                 Sym::Param(i) => Some(names[i].clone()),
                 Sym::State(i) => Some(at(if predictor { col_pred } else { col_state } + i, k)),
-                // Refused above: no Lagrangian model reaches here.
+                // Refused above: no Lagrangian or implicit model reaches here.
                 Sym::Accel(_) => None,
                 Sym::Output(j) => {
                     if predictor {
