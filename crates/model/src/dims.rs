@@ -94,6 +94,17 @@ impl<'m> Checker<'m> {
                 other => other,
             },
             Some(Sym::Output(i)) => self.output(i),
+            // An acceleration in an implicit equation.
+            None if name.ends_with("''") => {
+                let q = name.trim_end_matches('\'');
+                match self.model.states.iter().find(|s| s.name == q) {
+                    Some(s) => match unit(&s.unit) {
+                        Dim::Known(d) => Dim::Known(d / Dimension::TIME.powi(2)),
+                        other => other,
+                    },
+                    None => Dim::Unknown,
+                }
+            }
             None => Dim::Free, // pi
         }
     }
@@ -318,6 +329,17 @@ pub fn check(model: &Model) -> Result<(), ModelError> {
             }
         }
     }
+    // An implicit equation's two sides agree.
+    let mut sides = Vec::new();
+    for (lhs, rhs) in model.coupled.iter().flat_map(|c| &c.written) {
+        let field = lhs.text.trim().to_string();
+        match c.infer(&lhs.expr) {
+            Ok(Dim::Known(d)) => sides.push((rhs, d, field, "the left side".to_string())),
+            Ok(_) => {}
+            Err(m) => return Err(refusal(&mut c, lhs, &field, &m)),
+        }
+    }
+    places.extend(sides);
     for o in &model.outputs {
         if let Some(d) = Dimension::of_unit(&o.unit).filter(|_| !o.unit.trim().is_empty()) {
             let why = format!("{} by its unit", o.name);

@@ -8,7 +8,7 @@
 //! positive, the start state's side for most of these states. A rewriting applies
 //! identities of the reals at random nodes (commuting, `a - b = -(b - a)`,
 //! `a/b = a*(1/b)`, `v^2 = v*v`, `a = a*(sin(s)^2 + cos(s)^2)`, `a = (a*p)/p`) and, for an
-//! implicit equation, scales both sides or moves a term across.
+//! implicit equation, scales both sides or adds its right side to both.
 
 use dynlab_model::Model;
 use dynlab_model::check::{CheckOptions, check};
@@ -234,8 +234,8 @@ fn perturbations(e: &Expr, states: &[String]) -> Vec<(Vec<usize>, Expr)> {
     out
 }
 
-/// One identity of the reals applied at the node `n`, chosen by `pick`; `angle` is a
-/// state, `p` a parameter with a non-zero default.
+/// One identity of the reals applied at the node `n`, chosen by `pick`; `angle` is an
+/// angle (a state or a number), `p` a parameter with a non-zero default.
 fn rewrite(n: &Expr, pick: u64, angle: &str, p: &str) -> Expr {
     match (&n.kind, pick % 6) {
         (ExprKind::Bin(op @ (BinOp::Add | BinOp::Mul), a, b), _) if pick.is_multiple_of(2) => {
@@ -324,7 +324,20 @@ proptest! {
         let (text, reference_text) = &cases()[case];
         let (yours, reference) = (parse(text), parse(reference_text));
         let mut pick = Pick(seed);
-        let angle = yours.states[pick.below(yours.states.len())].name.clone();
+        // The argument of sin² + cos² = 1: a state that is an angle or a plain number
+        // (the model loader refuses sin of a length), else a number.
+        let angles: Vec<String> = yours
+            .states
+            .iter()
+            .filter(|s| s.unit.is_empty() || s.unit == "rad")
+            .map(|s| s.name.clone())
+            .collect();
+        let angle = match angles.len() {
+            // In (0, π/2): sin and cos positive, so a rewritten exponent
+            // (cos(a)^(2*p/p)) stays real.
+            0 => format!("{}", 0.1 + pick.below(14) as f64 / 10.0),
+            n => angles[pick.below(n)].clone(),
+        };
         let params: Vec<&str> = yours
             .params
             .iter()
@@ -344,12 +357,13 @@ proptest! {
         }
         let new = e.to_string();
         let file = match &side.other {
-            // An implicit equation: scale both sides by p, or move a term across.
+            // An implicit equation: scale both sides by p, or add the right side to both.
             Some(other) if pick.below(2) == 0 => {
                 replace_equation(text, side, &format!("{p}*({new})"), &format!("{p}*({other})"))
             }
             Some(other) => {
-                replace_equation(text, side, &format!("{new} + {p}"), &format!("{other} + {p}"))
+                // lhs + rhs = 2 rhs: a term of the right dimension on both sides.
+                replace_equation(text, side, &format!("{new} + ({other})"), &format!("2*({other})"))
             }
             None => replace_side(text, side, &new),
         };

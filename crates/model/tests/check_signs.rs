@@ -231,7 +231,7 @@ fn points_where_yours_is_not_finite_are_left_out_and_reported() {
     assert!(nf.why.contains("square root of a negative number"), "{nf}");
     assert!(r.to_string().contains("where yours is not finite"), "{r}");
     // Not finite anywhere: refused, naming a state and why.
-    let never = reference.replace("-k/m*x", "-k/m*x + sqrt(-1 - k^2)");
+    let never = reference.replace("-k/m*x", "-k/m*x + sqrt(-1 - k^2)*x/m");
     let e = check(&parse(&never), &parse(&reference), &CheckOptions::default()).unwrap_err();
     assert!(
         e.0.contains("only 0 of 8000 random points could be compared"),

@@ -224,10 +224,10 @@ fn a_singular_mass_matrix_stops_the_run_with_the_state() {
 id = "singular-implicit"
 t_end = "1 s"
 [state]
-x = "0.5 m"
-xdot = "0 m/s"
-y = "1 m"
-ydot = "0 m/s"
+x = 0.5
+xdot = 0
+y = 1
+ydot = 0
 [equations]
 "x'' + y*y''" = "-x"
 "y*x'' + y''" = "-y"
@@ -240,7 +240,7 @@ ydot = "0 m/s"
     assert!(!msg.contains("NaN"), "{msg}");
     // Away from y = ±1 the accelerations are the solution of the 2 × 2 system by
     // Cramer's rule, x'' = (−x + y²)/(1 − y²), y'' = (x y − y)/(1 − y²).
-    let m = parse(&text.replace("y = \"1 m\"", "y = \"0.5 m\""));
+    let m = parse(&text.replace("y = 1\n", "y = 0.5\n"));
     let values = m.default_values();
     for (x, y) in [(0.5, 0.5), (-1.2, 0.3), (2.0, -3.0_f64)] {
         let dy = rhs(&m, &values, 0.0, &[x, y, 0.0, 0.0]);

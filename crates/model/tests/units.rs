@@ -228,3 +228,31 @@ E = { expr = "m*xdot^2/2 + k*x^2/2", unit = "J" }
         "{m}"
     );
 }
+
+#[test]
+fn the_two_sides_of_an_implicit_equation_agree_in_dimension() {
+    let cart = r#"
+[model]
+id = "cart"
+t_end = "1 s"
+[params]
+m = "2 kg"
+k = "8 N/m"
+[state]
+x = "0.1 m"
+xdot = "0 m/s"
+[equations]
+"m*x'' + k*x" = "0"
+"#;
+    dynlab_model::Model::parse(cart).unwrap_or_else(|e| panic!("{}", e.render("cart")));
+    let m = refusal(cart, "m*x'' + k*x", "m*x'' + k");
+    assert!(
+        m.contains("the term `k` is in N/m (k in N/m), but the term `m*x''` is in N"),
+        "{m}"
+    );
+    let m = refusal(cart, "\"0\"", "\"k\"");
+    assert!(
+        m.contains("the term `k` is in N/m") && m.contains("the left side is in N"),
+        "{m}"
+    );
+}
