@@ -325,6 +325,10 @@ pub struct Lagrange {
     /// The size (operations) of the equations when it is more than [`MAX_SHOWN_SIZE`]:
     /// they are solved all the same, but not shown.
     pub hidden: Option<usize>,
+    /// The accelerations solved for, `q'' = …`, factored for reading, where M is small
+    /// or diagonal enough to invert symbolically ([`solved_accelerations`]); empty
+    /// otherwise.
+    pub solved: Vec<(Expr, Expr)>,
 }
 
 impl Lagrange {
@@ -436,6 +440,12 @@ impl fmt::Display for Model {
         for (lhs, rhs) in &lag.shown {
             writeln!(f, "  {lhs} = {rhs}")?;
         }
+        if !lag.solved.is_empty() {
+            writeln!(f, "solved for the accelerations:")?;
+            for (lhs, rhs) in &lag.solved {
+                writeln!(f, "  {lhs} = {rhs}")?;
+            }
+        }
         if let Some(size) = lag.hidden {
             writeln!(f, "  ({})", hidden_note(size))?;
         } else if lag.unsimplified > 0 {
@@ -542,6 +552,7 @@ impl Model {
         }
         lag.shown
             .iter()
+            .chain(&lag.solved)
             .map(|(l, r)| format!("{} = {}", latex(l), latex(r)))
             .collect()
     }
@@ -1964,6 +1975,20 @@ fn derive(
         shown.clear();
         size
     });
+    let solved = if hidden.is_some() || unsimplified > 0 {
+        Vec::new()
+    } else {
+        solved_accelerations(&mass, &force, &coords, &model.states).map_err(|e| {
+            l.err_at(
+                at(&kinetic),
+                "lagrangian",
+                format!(
+                    "lagrangian: {}",
+                    exhausted_message(&e, "solving the derived equations for display")
+                ),
+            )
+        })?
+    };
     Ok(Lagrange {
         kinetic,
         potential,
@@ -1973,6 +1998,7 @@ fn derive(
         shown,
         unsimplified,
         hidden,
+        solved,
     })
 }
 
@@ -2044,6 +2070,80 @@ fn shown_equations(
         out.push((lhs, show(&force[i])?));
     }
     Ok((out, unsimplified))
+}
+
+/// The accelerations solved from M q̈ = f symbolically, where the result reads like a
+/// textbook's: one coordinate (q̈ = f/M), two (Cramer's rule, over det M), or a diagonal
+/// M (q̈ᵢ = fᵢ/Mᵢᵢ); each factored with the states leading ([`crate::simplify::factored`]).
+/// Empty for larger coupled systems, or when simplifying would take more than
+/// [`MAX_SIMPLIFY_WORK`] per entry or the result more than [`MAX_SHOWN_SIZE`]
+/// operations. Fails only when the request's budget runs out.
+pub(crate) fn solved_accelerations(
+    mass: &[Expr],
+    force: &[Expr],
+    coords: &[&str],
+    states: &[State],
+) -> Result<Vec<(Expr, Expr)>, dynlab_core::budget::Exhausted> {
+    use crate::expr::{mul, sub};
+    let n = force.len();
+    // All of it within one allowance, as the display of M and f is.
+    let mut w = Work::new(MAX_SHOW_WORK);
+    let stopped = |stop: Stop| match stop {
+        Stop::Limit(_) => Ok(Vec::new()),
+        Stop::Time(t) => Err(t),
+    };
+    let mut diagonal = true;
+    for i in 0..n {
+        for j in (0..n).filter(|&j| j != i) {
+            match crate::simplify::is_zero_within(&mass[i * n + j], &mut w) {
+                Ok(zero) => diagonal &= zero,
+                Err(stop) => return stopped(stop),
+            }
+        }
+    }
+    if !diagonal && n != 2 {
+        return Ok(Vec::new());
+    }
+    // Each entry simplified first, so that an angle difference stays one factor
+    // (cos(θ1 − θ2)) and is not expanded by the products of Cramer's rule.
+    let mut simple = Vec::with_capacity(n * n + n);
+    for e in mass.iter().chain(force) {
+        match crate::simplify::simplify_within(e, &mut w) {
+            Ok(s) => simple.push(s),
+            Err(stop) => return stopped(stop),
+        }
+    }
+    let (ms, fs) = simple.split_at(n * n);
+    let m = |i: usize, j: usize| ms[i * n + j].clone();
+    let quotients: Vec<(Expr, Expr)> = if diagonal {
+        (0..n).map(|i| (fs[i].clone(), m(i, i))).collect()
+    } else {
+        let det = sub(mul(m(0, 0), m(1, 1)), mul(m(0, 1), m(1, 0)));
+        vec![
+            (
+                sub(mul(fs[0].clone(), m(1, 1)), mul(m(0, 1), fs[1].clone())),
+                det.clone(),
+            ),
+            (
+                sub(mul(m(0, 0), fs[1].clone()), mul(m(1, 0), fs[0].clone())),
+                det,
+            ),
+        ]
+    };
+    let leading: Vec<&str> = states.iter().map(|s| s.name.as_str()).collect();
+    let mut out = Vec::with_capacity(n);
+    for (q, (num, den)) in coords.iter().zip(&quotients) {
+        let acc = Expr {
+            kind: ExprKind::Var(acceleration_name(q)),
+            span: Span::default(),
+        };
+        match crate::simplify::factored_quotient_within(num, den, &leading, &mut w) {
+            Ok(f) if f.size() <= MAX_SHOWN_SIZE => out.push((acc, f)),
+            Ok(_) => return Ok(Vec::new()),
+            Err(stop) => return stopped(stop),
+        }
+    }
+    Ok(out)
 }
 
 /// Size of `e` (nodes) with the size of each output name given by `of`, saturating

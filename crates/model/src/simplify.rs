@@ -583,6 +583,233 @@ fn simplify_in(e: &Expr, w: &mut Work) -> Result<Expr, Stop> {
     rebuild(&p, w)
 }
 
+/// `e` simplified and then factored for reading, as a textbook writes a derived
+/// acceleration: a factor common to every term is taken out (`(g cos θ − 2 Ṙ θ̇)/R`),
+/// then, greedily, the largest monomial shared by two or more terms
+/// (`R θ̇² + g sin θ − k/m (R − L0)`, not `L0 k/m + … − R k/m`). Inside a bracket the
+/// terms holding a name of `leading` (the states) come first and are made positive:
+/// `−k (R − L0)`, not `k (L0 − R)`. Equal to `e` wherever `e` is defined; `e` itself
+/// when the work would exceed [`MAX_SIMPLIFY_WORK`].
+///
+/// ```
+/// use dynlab_model::expr::Expr;
+/// use dynlab_model::simplify::factored;
+/// let e = Expr::parse("(L0*k + R*m*thetadot^2 - R*k)/m").unwrap();
+/// assert_eq!(factored(&e, &["R"]).to_string(), "R*thetadot^2 - k/m*(R - L0)");
+/// let e = Expr::parse("(R*g*cos(theta) - 2*R*Rdot*thetadot)/R^2").unwrap();
+/// assert_eq!(factored(&e, &["R", "theta"]).to_string(), "(g*cos(theta) - 2*Rdot*thetadot)/R");
+/// ```
+pub fn factored(e: &Expr, leading: &[&str]) -> Expr {
+    factored_within(e, leading, &mut Work::new(MAX_SIMPLIFY_WORK)).unwrap_or_else(|_| e.clone())
+}
+
+/// [`factored`] drawing on `w`.
+pub(crate) fn factored_within(e: &Expr, leading: &[&str], w: &mut Work) -> Result<Expr, Stop> {
+    let mut p = poly(e, w)?;
+    let mut rounds = 0;
+    while rounds < 64 && apply_identity(&mut p, w)? {
+        p = collect(p, w)?;
+        rounds += 1;
+    }
+    factor(p, leading, w)
+}
+
+/// `num/den` simplified and factored for reading ([`factored`]): the two are simplified
+/// apart, a monomial common to both cancels, and a one-term denominator is folded into
+/// the numerator's terms; otherwise the quotient of the two factored sums, the
+/// denominator's leading term made positive. Cramer's rule gives such quotients.
+pub(crate) fn factored_quotient_within(
+    num: &Expr,
+    den: &Expr,
+    leading: &[&str],
+    w: &mut Work,
+) -> Result<Expr, Stop> {
+    let simplified = |e: &Expr, w: &mut Work| -> Result<Poly, Stop> {
+        let mut p = poly(e, w)?;
+        let mut rounds = 0;
+        while rounds < 64 && apply_identity(&mut p, w)? {
+            p = collect(p, w)?;
+            rounds += 1;
+        }
+        Ok(p)
+    };
+    let (pn, pd) = (simplified(num, w)?, simplified(den, w)?);
+    if pd.is_empty() {
+        return Ok(div(rebuild(&pn, w)?, Expr::num(0.0)));
+    }
+    // The monomial both share: what each has of it, to the smaller positive power.
+    let cn = common_monomial(&pn.iter().collect::<Vec<_>>(), w)?;
+    let cd = common_monomial(&pd.iter().collect::<Vec<_>>(), w)?;
+    let shared: Vec<Factor> = cn
+        .iter()
+        .filter(|f| f.exp > 0.0)
+        .filter_map(|f| {
+            let g = cd.iter().find(|g| g.key == f.key && g.exp > 0.0)?;
+            Some(Factor {
+                exp: f.exp.min(g.exp),
+                ..f.clone()
+            })
+        })
+        .collect();
+    let cancel = |p: &Poly, w: &mut Work| -> Result<Poly, Stop> {
+        p.iter().map(|t| divided(t, &shared, w)).collect()
+    };
+    let (pn, pd) = (cancel(&pn, w)?, cancel(&pd, w)?);
+    if pd.len() == 1 {
+        let inverse = power(pd, -1.0, w)?;
+        return factor(times(&pn, &inverse, w)?, leading, w);
+    }
+    let (sign, pd) = positive_lead(pd, leading, w)?;
+    let pn = scaled(pn, sign);
+    Ok(div(factor(pn, leading, w)?, factor(pd, leading, w)?))
+}
+
+/// The monomial every term of `terms` shares: each key present in all of them, to the
+/// power nearest zero among theirs (and of one sign in all).
+fn common_monomial(terms: &[&Term], w: &mut Work) -> Result<Vec<Factor>, Stop> {
+    let Some(first) = terms.first() else {
+        return Ok(Vec::new());
+    };
+    let mut common = Vec::new();
+    for f in &first.factors {
+        w.spend(terms.len())?;
+        let mut exp = f.exp;
+        let shared = terms.iter().all(|t| {
+            t.factors.iter().any(|g| {
+                let same = g.key == f.key && g.exp.signum() == f.exp.signum();
+                if same && g.exp.abs() < exp.abs() {
+                    exp = g.exp;
+                }
+                same
+            })
+        });
+        if shared {
+            common.push(Factor { exp, ..f.clone() });
+        }
+    }
+    Ok(common)
+}
+
+/// `t` divided by the monomial `by`.
+fn divided(t: &Term, by: &[Factor], w: &mut Work) -> Result<Term, Stop> {
+    let inverse = Term {
+        coef: 1.0,
+        factors: by
+            .iter()
+            .map(|f| Factor {
+                exp: -f.exp,
+                ..f.clone()
+            })
+            .collect(),
+    };
+    t.times(&inverse, w)
+}
+
+/// True when the term holds one of the `leading` names (in any factor), read off the
+/// factors' printed keys (paid for by their length).
+fn leads(t: &Term, leading: &[&str], w: &mut Work) -> Result<bool, Stop> {
+    w.spend(weight(&t.factors))?;
+    Ok(t.factors.iter().any(|f| {
+        // The key is the printed base after a one-character class prefix.
+        f.key[1..]
+            .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '\''))
+            .any(|word| leading.contains(&word))
+    }))
+}
+
+/// A factored sum of `p`'s terms (see [`factored`]).
+fn factor(p: Poly, leading: &[&str], w: &mut Work) -> Result<Expr, Stop> {
+    if p.len() < 2 {
+        return rebuild(&p, w);
+    }
+    // A factor of every term comes out in front (or below): (…)/R.
+    let all: Vec<&Term> = p.iter().collect();
+    let common = common_monomial(&all, w)?;
+    if !common.is_empty() {
+        let inner = p
+            .iter()
+            .map(|t| divided(t, &common, w))
+            .collect::<Result<Poly, _>>()?;
+        let (sign, inner) = positive_lead(inner, leading, w)?;
+        return Ok(with_monomial(sign, &common, factor(inner, leading, w)?));
+    }
+    // Greedily, the pair of terms sharing the biggest monomial, with every other term
+    // that shares it, becomes one bracketed term.
+    let mut best: Option<(usize, Vec<Factor>)> = None;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let shared = common_monomial(&[&p[i], &p[j]], w)?;
+            if shared.len() > best.as_ref().map_or(0, |(_, b)| b.len()) {
+                best = Some((i, shared));
+            }
+        }
+    }
+    let Some((_, shared)) = best else {
+        return rebuild(&p, w);
+    };
+    let (grouped, rest): (Poly, Poly) = p.into_iter().partition(|t| {
+        shared.iter().all(|f| {
+            t.factors.iter().any(|g| {
+                g.key == f.key && g.exp.signum() == f.exp.signum() && g.exp.abs() >= f.exp.abs()
+            })
+        })
+    });
+    let inner = grouped
+        .iter()
+        .map(|t| divided(t, &shared, w))
+        .collect::<Result<Poly, _>>()?;
+    let (sign, inner) = positive_lead(inner, leading, w)?;
+    let bracket = with_monomial(1.0, &shared, factor(inner, leading, w)?);
+    // The other terms, factored among themselves, then the bracket with its sign.
+    let others = factor(rest, leading, w)?;
+    // sub and add drop a zero `others` themselves.
+    Ok(if sign < 0.0 {
+        sub(others, bracket)
+    } else {
+        add(others, bracket)
+    })
+}
+
+/// `inner` with its sign chosen so that its first term, in reading order (terms with a
+/// `leading` name first), is positive: (sign, inner · sign).
+fn positive_lead(inner: Poly, leading: &[&str], w: &mut Work) -> Result<(f64, Poly), Stop> {
+    let mut first = None;
+    for t in &inner {
+        if leads(t, leading, w)? {
+            first = Some(t);
+            break;
+        }
+    }
+    let first = first.or(inner.first());
+    let sign = if first.is_some_and(|t| t.coef < 0.0) {
+        -1.0
+    } else {
+        1.0
+    };
+    Ok((sign, scaled(inner, sign)))
+}
+
+/// `sign · monomial · inner`, the monomial's negative powers written below:
+/// `k/m*(R - L0)`, `(…)/R`.
+fn with_monomial(sign: f64, monomial: &[Factor], inner: Expr) -> Expr {
+    let up: Vec<Factor> = monomial.iter().filter(|f| f.exp > 0.0).cloned().collect();
+    let down: Vec<Factor> = monomial
+        .iter()
+        .filter(|f| f.exp < 0.0)
+        .map(|f| Factor {
+            exp: -f.exp,
+            ..f.clone()
+        })
+        .collect();
+    let body = match (up.is_empty(), down.is_empty()) {
+        (true, true) => inner,
+        (false, true) => mul(term_expr(1.0, &up), inner),
+        (true, false) => div(inner, term_expr(1.0, &down)),
+        (false, false) => mul(div(term_expr(1.0, &up), term_expr(1.0, &down)), inner),
+    };
+    if sign < 0.0 { neg(body) } else { body }
+}
+
 /// True when `e` simplifies to zero (a derivative that vanishes identically); false
 /// also when simplifying it would take more than [`MAX_SIMPLIFY_WORK`].
 pub fn is_zero(e: &Expr) -> bool {
@@ -603,7 +830,7 @@ pub(crate) fn is_zero_within(e: &Expr, w: &mut Work) -> Result<bool, Stop> {
 /// let e = Expr::parse("m1*l1^2*theta1dot - g/L0*sin(theta1)").unwrap();
 /// assert_eq!(
 ///     latex(&e),
-///     r"m_{1} l_{1}^{2} \dot{\theta}_{1} - \frac{g}{L_{0}} \sin\left(\theta_{1}\right)"
+///     r"m_{1} l_{1}^{2} \dot{\theta}_{1} - \frac{g}{L_{0}} \sin \theta_{1}"
 /// );
 /// ```
 pub fn latex(e: &Expr) -> String {
@@ -641,9 +868,22 @@ pub fn latex(e: &Expr) -> String {
                 format!("{}{sep}{right}", wrapped(a, 2))
             }
             BinOp::Div => format!(r"\frac{{{}}}{{{}}}", latex(a), latex(b)),
-            BinOp::Pow => format!("{}^{{{}}}", wrapped(a, 5), latex(b)),
+            // sin²θ as a textbook writes it: the power on the function's name.
+            BinOp::Pow => match (&a.kind, &b.kind) {
+                (ExprKind::Call(f, args), ExprKind::Num(k)) if k.fract() == 0.0 && *k > 0.0 => {
+                    match function_name(*f) {
+                        Some(name) => format!("{name}^{{{k}}}{}", function_argument(&args[0])),
+                        None => format!("{}^{{{k}}}", wrapped(a, 5)),
+                    }
+                }
+                _ => format!("{}^{{{}}}", wrapped(a, 5), latex(b)),
+            },
         },
         ExprKind::Call(f, args) => {
+            // Each argument is written once: nested calls must not be redone per level.
+            if let Some(name) = function_name(*f) {
+                return format!("{name}{}", function_argument(&args[0]));
+            }
             let a: Vec<String> = args.iter().map(latex).collect();
             match f {
                 Func::Sqrt => format!(r"\sqrt{{{}}}", a[0]),
@@ -651,17 +891,6 @@ pub fn latex(e: &Expr) -> String {
                 Func::Log10 => format!(r"\log_{{10}}\left({}\right)", a[0]),
                 _ => {
                     let name = match f {
-                        Func::Sin => r"\sin",
-                        Func::Cos => r"\cos",
-                        Func::Tan => r"\tan",
-                        Func::Asin => r"\arcsin",
-                        Func::Acos => r"\arccos",
-                        Func::Atan => r"\arctan",
-                        Func::Sinh => r"\sinh",
-                        Func::Cosh => r"\cosh",
-                        Func::Tanh => r"\tanh",
-                        Func::Exp => r"\exp",
-                        Func::Ln => r"\ln",
                         Func::Min => r"\min",
                         Func::Max => r"\max",
                         Func::Atan2 => r"\operatorname{atan2}",
@@ -671,6 +900,35 @@ pub fn latex(e: &Expr) -> String {
                 }
             }
         }
+    }
+}
+
+/// The LaTeX name of a function of one argument written before it (`\sin`), which a
+/// power may sit on (`\sin^{2}\theta`).
+fn function_name(f: Func) -> Option<&'static str> {
+    Some(match f {
+        Func::Sin => r"\sin",
+        Func::Cos => r"\cos",
+        Func::Tan => r"\tan",
+        Func::Asin => r"\arcsin",
+        Func::Acos => r"\arccos",
+        Func::Atan => r"\arctan",
+        Func::Sinh => r"\sinh",
+        Func::Cosh => r"\cosh",
+        Func::Tanh => r"\tanh",
+        Func::Exp => r"\exp",
+        Func::Ln => r"\ln",
+        _ => return None,
+    })
+}
+
+/// A function's argument: bare when it is one name or number (`\sin\theta`),
+/// bracketed otherwise (`\sin\left(\theta_{1} - \theta_{2}\right)`).
+fn function_argument(arg: &Expr) -> String {
+    match &arg.kind {
+        ExprKind::Var(_) => format!(" {}", latex(arg)),
+        ExprKind::Num(v) if *v >= 0.0 => format!(" {}", latex(arg)),
+        _ => format!(r"\left({}\right)", latex(arg)),
     }
 }
 

@@ -651,8 +651,8 @@ async fn a_run_that_waited_out_its_time_limit_is_told_the_server_is_busy() {
 fn slow_run() -> String {
     let force: Vec<String> = (0..300).map(|k| format!("sin(x + {k})")).collect();
     let model = format!(
-        "[model]\nid = \"slow\"\nt_end = \"150 s\"\n[params]\na = \"0.001 m/s^2\"\n\
-         [state]\nx = \"1 m\"\nv = \"0 m/s\"\n[equations]\n\"x'\" = \"v\"\n\
+        "[model]\nid = \"slow\"\nt_end = \"150 s\"\n[params]\na = 0.001\n\
+         [state]\nx = 1\nv = 0\n[equations]\n\"x'\" = \"v\"\n\
          \"v'\" = \"-a*({})\"\n",
         force.join(" + ")
     );
