@@ -20,6 +20,11 @@ pub(crate) struct SolveArgs {
     /// simplified equations) instead of running it.
     #[arg(long)]
     latex: bool,
+    /// Print each state's rate (the right sides, the accelerations) at one state and
+    /// time instead of running: --at "theta=0.3,thetadot=1,t=2" (units optional, SI
+    /// assumed; states not named at their initial values, t at 0; parameters from --set).
+    #[arg(long, value_name = "NAME=VALUE,..")]
+    at: Option<String>,
     /// Parameters, numerics and outputs, as for `run`.
     #[command(flatten)]
     opts: RunOptions,
@@ -40,6 +45,9 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
         }
         return Ok(());
     }
+    if let Some(at) = &args.at {
+        return rates_at(model, at, &args.opts);
+    }
     if model.model().scene.is_empty()
         && let Some(path) = &args.opts.animate
     {
@@ -49,6 +57,28 @@ pub(crate) fn solve(args: &SolveArgs) -> Result<(), Failure> {
         )));
     }
     run_activity(model, &args.opts, Some(model))
+}
+
+/// `--at`: the right sides at one state, one per line with units (or as JSON).
+fn rates_at(model: &ModelActivity, at: &str, opts: &RunOptions) -> Result<(), Failure> {
+    let runs = crate::output::run_params(model, &opts.set, &[])?;
+    let Some((_, params)) = runs.into_iter().next() else {
+        return Err(Failure::Input("--at: no parameters".into()));
+    };
+    let rates = model.rates_at(&params, at).map_err(Failure::Input)?;
+    if opts.json {
+        let out: serde_json::Map<String, serde_json::Value> = rates
+            .iter()
+            .map(|(lhs, v, unit)| (lhs.clone(), serde_json::json!({"value": v, "unit": unit})))
+            .collect();
+        println!("{}", serde_json::Value::Object(out));
+        return Ok(());
+    }
+    println!("At {at} (other states at their initial values, t = 0 s unless given):");
+    for (lhs, v, unit) in rates {
+        println!("  {lhs} = {} {unit}", dynlab_activities::param::fmt_num(v));
+    }
+    Ok(())
 }
 
 /// The model's equations as LaTeX, one per line: derived ones for a Lagrangian model,

@@ -459,3 +459,59 @@ y2dot = "14 m/s"
         stdout(&o)
     );
 }
+
+/// Issue 19, item 3: the derived accelerations, solved and factored, and evaluated at a
+/// state a student picks.
+#[test]
+fn show_solves_the_accelerations_and_at_evaluates_them() {
+    let path = example("double-pendulum-lagrange.toml");
+    let o = dynlab(&["solve", &path, "--show"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shown = stdout(&o);
+    assert!(
+        shown.contains("solved for the accelerations:\n  theta1'' = "),
+        "{shown}"
+    );
+
+    // The accelerations at a state, against the same pendulum's equations typed out by
+    // hand (models/double-pendulum.toml), at the same state and parameters.
+    let (t1, t2, w1, w2) = (0.7_f64, -0.4_f64, 1.3_f64, -0.6_f64);
+    let at = format!("theta1={t1},theta2={t2},theta1dot={w1},theta2dot={w2}");
+    let o = dynlab(&["solve", &path, "--at", &at, "--set", "m1=2kg", "--json"]);
+    let rates = json(&o);
+    let o2 = dynlab(&[
+        "solve",
+        &example("double-pendulum.toml"),
+        "--at",
+        &at,
+        "--set",
+        "m1=2kg",
+        "--json",
+    ]);
+    let typed_rates = json(&o2);
+    for q in ["theta1''", "theta2''"] {
+        let (a, b) = (
+            rates[q]["value"].as_f64().unwrap(),
+            typed_rates[q]["value"].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{q}: {a} vs {b}");
+        assert_eq!(rates[q]["unit"], "rad/s²");
+    }
+    assert!((rates["theta1'"]["value"].as_f64().unwrap() - w1).abs() < 1e-15);
+
+    // Mistakes name the state.
+    let o = dynlab(&["solve", &path, "--at", "theta1dott=1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("unknown state 'theta1dott'; did you mean theta1dot?"),
+        "{}",
+        stderr(&o)
+    );
+    let o = dynlab(&["solve", &path, "--at", "theta1=3 m"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--at theta1: expects an angle; '3 m' is a length"),
+        "{}",
+        stderr(&o)
+    );
+}

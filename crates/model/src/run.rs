@@ -473,6 +473,106 @@ impl ModelActivity {
     fn values(&self, p: &Params) -> Vec<f64> {
         self.model().params.iter().map(|q| p.num(&q.name)).collect()
     }
+
+    /// The right side of every equation (each state's rate: `x' = v`, `v' = …`) at one
+    /// state and time, for checking one's own algebra at a point: `at` is
+    /// `"theta=0.3,thetadot=1,t=2"`, values with or without units (SI), every state not
+    /// named at its initial value for parameters `p`, `t` at 0 when not named. Returns
+    /// (left side, value in SI, SI unit) per equation, in state order.
+    ///
+    /// ```
+    /// use dynlab_activities::Activity;
+    /// let a = dynlab_model::ModelActivity::load(
+    ///     "[model]\nid = \"p\"\n[params]\ng = \"9.81 m/s^2\"\nl = \"1 m\"\n[state]\ntheta = \"0 rad\"\n\
+    ///      [lagrangian]\ncoordinates = [\"theta\"]\nT = \"l^2*thetadot^2/2\"\nV = \"-g*l*cos(theta)\"\n",
+    /// )
+    /// .unwrap();
+    /// let rates = a.rates_at(&a.defaults(), "theta=30deg, thetadot=1").unwrap();
+    /// assert_eq!(rates[1].0, "theta''");
+    /// assert!((rates[1].1 + 9.81 * 0.5).abs() < 1e-12);
+    /// ```
+    pub fn rates_at(&self, p: &Params, at: &str) -> Result<Vec<(String, f64, String)>, String> {
+        use dynlab_activities::units::{Dimension, parse_quantity};
+        let m = self.model();
+        let values = self.values(p);
+        let mut y = m.initial_state(&values).map_err(|e| e.to_string())?;
+        let mut t = 0.0;
+        let names: Vec<&str> = m.states.iter().map(|s| s.name.as_str()).collect();
+        for pair in at.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let Some((name, text)) = pair.split_once('=') else {
+                return Err(format!("--at: '{pair}' is not NAME=VALUE (e.g. theta=0.3)"));
+            };
+            let name = name.trim();
+            let (dim, slot) = if name == "t" {
+                (Dimension::TIME, None)
+            } else if let Some(i) = names.iter().position(|n| *n == name) {
+                let unit = &m.states[i].unit;
+                let dim = Dimension::of_unit(unit)
+                    .filter(|_| !unit.trim().is_empty())
+                    .unwrap_or(Dimension::DIMENSIONLESS);
+                (dim, Some(i))
+            } else {
+                let hint = dynlab_activities::param::closest(name, &names)
+                    .map(|c| format!("did you mean {c}? "))
+                    .unwrap_or_default();
+                return Err(format!(
+                    "--at: unknown state '{name}'; {hint}the states are {} (and t)",
+                    names.join(", ")
+                ));
+            };
+            // A state without a unit takes a plain number, as its equations do.
+            let v = if dim.is_dimensionless() {
+                dynlab_activities::units::parse_number(text)
+            } else {
+                parse_quantity(text, dim)
+            }
+            .map_err(|e| format!("--at {name}: {e}"))?;
+            match slot {
+                Some(i) => y[i] = v,
+                None => t = v,
+            }
+        }
+        let sys = m.system(&values).map_err(|e| e.to_string())?;
+        let mut dy = vec![0.0; y.len()];
+        sys.rhs(t, &y, &mut dy);
+        let mut out = Vec::with_capacity(dy.len());
+        for (e, rate) in m.equations.iter().zip(&dy) {
+            let s = &m.states[e.state];
+            if !rate.is_finite() {
+                return Err(format!(
+                    "{}: not a finite number at this state ({}): the right side divides by zero or leaves its domain there{}",
+                    e.lhs,
+                    names
+                        .iter()
+                        .zip(&y)
+                        .map(|(n, v)| format!("{n} = {v}"))
+                        .chain(std::iter::once(format!("t = {t} s")))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if m.lagrange.is_some() || m.coupled.is_some() {
+                        ", or the mass matrix is singular"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+            let unit = match Dimension::of_unit(&s.unit) {
+                Some(d) if !s.unit.trim().is_empty() => {
+                    (d / Dimension::TIME).si_unit().into_owned()
+                }
+                _ => String::new(),
+            };
+            // The velocity's equation of a second-order coordinate is its acceleration.
+            let lhs = match &m.lagrange {
+                Some(lag) if e.state >= lag.n() && e.state < 2 * lag.n() => {
+                    format!("{}''", m.states[e.state - lag.n()].name)
+                }
+                _ => e.lhs.clone(),
+            };
+            out.push((lhs, *rate, unit));
+        }
+        Ok(out)
+    }
 }
 
 impl Activity for ModelActivity {
