@@ -483,8 +483,9 @@ impl ModelActivity {
     /// ```
     /// use dynlab_activities::Activity;
     /// let a = dynlab_model::ModelActivity::load(
-    ///     "[model]\nid = \"p\"\n[params]\ng = \"9.81 m/s^2\"\nl = \"1 m\"\n[state]\ntheta = \"0 rad\"\n\
-    ///      [lagrangian]\ncoordinates = [\"theta\"]\nT = \"l^2*thetadot^2/2\"\nV = \"-g*l*cos(theta)\"\n",
+    ///     "[model]\nid = \"p\"\n[params]\nm = \"1 kg\"\ng = \"9.81 m/s^2\"\nl = \"1 m\"\n\
+    ///      [state]\ntheta = \"0 rad\"\n[lagrangian]\ncoordinates = [\"theta\"]\n\
+    ///      T = \"m*l^2*thetadot^2/2\"\nV = \"-m*g*l*cos(theta)\"\n",
     /// )
     /// .unwrap();
     /// let rates = a.rates_at(&a.defaults(), "theta=30deg, thetadot=1").unwrap();
