@@ -423,3 +423,21 @@ fn formulas_need_a_spreadsheet_method_and_say_so() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("x1"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 19, item 7: a [lagrangian] model whose accelerations dynlab solves symbolically
+/// (one or two coordinates) is written with those formulas, and the spreadsheet's
+/// integration is dynlab's (which solves M q'' = f numerically at every step).
+#[test]
+fn a_lagrangian_model_in_a_spreadsheet() {
+    let s = need_soffice!();
+    let dir = scratch("lagrangian");
+    let models = format!("{}/../../models", env!("CARGO_MANIFEST_DIR"));
+    let file = format!("{models}/double-pendulum-lagrange.toml");
+    for method in ["euler", "heun"] {
+        let args = [
+            "solve", &file, "--method", method, "--dt", "1ms", "--set", "t_end=2s",
+        ];
+        check(s, &dir, &format!("double-lagrange-{method}"), &args);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1565,6 +1565,34 @@ impl Model {
         Ok(model)
     }
 
+    /// A Lagrangian model written as a typed one: each velocity's equation is the
+    /// acceleration solved for ([`Lagrange::solved`]) and the model has no `lagrange`
+    /// any more. The model itself when nothing was solved.
+    pub fn with_solved_accelerations(&self) -> Model {
+        let mut m = self.clone();
+        let Some(lag) = m.lagrange.take() else {
+            return m;
+        };
+        if lag.solved.is_empty() {
+            m.lagrange = Some(lag);
+            return m;
+        }
+        let n = lag.n();
+        for e in &mut m.equations {
+            if (n..2 * n).contains(&e.state) {
+                let (lhs, rhs) = &lag.solved[e.state - n];
+                e.lhs = lhs.to_string();
+                e.rhs = Src {
+                    expr: rhs.clone(),
+                    text: rhs.to_string(),
+                    origin: 0,
+                    exact: false,
+                };
+            }
+        }
+        m
+    }
+
     /// What `name` refers to.
     pub fn sym(&self, name: &str) -> Option<Sym> {
         if name == "t" {

@@ -320,12 +320,22 @@ pub fn plan(
     if !(dt.is_finite() && dt > 0.0) {
         return Err(err("dt", format!("must be a positive step, got {dt}")));
     }
-    if model.lagrange.is_some() {
-        return Err(err(
-            "lagrangian",
-            "a [lagrangian] model's accelerations come from solving M q'' = f at every step, which the sheet's formulas do not do: type the equations (dynlab solve FILE --show prints the derived ones) to get a live sheet",
-        ));
-    }
+    // A Lagrangian model whose accelerations were solved symbolically is written with
+    // those formulas, as if typed; the others would need M q'' = f solved in every row.
+    let explicit;
+    let model = match &model.lagrange {
+        Some(lag) if !lag.solved.is_empty() => {
+            explicit = model.with_solved_accelerations();
+            &explicit
+        }
+        Some(_) => {
+            return Err(err(
+                "lagrangian",
+                "this [lagrangian] model's accelerations come from solving M q'' = f at every step (its mass matrix is neither diagonal nor of one or two coordinates, so dynlab does not invert it symbolically), which the sheet's formulas do not do: type the equations solved for the accelerations to get a live sheet",
+            ));
+        }
+        None => model,
+    };
     if model.coupled.is_some() {
         return Err(err(
             "equations",
