@@ -244,8 +244,10 @@ fn a_lagrangian_model_shows_its_derived_equations_and_latex() {
     let o = dynlab(&["solve", &file, "--latex"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let tex = stdout(&o);
-    assert_eq!(tex.lines().count(), 2, "{tex}");
+    // M q'' = f, then the accelerations solved for.
+    assert_eq!(tex.lines().count(), 4, "{tex}");
     assert!(tex.contains(r"L_{2}^{2} m_{2} \ddot{\theta}_{2}"), "{tex}");
+    assert!(tex.lines().nth(2).unwrap().starts_with(r"\ddot{\theta}_{1} = \frac{"), "{tex}");
     // Typed models print their own equations.
     let o = dynlab(&["solve", &example("elastic-pendulum.toml"), "--latex"]);
     assert!(
