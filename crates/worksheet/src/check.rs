@@ -303,6 +303,8 @@ pub fn check_answer(
 
     let judged = judge(ws, key, q, ka, history, text);
     if let Judged::Invalid(m) = judged {
+        // The attempts already used stay used (a page shows this number).
+        verdict.attempts_left = q.attempts - used;
         verdict.message = format!(
             "Not counted (no attempt used): {m}. {} left.",
             attempts_word(q.attempts - used)

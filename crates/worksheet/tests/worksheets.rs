@@ -250,6 +250,21 @@ fn unreadable_answers_cost_no_attempt() {
     );
 }
 
+/// Found by the self-study page, which shows `attempts_left`: an unreadable answer after
+/// a wrong one said "2 attempts left" in words but 3 in the field.
+#[test]
+fn an_unreadable_answer_keeps_the_attempts_already_used() {
+    let ws = sheet("elastic-pendulum");
+    let key = ws.key(5).unwrap();
+    let v = numeric_key(&ws, &key, "max_speed");
+    let mut h = History::new();
+    h.push("max_speed", &format!("{}", 3.0 * v));
+    let r = check(&ws, 5, "max_speed", &h, "fast");
+    assert_eq!((r.status, r.counted), (Status::Invalid, false));
+    assert_eq!(r.attempts_left, 2);
+    assert!(r.message.contains("2 attempts left"), "{}", r.message);
+}
+
 #[test]
 fn attempts_and_credit() {
     let text = r#"
