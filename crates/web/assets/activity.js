@@ -453,6 +453,13 @@
       for (const el of document.querySelectorAll('#params input[type=text], #params select, #numerics input, #numerics select')) {
         if (el.dataset.initial !== undefined) el.value = el.dataset.initial;
       }
+      // A source may start from values of its own (the worksheet: the team's numbers).
+      if (source.preset) {
+        for (const [k, v] of source.preset()) {
+          const el = document.getElementById('in-' + k);
+          if (el) el.value = v;
+        }
+      }
       state.unknownQuery = {};
       showNumerics();
       schedule(0);
@@ -498,6 +505,16 @@
         id: 'model-link', href: `/models?example=${encodeURIComponent(`activities/${id}.toml`)}`,
         text: 'Open its equations as a model →',
       }));
+    }
+    // Its worksheet: the questions with a team's own numbers, checked.
+    if (!window.dynSource) {
+      dyn.fetchJson('/api/worksheets').then((list) => {
+        if (!list.some((w) => w.activity === id) || document.getElementById('worksheet-link')) return;
+        $('#summary').append(' ', dyn.el('a', {
+          id: 'worksheet-link', href: `/activities/${encodeURIComponent(id)}/worksheet`,
+          text: 'Worksheet: its questions with your own numbers →',
+        }));
+      }).catch(() => {});
     }
     $('#statement').textContent = detail.statement;
     source.onDetail(detail);

@@ -16,6 +16,8 @@
   }
   status.textContent = '';
   status.className = 'status';
+  // The activities with a worksheet get a link to it (a failure only hides the links).
+  const sheets = await dyn.fetchJson('/api/worksheets').catch(() => []);
   const drawn = list.map(async (a) => {
     const canvas = dyn.el('canvas', { class: 'thumb', role: 'img', 'aria-label': `diagram of ${a.title}` });
     const card = dyn.el('li', { class: 'card activity-card', 'data-id': a.id },
@@ -24,6 +26,10 @@
         dyn.el('h2', { text: a.title }),
         dyn.el('p', { text: a.summary }),
         dyn.el('code', { text: a.id })));
+    if (sheets.some((w) => w.activity === a.id)) {
+      card.append(dyn.el('p', { class: 'card-links' },
+        dyn.el('a', { class: 'worksheet-link', href: `/activities/${a.id}/worksheet`, text: 'Worksheet →' })));
+    }
     cards.append(card);
     try {
       const run = await dyn.fetchJson(`/api/activities/${a.id}/run`, {

@@ -128,6 +128,64 @@ fn model_html() -> Option<String> {
     Some(page)
 }
 
+/// `GET /activities/{id}/worksheet`: the activity page with its worksheet beside it
+/// (`worksheet.js` reads the seed from the URL and the questions from the API); an
+/// activity without a worksheet gets the not-found page.
+pub async fn worksheet_page(Path(id): Path<String>) -> Response {
+    if crate::worksheet::for_activity(&id).is_none() {
+        return file("404.html", StatusCode::NOT_FOUND);
+    }
+    static PAGE: std::sync::OnceLock<Option<String>> = std::sync::OnceLock::new();
+    match PAGE.get_or_init(worksheet_html) {
+        Some(html) => (
+            StatusCode::OK,
+            [
+                (header::CONTENT_TYPE, content_type("worksheet.html")),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
+            html.clone(),
+        )
+            .into_response(),
+        None => ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            message: "the worksheet page could not be built from the activity page (a defect, please report it)".into(),
+            field: None,
+        }
+        .into_response(),
+    }
+}
+
+/// `activity.html` with `worksheet.html` (the questions) after the output, `worksheet.js`
+/// (which makes the team's variant the page's parameters) before `activity.js`, and the
+/// breadcrumb through the activity. None if a marker is missing from the page.
+fn worksheet_html() -> Option<String> {
+    let text = |path: &str| String::from_utf8(Assets::get(path)?.data.into_owned()).ok();
+    let mut page = text("activity.html")?;
+    let sheet = text("worksheet.html")?;
+    let edits = [
+        (
+            r#"<script src="/assets/activity.js" defer></script>"#,
+            "<script src=\"/assets/worksheet.js\" defer></script>\n<script src=\"/assets/activity.js\" defer></script>".to_string(),
+        ),
+        (
+            r#"<main id="main" class="activity">"#,
+            r#"<main id="main" class="activity worksheet-page">"#.to_string(),
+        ),
+        ("</main>", format!("{sheet}</main>")),
+        (
+            r#"<a href="/">Activities</a> › <span id="crumb-title">…</span>"#,
+            r#"<a href="/">Activities</a> › <a id="crumb-activity" href="/"><span id="crumb-title">…</span></a> › worksheet"#.to_string(),
+        ),
+    ];
+    for (marker, replacement) in edits {
+        if !page.contains(marker) {
+            return None;
+        }
+        page = page.replacen(marker, &replacement, 1);
+    }
+    Some(page)
+}
+
 /// `GET /video`: the video-analysis page (everything runs in the browser).
 pub async fn video_page() -> Response {
     file("video.html", StatusCode::OK)

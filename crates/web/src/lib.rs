@@ -33,6 +33,13 @@
 //!   `dynlab analyze` and the columns `POST /api/fit` takes; see the `analyze` module),
 //!   and `GET /api/analyze/examples`.
 //!
+//! - `GET /activities/{id}/worksheet?seed=N` — the activity page with its worksheet's
+//!   questions beside it (self-study: progress in the browser); `GET /api/worksheets`,
+//!   `GET /api/worksheets/{id}?seed=N` (the variant and the questions, no keys), `POST
+//!   /api/worksheets/{id}/check` (`{"seed", "question", "history", "answer"}`: the
+//!   verdict of `dynlab_worksheet::check_answer`) and `POST /api/worksheets/{id}/progress`
+//!   (`{"seed", "history"}`); see the `worksheet` module.
+//!
 //! Refusals are JSON `{"error", "field"}` with a 4xx status ([`ApiError`]).
 //!
 //! ```
@@ -53,6 +60,7 @@ mod error;
 mod fit;
 mod models;
 pub mod server;
+mod worksheet;
 
 pub use api::{
     DEFAULT_SAMPLES, Limits, MAX_ANSWER_BYTES, MAX_PLOT_POINTS, MAX_SAMPLES, MAX_SCENE_SHAPES,
@@ -60,6 +68,7 @@ pub use api::{
 };
 pub use error::ApiError;
 pub use fit::fit_json;
+pub use worksheet::{MAX_HISTORY_ENTRIES, MAX_SEED, worksheet_files};
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
@@ -92,6 +101,7 @@ pub fn app_with(limits: Limits) -> Router {
     let routes = Router::new()
         .route("/", get(assets::index_page))
         .route("/activities/{id}", get(assets::activity_page))
+        .route("/activities/{id}/worksheet", get(assets::worksheet_page))
         .route("/video", get(assets::video_page))
         .route("/assets/{*path}", get(assets::asset))
         .route("/api/activities", get(api::list))
@@ -112,6 +122,10 @@ pub fn app_with(limits: Limits) -> Router {
         .route("/api/analyze/pendulum-g", post(analyze::pendulum_g))
         .route("/api/analyze/restitution", post(analyze::restitution_route))
         .route("/api/table", post(analyze::columns))
+        .route("/api/worksheets", get(worksheet::list))
+        .route("/api/worksheets/{id}", get(worksheet::detail))
+        .route("/api/worksheets/{id}/check", post(worksheet::check))
+        .route("/api/worksheets/{id}/progress", post(worksheet::progress))
         .fallback(api::fallback)
         .layer(axum::Extension(std::sync::Arc::new(limits)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
