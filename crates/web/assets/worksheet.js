@@ -127,6 +127,8 @@
 
   const prettyUnit = (u) => u.replace(/\^2/g, '²').replace(/\^3/g, '³').replace(/\*/g, '·');
   const plural = (n, word) => `${n} ${word}${n === 1 ? '' : 's'}`;
+  /** Points to two decimals (a third of a point is 0.33). */
+  const pts = (v) => String(Number((v || 0).toFixed(2)));
 
   async function loadSheet() {
     setStatus('loading', 'Loading the questions…');
@@ -184,7 +186,7 @@
         dyn.el('input', {
           id: inputId, type: 'text', autocomplete: 'off', spellcheck: 'false', inputmode: 'text',
           'aria-label': `your answer to ${q.id}${unit ? ' in ' + unit : ''}`,
-          placeholder: unit ? `a number in ${unit}, or with a unit` : 'a number',
+          placeholder: unit ? 'a number, or with a unit' : 'a number',
           onkeydown: (e) => { if (e.key === 'Enter') { e.preventDefault(); check(q); } },
         }),
         dyn.el('span', { class: 'unit', text: unit || '(no unit)' }));
@@ -229,10 +231,10 @@
     p.append(dyn.el('span', { class: 'message', text: v.message }));
     if (v.status !== 'recorded' && v.status !== 'invalid') {
       const used = v.attempts - v.attempts_left;
-      p.append(dyn.el('span', {
-        class: 'tally',
-        text: `Attempts used: ${used} of ${v.attempts} · credit so far ${Math.round(100 * v.credit)}% (${dyn.short(v.points)} of ${dyn.short(v.max_points)} points)`,
-      }));
+      const earned = v.credit > 0 || v.closed
+        ? ` · earned ${pts(v.points)} of ${pts(v.max_points)} ${v.max_points === 1 ? 'point' : 'points'}`
+        : '';
+      p.append(dyn.el('span', { class: 'tally', text: `Attempts used: ${used} of ${v.attempts}${earned}` }));
     }
     const key = document.getElementById(`key-${q.id}`);
     if (v.key) {
@@ -250,8 +252,11 @@
     const verdicts = Object.values(state.verdicts);
     const points = verdicts.reduce((sum, v) => sum + (v.points || 0), 0);
     const closed = verdicts.filter((v) => v.closed).length;
-    $('#ws-score').textContent = `Score: ${dyn.short(points)} of ${dyn.short(s.points)} points · ${closed} of ${s.questions.length} questions done` +
-      (s.questions.some((q) => q.type === 'text') ? ' (written answers are kept for you; an instructor marks them in a class)' : '');
+    const score = $('#ws-score');
+    score.textContent = `Score: ${pts(points)} of ${pts(s.points)} points · ${closed} of ${s.questions.length} questions done`;
+    if (s.questions.some((q) => q.type === 'text')) {
+      score.append(dyn.el('span', { class: 'note', text: ' (written answers are kept for you to compare; in a class the instructor marks them)' }));
+    }
   }
 
   const api = (route) => `/api/worksheets/${enc(state.sheet.id)}/${route}`;
