@@ -186,7 +186,7 @@
         dyn.el('input', {
           id: inputId, type: 'text', autocomplete: 'off', spellcheck: 'false', inputmode: 'text',
           'aria-label': `your answer to ${q.id}${unit ? ' in ' + unit : ''}`,
-          placeholder: unit ? 'a number, or with a unit' : 'a number',
+          placeholder: 'your answer',
           onkeydown: (e) => { if (e.key === 'Enter') { e.preventDefault(); check(q); } },
         }),
         dyn.el('span', { class: 'unit', text: unit || '(no unit)' }));
