@@ -247,7 +247,13 @@ fn a_lagrangian_model_shows_its_derived_equations_and_latex() {
     // M q'' = f, then the accelerations solved for.
     assert_eq!(tex.lines().count(), 4, "{tex}");
     assert!(tex.contains(r"L_{2}^{2} m_{2} \ddot{\theta}_{2}"), "{tex}");
-    assert!(tex.lines().nth(2).unwrap().starts_with(r"\ddot{\theta}_{1} = \frac{"), "{tex}");
+    assert!(
+        tex.lines()
+            .nth(2)
+            .unwrap()
+            .starts_with(r"\ddot{\theta}_{1} = \frac{"),
+        "{tex}"
+    );
     // Typed models print their own equations.
     let o = dynlab(&["solve", &example("elastic-pendulum.toml"), "--latex"]);
     assert!(

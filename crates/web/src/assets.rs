@@ -156,8 +156,9 @@ pub async fn worksheet_page(Path(id): Path<String>) -> Response {
 }
 
 /// `activity.html` with `worksheet.html` (the questions) after the output, `worksheet.js`
-/// (which makes the team's variant the page's parameters) before `activity.js`, and the
-/// breadcrumb through the activity. None if a marker is missing from the page.
+/// (which makes the team's variant the page's parameters) before `activity.js`, the
+/// results table hidden (the questions ask for them), and the breadcrumb through the
+/// activity. None if a marker is missing from the page.
 fn worksheet_html() -> Option<String> {
     let text = |path: &str| String::from_utf8(Assets::get(path)?.data.into_owned()).ok();
     let mut page = text("activity.html")?;
@@ -172,6 +173,15 @@ fn worksheet_html() -> Option<String> {
             r#"<main id="main" class="activity worksheet-page">"#.to_string(),
         ),
         ("</main>", format!("{sheet}</main>")),
+        // The results are what the questions ask: not listed beside them.
+        (
+            r#"<div class="card">
+      <h2>Results</h2>"#,
+            r#"<p class="note" id="results-hidden">The results table is hidden on a worksheet: the questions ask for those numbers. Find them from the plots, the motion and the downloads, as the paper's teams did.</p>
+    <div class="card" id="results-card" hidden>
+      <h2>Results</h2>"#
+                .to_string(),
+        ),
         (
             r#"<a href="/">Activities</a> › <span id="crumb-title">…</span>"#,
             r#"<a href="/">Activities</a> › <a id="crumb-activity" href="/"><span id="crumb-title">…</span></a> › worksheet"#.to_string(),

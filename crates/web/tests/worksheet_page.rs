@@ -138,6 +138,15 @@ async fn worksheet_page_in_headless_chromium() {
         expected,
         "the run of the team's numbers"
     );
+    // Computed, but not listed beside the questions that ask for those numbers.
+    let card = driver
+        .find(By::Id("results-card"))
+        .await
+        .expect("results card");
+    assert!(
+        !card.is_displayed().await.expect("displayed"),
+        "results shown"
+    );
     let url = driver.current_url().await.expect("url");
     assert_eq!(url.query(), Some("seed=3"), "the link keeps the seed only");
     let intro = driver.find(By::Id("ws-intro")).await.expect("intro");
