@@ -655,6 +655,21 @@ fn quantity(text: &str) -> Result<(Dimension, f64), UnitError> {
     parse_any(text).map(|(v, d)| (d, v))
 }
 
+/// The start value of a velocity left out: rest, in the coordinate's unit per second
+/// when it has one (0 rad/s, 0 m/s), else a plain 0.
+fn rest_velocity(position: &RawState) -> NumOrText {
+    let position = match position {
+        RawState::Short(t) => t.text(),
+        RawState::Full(f) => with_unit(&f.initial.text(), f.unit.as_deref()),
+    };
+    quantity(&position)
+        .ok()
+        .filter(|(d, _)| !d.is_dimensionless())
+        .map(|(d, _)| format!("0 {}", (d / Dimension::TIME).si_unit()))
+        .filter(|t| quantity(t).is_ok())
+        .map_or(NumOrText::Num(0.0), NumOrText::Text)
+}
+
 /// True when `text` starts like a number (so it is meant as a quantity, not an
 /// expression).
 fn starts_numeric(text: &str) -> bool {
@@ -782,6 +797,7 @@ impl Model {
         let mut eqs: Vec<Eq> = Vec::new();
         // Equations in the accelerations, not solved for them: both sides as written.
         let mut implicit_eqs: Vec<ImplicitEq> = Vec::new();
+        let raw_states: Vec<&str> = raw.state.keys().map(String::as_str).collect();
         for (key, value) in &raw.equations {
             let lhs = key.get_ref().trim().to_string();
             let key_span = key.span();
@@ -811,9 +827,13 @@ impl Model {
                     format!(
                         "equations: the left side '{lhs}' should be a state name with one or two primes, like \"x'\" or \"R''\", or a side of an equation in the accelerations, like \"m*x'' + c*xdot\" = \"-k*x\"{}",
                         if primes > 2 {
-                            " (third and higher derivatives: introduce the lower ones as states)"
+                            " (third and higher derivatives: introduce the lower ones as states)".to_string()
+                        } else if let Some(q) = lhs.strip_suffix("ddot").filter(|q| raw_states.contains(q)) {
+                            format!("; for the acceleration of {q} write \"{q}''\"")
+                        } else if let Some(q) = lhs.strip_suffix("dot").filter(|q| raw_states.contains(q)) {
+                            format!("; for the rate of {q} write \"{q}'\" (or \"{q}''\" for its acceleration)")
                         } else {
-                            ""
+                            String::new()
                         }
                     ),
                 )
@@ -992,17 +1012,7 @@ impl Model {
                 // Released from rest unless told otherwise.
                 let v = format!("{q}dot");
                 if !raw.state.contains_key(&v) {
-                    // In the coordinate's unit per second when it has one: 0 rad/s, 0 m/s.
-                    let position = match raw.state[q].get_ref() {
-                        RawState::Short(t) => t.text(),
-                        RawState::Full(f) => with_unit(&f.initial.text(), f.unit.as_deref()),
-                    };
-                    let rest = quantity(&position)
-                        .ok()
-                        .filter(|(d, _)| !d.is_dimensionless())
-                        .map(|(d, _)| format!("0 {}", (d / Dimension::TIME).si_unit()))
-                        .filter(|t| quantity(t).is_ok())
-                        .map_or(NumOrText::Num(0.0), NumOrText::Text);
+                    let rest = rest_velocity(raw.state[q].get_ref());
                     raw.state
                         .insert(v, Spanned::new(at.clone(), RawState::Short(rest)));
                 }
@@ -1033,6 +1043,19 @@ impl Model {
                 "equations",
                 "the model has no equations; expected an [equations] section such as \"x''\" = \"-k/m*x\"".into(),
             ));
+        }
+
+        // A second-order coordinate typed without its velocity starts from rest, as in
+        // [lagrangian].
+        for e in eqs.iter().filter(|e| e.order == 2) {
+            let v = format!("{}dot", e.name);
+            if !raw.state.contains_key(&v)
+                && let Some(position) = raw.state.get(&e.name)
+            {
+                let rest = rest_velocity(position.get_ref());
+                raw.state
+                    .insert(v, Spanned::new(e.span.clone(), RawState::Short(rest)));
+            }
         }
 
         // States: the order of the state vector.

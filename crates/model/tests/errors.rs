@@ -126,9 +126,37 @@ fn a_state_without_an_equation_is_refused() {
 }
 
 #[test]
-fn a_second_order_equation_needs_its_velocity() {
+fn a_second_order_equation_without_its_velocity_starts_from_rest() {
+    // Issue 19, item 8: as in [lagrangian], Rdot defaults to 0 in R's unit per second.
     let text = BASE.replace("Rdot = \"0 m/s\"\n", "");
-    expect(&text, "\"R''\"", &["Rdot", "initial value"]);
+    assert_ne!(text, BASE);
+    let m = dynlab_model::Model::parse(&text).unwrap_or_else(|e| panic!("{}", e.render("m")));
+    let rdot = m
+        .states
+        .iter()
+        .find(|s| s.name == "Rdot")
+        .expect("Rdot made");
+    assert_eq!(rdot.unit, "m/s");
+    let values = m.default_values();
+    let y0 = m.initial_state(&values).unwrap();
+    let i = m.states.iter().position(|s| s.name == "Rdot").unwrap();
+    assert_eq!(y0[i], 0.0);
+}
+
+#[test]
+fn a_velocity_name_as_a_left_side_gets_the_primes_hint() {
+    let text = BASE.replace("\"theta''\" =", "\"thetaddot\" =");
+    expect(
+        &text,
+        "\"thetaddot\"",
+        &["for the acceleration of theta write \"theta''\""],
+    );
+    let text = BASE.replace("\"theta''\" =", "\"thetadot\" =");
+    expect(
+        &text,
+        "\"thetadot\"",
+        &["for the rate of theta write \"theta'\""],
+    );
 }
 
 #[test]
