@@ -341,16 +341,15 @@ EQ
         "{}",
         e.message
     );
-    // An acceleration with no velocity state.
+    // An acceleration whose velocity is not in [state] starts from rest (issue 19,
+    // item 8), as in [lagrangian] and typed equations.
     let no_velocity = base
         .replace("xdot = \"0 m/s\"\n", "")
         .replace("EQ", "\"m*x''\" = \"-k*x\"");
-    let e = refused(&no_velocity);
-    assert!(
-        e.message.contains("give xdot an initial value"),
-        "{}",
-        e.message
-    );
+    assert_ne!(no_velocity, base);
+    let m = parse(&no_velocity);
+    let xdot = m.states.iter().find(|s| s.name == "xdot").expect("xdot made");
+    assert_eq!(xdot.unit, "m/s");
 }
 
 #[test]
