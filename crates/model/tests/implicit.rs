@@ -348,7 +348,11 @@ EQ
         .replace("EQ", "\"m*x''\" = \"-k*x\"");
     assert_ne!(no_velocity, base);
     let m = parse(&no_velocity);
-    let xdot = m.states.iter().find(|s| s.name == "xdot").expect("xdot made");
+    let xdot = m
+        .states
+        .iter()
+        .find(|s| s.name == "xdot")
+        .expect("xdot made");
     assert_eq!(xdot.unit, "m/s");
 }
 

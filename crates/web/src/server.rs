@@ -5,10 +5,12 @@
 //! or opens connections and sends nothing, holds a connection (an open file) for as long
 //! as it likes, and a thousand of them lock everyone else out. Here:
 //!
-//! - the request head must arrive within [`HEADER_TIMEOUT`] (hyper's own timer), the
-//!   body within [`BODY_TIMEOUT`] (a layer of the router, [`crate::app_with`]);
+//! - the request head must arrive within [`HEADER_TIMEOUT`] (hyper's own timer, which on
+//!   a kept-alive connection runs from the end of the last answer: a keep-alive
+//!   connection left idle is closed after it), the body within [`BODY_TIMEOUT`] (a layer
+//!   of the router, [`crate::app_with`]);
 //! - a connection on which nothing is read or written for [`IDLE_TIMEOUT`] is closed (a
-//!   keep-alive connection left open, a client that stopped reading its answer);
+//!   client that stopped reading its answer, so that its writes are stuck);
 //! - at most [`MAX_CONNECTIONS`] connections are open at once; beyond that a new one is
 //!   closed at once, so the server keeps its file descriptors and memory for the others;
 //! - the process's soft limit on open files is raised to its hard limit at start, so the

@@ -125,3 +125,54 @@ fn slow_and_idle_clients_are_cut_off_and_do_not_lock_others_out() {
         assert!(matches!(s.read(&mut buf), Ok(0) | Err(_)), "still open");
     }
 }
+
+/// Issue 18: a kept-alive connection on which nothing more is sent is closed once the
+/// next request's head is `HEADER_TIMEOUT` (10 s) late (hyper's timer runs from the end
+/// of the last answer), so a class's idle browsers do not hold the server's connections.
+#[test]
+fn an_idle_kept_alive_connection_is_closed_when_the_next_head_is_late() {
+    let addr = start();
+    let mut s = TcpStream::connect(&addr).expect("connect");
+    write!(s, "GET /api/activities HTTP/1.1\r\nHost: x\r\n\r\n").expect("write");
+    // The answer, read through its Content-Length: the connection stays open after it.
+    s.set_read_timeout(Some(HEADER_TIMEOUT * 3))
+        .expect("timeout");
+    let mut got = Vec::new();
+    let mut buf = [0u8; 65536];
+    let answered = loop {
+        let n = s.read(&mut buf).expect("read");
+        assert!(n > 0, "closed before the answer");
+        got.extend_from_slice(&buf[..n]);
+        let text = String::from_utf8_lossy(&got);
+        if let Some((head, body)) = text.split_once("\r\n\r\n") {
+            let length: usize = head
+                .lines()
+                .find_map(|l| {
+                    l.to_ascii_lowercase()
+                        .strip_prefix("content-length:")
+                        .map(|v| v.trim().to_string())
+                })
+                .expect("content-length")
+                .parse()
+                .expect("a number");
+            if body.len() >= length {
+                break Instant::now();
+            }
+        }
+    };
+    assert!(String::from_utf8_lossy(&got).starts_with("HTTP/1.1 200"));
+    // Now silence: the next read ends when the server closes the connection.
+    let n = s.read(&mut buf).unwrap_or(0);
+    let idle = answered.elapsed();
+    assert_eq!(
+        n,
+        0,
+        "the server sent more: {:?}",
+        String::from_utf8_lossy(&buf[..n])
+    );
+    assert!(
+        idle >= HEADER_TIMEOUT - Duration::from_millis(500)
+            && idle <= HEADER_TIMEOUT + Duration::from_secs(5),
+        "closed after {idle:?} of silence (limit {HEADER_TIMEOUT:?})"
+    );
+}
