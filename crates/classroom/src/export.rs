@@ -1,0 +1,385 @@
+//! One JSON file per class: backups, and moving a class from SQLite to PostgreSQL.
+//!
+//! The file holds the class's rows as they are stored (ids, times in Unix ms, the
+//! assignments' worksheet texts, every attempt with its verdict), and the staff who
+//! teach it by user name, with their argon2 hashes so they can sign in after a move
+//! (keep the file as private as the database). Sessions, setup tokens and rate-limit
+//! counts are not exported: after an import everyone signs in again.
+//!
+//! [`Classroom::import_class`] loads a file into a database with no class yet (either
+//! backend), in one transaction, keeping every id, so the export of the imported class
+//! equals the file (a test goes SQLite → JSON → PostgreSQL → JSON). Staff accounts whose
+//! user name exists already are reused.
+
+use crate::db::{Pool, with_tx};
+use crate::error::{Error, Result, invalid};
+use crate::{Classroom, Operator, Staff};
+use serde::{Deserialize, Serialize};
+use sqlx::Row;
+
+/// The `format` field of an export.
+pub const EXPORT_FORMAT: &str = "dynlab-class";
+/// The `version` field of an export.
+pub const EXPORT_VERSION: u32 = 1;
+
+/// A class, exported.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassExport {
+    /// Always [`EXPORT_FORMAT`].
+    pub format: String,
+    /// [`EXPORT_VERSION`].
+    pub version: u32,
+    /// The class.
+    pub class: ClassRow,
+    /// Its staff.
+    pub staff: Vec<StaffRow>,
+    /// Its students.
+    pub students: Vec<StudentRow>,
+    /// Its assignments.
+    pub assignments: Vec<AssignmentRow>,
+    /// Their teams.
+    pub teams: Vec<TeamRow>,
+    /// Team memberships.
+    pub members: Vec<MemberRow>,
+    /// Every attempt.
+    pub submissions: Vec<SubmissionRow>,
+}
+
+/// Row types of the export: the tables' columns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct ClassRow {
+    pub id: i64,
+    pub name: String,
+    pub join_code: String,
+    pub created_at: i64,
+}
+/// A staff member of the class.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct StaffRow {
+    pub username: String,
+    pub display_name: String,
+    pub password_hash: String,
+    pub is_admin: bool,
+    pub role: String,
+    pub created_at: i64,
+}
+/// A student.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct StudentRow {
+    pub id: i64,
+    pub name: String,
+    pub student_number: Option<String>,
+    pub rejoin_hash: String,
+    pub created_at: i64,
+}
+/// An assignment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct AssignmentRow {
+    pub id: i64,
+    pub title: String,
+    pub worksheet_id: String,
+    pub worksheet_toml: String,
+    pub opens_at: i64,
+    pub closes_at: i64,
+    pub team_size: i64,
+    pub max_attempts: Option<i64>,
+    pub created_at: i64,
+}
+/// A team.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct TeamRow {
+    pub id: i64,
+    pub assignment_id: i64,
+    pub name: String,
+    pub code: String,
+    pub seed: i64,
+    pub last_submit_at: Option<i64>,
+    pub created_at: i64,
+}
+/// A membership.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct MemberRow {
+    pub team_id: i64,
+    pub student_id: i64,
+    pub assignment_id: i64,
+}
+/// An attempt.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct SubmissionRow {
+    pub id: i64,
+    pub assignment_id: i64,
+    pub team_id: i64,
+    pub student_id: i64,
+    pub question: String,
+    pub answer: String,
+    pub status: String,
+    pub counted: bool,
+    pub points: f64,
+    pub value_si: Option<f64>,
+    pub diagnosis: Option<String>,
+    pub verdict: String,
+    pub created_at: i64,
+}
+
+/// `rows!(pool, SQL, bind, Row { field, … })`: the query's rows into the struct, each
+/// field read from the column of the same name; expanded once per backend.
+macro_rules! rows {
+    ($pool:expr, $sql:expr, $bind:expr, $ty:ident { $($f:ident),* $(,)? }) => {
+        $crate::db::with_pool!($pool, p => {
+            let rows = sqlx::query($sql).bind($bind).fetch_all(p).await?;
+            rows.iter()
+                .map(|r| Ok($ty { $($f: r.try_get(stringify!($f))?),* }))
+                .collect::<Result<Vec<$ty>>>()?
+        })
+    };
+}
+
+impl Classroom {
+    /// Exports a class the caller teaches.
+    pub async fn export_class(&self, staff: &Staff, class_id: i64) -> Result<ClassExport> {
+        self.role_in(staff, class_id).await?;
+        self.export(class_id).await
+    }
+
+    /// Exports any class (the command line, which holds the database itself).
+    pub async fn export_class_operator(&self, _: Operator, class_id: i64) -> Result<ClassExport> {
+        self.export(class_id).await
+    }
+
+    async fn export(&self, id: i64) -> Result<ClassExport> {
+        let pool = &self.pool;
+        let class = rows!(
+            pool,
+            "SELECT id, name, join_code, created_at FROM classes WHERE id = $1",
+            id,
+            ClassRow {
+                id,
+                name,
+                join_code,
+                created_at
+            }
+        )
+        .pop()
+        .ok_or(Error::NotFound { what: "class" })?;
+        let staff = rows!(
+            pool,
+            "SELECT st.username, st.display_name, st.password_hash, st.is_admin,
+                cs.role, st.created_at FROM staff st JOIN class_staff cs ON cs.staff_id = st.id
+             WHERE cs.class_id = $1 ORDER BY st.username",
+            id,
+            StaffRow {
+                username,
+                display_name,
+                password_hash,
+                is_admin,
+                role,
+                created_at
+            }
+        );
+        let students = rows!(
+            pool,
+            "SELECT id, name, student_number, rejoin_hash, created_at
+             FROM students WHERE class_id = $1 ORDER BY id",
+            id,
+            StudentRow {
+                id,
+                name,
+                student_number,
+                rejoin_hash,
+                created_at
+            }
+        );
+        let assignments = rows!(
+            pool,
+            "SELECT id, title, worksheet_id, worksheet_toml, opens_at,
+                closes_at, team_size, max_attempts, created_at
+             FROM assignments WHERE class_id = $1 ORDER BY id",
+            id,
+            AssignmentRow {
+                id,
+                title,
+                worksheet_id,
+                worksheet_toml,
+                opens_at,
+                closes_at,
+                team_size,
+                max_attempts,
+                created_at
+            }
+        );
+        let teams = rows!(
+            pool,
+            "SELECT t.id, t.assignment_id, t.name, t.code, t.seed,
+                t.last_submit_at, t.created_at
+             FROM teams t JOIN assignments a ON a.id = t.assignment_id
+             WHERE a.class_id = $1 ORDER BY t.id",
+            id,
+            TeamRow {
+                id,
+                assignment_id,
+                name,
+                code,
+                seed,
+                last_submit_at,
+                created_at
+            }
+        );
+        let members = rows!(
+            pool,
+            "SELECT m.team_id, m.student_id, m.assignment_id
+             FROM team_members m JOIN assignments a ON a.id = m.assignment_id
+             WHERE a.class_id = $1 ORDER BY m.team_id, m.student_id",
+            id,
+            MemberRow {
+                team_id,
+                student_id,
+                assignment_id
+            }
+        );
+        let submissions = rows!(
+            pool,
+            "SELECT x.id, x.assignment_id, x.team_id, x.student_id,
+                x.question, x.answer, x.status, x.counted, x.points, x.value_si, x.diagnosis,
+                x.verdict, x.created_at
+             FROM submissions x JOIN assignments a ON a.id = x.assignment_id
+             WHERE a.class_id = $1 ORDER BY x.id",
+            id,
+            SubmissionRow {
+                id,
+                assignment_id,
+                team_id,
+                student_id,
+                question,
+                answer,
+                status,
+                counted,
+                points,
+                value_si,
+                diagnosis,
+                verdict,
+                created_at
+            }
+        );
+        Ok(ClassExport {
+            format: EXPORT_FORMAT.into(),
+            version: EXPORT_VERSION,
+            class,
+            staff,
+            students,
+            assignments,
+            teams,
+            members,
+            submissions,
+        })
+    }
+
+    /// Exports as pretty JSON text.
+    pub async fn export_json(&self, op: Operator, class_id: i64) -> Result<String> {
+        let e = self.export_class_operator(op, class_id).await?;
+        serde_json::to_string_pretty(&e).map_err(|e| Error::Internal(format!("json: {e}")))
+    }
+
+    /// Imports an exported class (JSON text) into this database, which must hold no
+    /// class yet; returns the class id (the file's). One transaction: all or nothing.
+    pub async fn import_class(&self, _: Operator, json: &str) -> Result<i64> {
+        let e: ClassExport =
+            serde_json::from_str(json).map_err(|e| invalid("json", e.to_string()))?;
+        if e.format != EXPORT_FORMAT || e.version != EXPORT_VERSION {
+            return Err(invalid(
+                "format",
+                format!(
+                    "expected {EXPORT_FORMAT} version {EXPORT_VERSION}, got {} version {}",
+                    e.format, e.version
+                ),
+            ));
+        }
+        let mut tx = self.pool.begin().await?;
+        let classes: i64 = with_tx!(&mut tx, c => sqlx::query("SELECT COUNT(*) AS n FROM classes")
+            .fetch_one(c).await?.try_get("n")?);
+        if classes > 0 {
+            return Err(invalid(
+                "database",
+                "imports go into a database with no class yet",
+            ));
+        }
+        let k = &e.class;
+        with_tx!(&mut tx, c => sqlx::query(
+            "INSERT INTO classes (id, name, join_code, created_at) VALUES ($1, $2, $3, $4)")
+            .bind(k.id).bind(&k.name).bind(&k.join_code).bind(k.created_at).execute(c).await?.rows_affected());
+        for s in &e.staff {
+            crate::class::ClassRole::parse(&s.role)?;
+            let existing: Option<i64> = with_tx!(&mut tx, c => sqlx::query(
+                "SELECT id FROM staff WHERE username = $1")
+                .bind(&s.username).fetch_optional(c).await?.map(|r| r.try_get("id")).transpose()?);
+            let id = match existing {
+                Some(id) => id,
+                None => with_tx!(&mut tx, c => sqlx::query(
+                    "INSERT INTO staff (username, display_name, password_hash, is_admin, created_at)
+                     VALUES ($1, $2, $3, $4, $5) RETURNING id")
+                    .bind(&s.username).bind(&s.display_name).bind(&s.password_hash)
+                    .bind(s.is_admin).bind(s.created_at).fetch_one(c).await?.try_get::<i64, _>("id")?),
+            };
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO class_staff (class_id, staff_id, role) VALUES ($1, $2, $3)")
+                .bind(k.id).bind(id).bind(&s.role).execute(c).await?.rows_affected());
+        }
+        for s in &e.students {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO students (id, class_id, name, student_number, rejoin_hash, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6)")
+                .bind(s.id).bind(k.id).bind(&s.name).bind(&s.student_number)
+                .bind(&s.rejoin_hash).bind(s.created_at).execute(c).await?.rows_affected());
+        }
+        for a in &e.assignments {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO assignments (id, class_id, title, worksheet_id, worksheet_toml,
+                     opens_at, closes_at, team_size, max_attempts, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10)")
+                .bind(a.id).bind(k.id).bind(&a.title).bind(&a.worksheet_id).bind(&a.worksheet_toml)
+                .bind(a.opens_at).bind(a.closes_at).bind(a.team_size).bind(a.max_attempts)
+                .bind(a.created_at).execute(c).await?.rows_affected());
+        }
+        for t in &e.teams {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO teams (id, assignment_id, name, code, seed, last_submit_at, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7)")
+                .bind(t.id).bind(t.assignment_id).bind(&t.name).bind(&t.code).bind(t.seed)
+                .bind(t.last_submit_at).bind(t.created_at).execute(c).await?.rows_affected());
+        }
+        for m in &e.members {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO team_members (team_id, student_id, assignment_id) VALUES ($1, $2, $3)")
+                .bind(m.team_id).bind(m.student_id).bind(m.assignment_id).execute(c).await?.rows_affected());
+        }
+        for s in &e.submissions {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO submissions (id, assignment_id, team_id, student_id, question, answer,
+                     status, counted, points, value_si, diagnosis, verdict, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13)")
+                .bind(s.id).bind(s.assignment_id).bind(s.team_id).bind(s.student_id)
+                .bind(&s.question).bind(&s.answer).bind(&s.status).bind(s.counted)
+                .bind(s.points).bind(s.value_si).bind(&s.diagnosis).bind(&s.verdict)
+                .bind(s.created_at).execute(c).await?.rows_affected());
+        }
+        // PostgreSQL's identity sequences do not move for explicit ids: set each past the
+        // largest id, or the next insert would collide. (SQLite takes max(id) + 1.)
+        if let Pool::Postgres(_) = self.pool {
+            for table in ["classes", "students", "assignments", "teams", "submissions"] {
+                let sql = format!(
+                    "SELECT setval(pg_get_serial_sequence('{table}', 'id'),
+                        (SELECT COALESCE(MAX(id), 0) + 1 FROM {table}), false)"
+                );
+                with_tx!(&mut tx, c => sqlx::query(sqlx::AssertSqlSafe(sql)).execute(c).await?.rows_affected());
+            }
+        }
+        tx.commit().await?;
+        Ok(k.id)
+    }
+}
