@@ -204,6 +204,10 @@ pub struct RosterReport {
     pub placed: u32,
 }
 
+/// A team joined to one of its members (or none): id, assignment, name, code, seed,
+/// student id, student name.
+type TeamMemberRow = (i64, i64, String, String, i64, Option<i64>, Option<String>);
+
 macro_rules! assignment_from {
     ($r:expr) => {
         Assignment {
@@ -704,7 +708,7 @@ impl Classroom {
              LEFT JOIN students s ON s.id = m.student_id
              WHERE {condition} ORDER BY t.id, s.name, m.student_id"
         );
-        let rows: Vec<(i64, i64, String, String, i64, Option<i64>, Option<String>)> = with_pool!(&self.pool, p => {
+        let rows: Vec<TeamMemberRow> = with_pool!(&self.pool, p => {
             let rows = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(value).fetch_all(p).await?;
             rows.iter().map(|r| Ok((r.try_get("id")?, r.try_get("assignment_id")?,
                 r.try_get("name")?, r.try_get("code")?, r.try_get("seed")?,

@@ -122,6 +122,9 @@ impl Default for Options {
     }
 }
 
+/// Keys per (assignment id, seed).
+type KeyCache = Mutex<HashMap<(i64, i64), Arc<Key>>>;
+
 /// The classroom: a handle on the database (cheap to clone; share it between routes).
 #[derive(Clone)]
 pub struct Classroom {
@@ -131,7 +134,7 @@ pub struct Classroom {
     /// Parsed worksheets per assignment id, and keys per (assignment, seed): a key runs
     /// the activity (milliseconds to a second), so it is computed once per team.
     worksheets: Arc<Mutex<HashMap<i64, Arc<Worksheet>>>>,
-    keys: Arc<Mutex<HashMap<(i64, i64), Arc<Key>>>>,
+    keys: Arc<KeyCache>,
 }
 
 impl std::fmt::Debug for Classroom {

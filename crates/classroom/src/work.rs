@@ -500,7 +500,7 @@ fn question_stats(
         e.count += 1;
     }
     let mut common_wrong: Vec<WrongAnswer> = groups.into_values().collect();
-    common_wrong.sort_by(|a, b| b.count.cmp(&a.count));
+    common_wrong.sort_by_key(|w| std::cmp::Reverse(w.count));
     common_wrong.truncate(5);
     QuestionStats {
         question: q.id.clone(),
