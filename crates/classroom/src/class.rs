@@ -238,7 +238,7 @@ impl Classroom {
         })
     }
 
-    async fn instructor_of(&self, staff: &Staff, class_id: i64) -> Result<()> {
+    pub(crate) async fn instructor_of(&self, staff: &Staff, class_id: i64) -> Result<()> {
         match self.role_in(staff, class_id).await? {
             ClassRole::Instructor => Ok(()),
             ClassRole::Ta => Err(Error::Forbidden("only the class's instructors do this")),

@@ -142,9 +142,10 @@ macro_rules! rows {
 }
 
 impl Classroom {
-    /// Exports a class the caller teaches.
+    /// Exports a class the caller is an instructor of (not a TA: the file holds the
+    /// staff's password hashes).
     pub async fn export_class(&self, staff: &Staff, class_id: i64) -> Result<ClassExport> {
-        self.role_in(staff, class_id).await?;
+        self.instructor_of(staff, class_id).await?;
         self.export(class_id).await
     }
 

@@ -43,6 +43,45 @@
 //!
 //! Every text a person types has a size limit and a refusal naming the field
 //! ([`Error::Invalid`]); nothing here panics on user input.
+//!
+//! ```
+//! # #[tokio::main(flavor = "current_thread")]
+//! # async fn main() -> Result<(), dynlab_classroom::Error> {
+//! use dynlab_classroom::{AttemptsPolicy, Classroom, NewAssignment, Options, Target, now_ms};
+//! let dir = tempfile::tempdir().unwrap();
+//! let c = Classroom::open(&Target::SqliteDir(dir.path().into()), Options::default()).await?;
+//! // The first instructor, with the token the server prints on first start.
+//! let token = c.setup_token().unwrap().to_string();
+//! let (prof, _session) = c.redeem_setup(&token, "gray", "Prof. Gray", "a long password").await?;
+//! let class = c.create_class(&prof, "Dynamics").await?;
+//! let a = c.create_assignment(&prof, class.id, &NewAssignment {
+//!     title: None,
+//!     worksheet_toml: r#"
+//!         [worksheet]
+//!         id = "swing"
+//!         activity = "pendulum-g"
+//!         [[questions]]
+//!         id = "T"
+//!         text = "The small-angle period?"
+//!         value = "period_small"
+//!         unit = "s"
+//!     "#.into(),
+//!     opens_at: now_ms() - 1000,
+//!     closes_at: now_ms() + 3_600_000,
+//!     team_size: 4,
+//!     attempts: AttemptsPolicy::Worksheet,
+//! }).await?;
+//! // A student joins with the class's code, makes a team, and hands in an answer.
+//! let ada = c.join("192.0.2.7", &class.join_code, "Ada", None).await?.student;
+//! c.create_team(&ada, a.id, "Pendulums").await?;
+//! let submitted = c.submit(&ada, a.id, "T", "4.5 s").await?; // committed when this returns
+//! assert!(submitted.verdict.counted);
+//! let book = c.gradebook(&prof, a.id).await?;
+//! assert_eq!(book.teams[0].questions["T"].attempts, 1);
+//! # Ok(()) }
+//! ```
+
+#![warn(missing_docs)]
 
 mod auth;
 mod class;
@@ -52,14 +91,20 @@ mod export;
 pub mod secret;
 mod work;
 
-pub use auth::{Caller, Joined, Operator, Session, Staff, StaffAccount, StudentSession};
+pub use auth::{
+    Caller, Joined, MAX_PASSWORD, MIN_PASSWORD, Operator, Session, Staff, StaffAccount,
+    StudentSession,
+};
 pub use class::{
-    Assignment, AttemptsPolicy, Class, ClassRole, Member, NewAssignment, RosterReport, Student,
-    Team,
+    Assignment, AttemptsPolicy, Class, ClassRole, MAX_ROSTER_BYTES, MAX_ROSTER_ROWS, MAX_TEAM_SIZE,
+    Member, NewAssignment, RosterReport, Student, Team,
 };
 pub use db::{BackendKind, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
 pub use error::{Error, Result};
-pub use export::{ClassExport, EXPORT_FORMAT, EXPORT_VERSION};
+pub use export::{
+    AssignmentRow, ClassExport, ClassRow, EXPORT_FORMAT, EXPORT_VERSION, MemberRow, StaffRow,
+    StudentRow, SubmissionRow, TeamRow,
+};
 pub use work::{
     Gradebook, QuestionGrade, QuestionStats, StudentGrade, Submission, Submitted, TeamGrade,
     TeamView, WrongAnswer,

@@ -215,6 +215,22 @@ async fn describe_schema(db: &TestDb) -> String {
                         format!("  index {name} ({})\n", cols.join(", "))
                     });
                 }
+                let fks = sqlx::query(
+                    "SELECT \"from\" AS c, \"table\" AS t, \"to\" AS r, on_delete FROM pragma_foreign_key_list($1)",
+                )
+                .bind(&t)
+                .fetch_all(&pool)
+                .await
+                .unwrap();
+                for r in &fks {
+                    lines.push(format!(
+                        "  foreign key ({}) references {} ({}) on delete {}\n",
+                        r.get::<String, _>("c"),
+                        r.get::<String, _>("t"),
+                        r.get::<String, _>("r"),
+                        r.get::<String, _>("on_delete").to_lowercase()
+                    ));
+                }
                 lines.sort();
                 out += &lines.concat();
             }
@@ -284,6 +300,31 @@ async fn describe_schema(db: &TestDb) -> String {
                     } else {
                         lines.push(format!("  index {} ({cols})\n", r.get::<String, _>("name")));
                     }
+                }
+                // Single-column foreign keys (all of ours): column, target, ON DELETE.
+                let fks = sqlx::query(
+                    "SELECT a.attname::text AS c, rt.relname::text AS t, ra.attname::text AS r,
+                            CASE con.confdeltype WHEN 'c' THEN 'cascade' WHEN 'n' THEN 'set null'
+                                 WHEN 'r' THEN 'restrict' ELSE 'no action' END AS on_delete
+                     FROM pg_constraint con
+                     JOIN pg_class tb ON tb.oid = con.conrelid
+                     JOIN pg_class rt ON rt.oid = con.confrelid
+                     JOIN pg_attribute a ON a.attrelid = con.conrelid AND a.attnum = con.conkey[1]
+                     JOIN pg_attribute ra ON ra.attrelid = con.confrelid AND ra.attnum = con.confkey[1]
+                     WHERE con.contype = 'f' AND tb.relname = $1 AND tb.relnamespace = 'public'::regnamespace",
+                )
+                .bind(&t)
+                .fetch_all(&pool)
+                .await
+                .unwrap();
+                for r in &fks {
+                    lines.push(format!(
+                        "  foreign key ({}) references {} ({}) on delete {}\n",
+                        r.get::<String, _>("c"),
+                        r.get::<String, _>("t"),
+                        r.get::<String, _>("r"),
+                        r.get::<String, _>("on_delete")
+                    ));
                 }
                 lines.sort();
                 out += &lines.concat();
