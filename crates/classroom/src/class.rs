@@ -656,6 +656,9 @@ impl Classroom {
         assignment_id: i64,
         code: &str,
     ) -> Result<Team> {
+        // Team codes are short (29 bits): a student trying codes is throttled too.
+        self.throttle(&format!("team:{}", student.student_id()))
+            .await?;
         let a = self.assignment_for_student(student, assignment_id).await?;
         let code = secret::normalise_code(code);
         let id: Option<i64> = with_pool!(&self.pool, p => sqlx::query(

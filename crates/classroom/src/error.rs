@@ -56,6 +56,37 @@ pub enum Error {
     Internal(String),
 }
 
+impl Error {
+    /// The HTTP status the web layer should answer with (this crate has no HTTP; the
+    /// number keeps every route's mapping the same).
+    pub fn status(&self) -> u16 {
+        match self {
+            Error::Invalid { .. } => 422,
+            Error::Conflict { .. } | Error::Closed(_) => 409,
+            Error::NotFound { .. } => 404,
+            Error::Forbidden(_) => 403,
+            Error::Unauthenticated(_) => 401,
+            Error::RateLimited { .. } => 429,
+            Error::Worksheet(_) => 422,
+            Error::Database(_) | Error::Migrate(_) | Error::Internal(_) => 500,
+        }
+    }
+
+    /// The field a refusal names, if any (for `{"error": ..., "field": ...}`).
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            Error::Invalid { field, .. } | Error::Conflict { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+
+    /// True for failures that are the server's, not the caller's: log them, and show the
+    /// client only "internal error" (database messages can name tables and values).
+    pub fn is_internal(&self) -> bool {
+        self.status() >= 500
+    }
+}
+
 /// A shorthand.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -76,4 +107,20 @@ pub(crate) fn conflict(field: impl Into<String>, message: impl Into<String>) -> 
 /// True when `e` is a unique-constraint violation (either backend).
 pub(crate) fn is_unique_violation(e: &sqlx::Error) -> bool {
     matches!(e, sqlx::Error::Database(d) if d.is_unique_violation())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statuses_and_fields() {
+        let e = invalid("name", "must not be empty");
+        assert_eq!((e.status(), e.field()), (422, Some("name")));
+        assert_eq!(e.to_string(), "name: must not be empty");
+        assert_eq!(Error::NotFound { what: "team" }.status(), 404);
+        assert_eq!(Error::RateLimited { retry_after_s: 3 }.status(), 429);
+        assert!(Error::Internal("x".into()).is_internal());
+        assert!(!conflict("team", "full").is_internal());
+    }
 }
