@@ -401,6 +401,8 @@ impl Classroom {
         self.throttle(&format!("join:{client}")).await?;
         let name = check_text("name", name, MAX_NAME)?;
         let class_id = self.class_by_code(join_code).await?;
+        // Per student too, so guesses of one student's code from many addresses add up.
+        self.throttle(&format!("rejoin:{class_id}:{name}")).await?;
         let hash = secret::hash_token(&secret::normalise_code(rejoin_code));
         let id: Option<i64> = with_pool!(&self.pool, p => sqlx::query(
             "SELECT id FROM students WHERE class_id = $1 AND name = $2 AND rejoin_hash = $3")

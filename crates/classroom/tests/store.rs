@@ -461,7 +461,8 @@ async fn rate_limits_count_in_the_database(b: Backend) {
     };
     let c = db.open_with(opts.clone()).await;
     let token = c.setup_token().unwrap().to_string();
-    c.redeem_setup(&token, "prof", "Prof", "a long password")
+    let (prof, _) = c
+        .redeem_setup(&token, "prof", "Prof", "a long password")
         .await
         .unwrap();
     for _ in 0..3 {
@@ -481,6 +482,21 @@ async fn rate_limits_count_in_the_database(b: Backend) {
     assert!(matches!(r, Err(Error::RateLimited { .. })), "{r:?}");
     // Other buckets are free.
     c.throttle("join:7.7.7.7").await.unwrap();
+    // Guessing one student's rejoin code from many addresses adds up per student.
+    let class = c.create_class(&prof, "C").await.unwrap();
+    c.join("5.5.5.0", &class.join_code, "Ada", None)
+        .await
+        .unwrap();
+    for i in 1..=3 {
+        let r = c
+            .rejoin(&format!("5.5.5.{i}"), &class.join_code, "Ada", "23456789A")
+            .await;
+        assert!(matches!(r, Err(Error::Unauthenticated(_))), "{r:?}");
+    }
+    let r = c
+        .rejoin("5.5.5.9", &class.join_code, "Ada", "23456789A")
+        .await;
+    assert!(matches!(r, Err(Error::RateLimited { .. })), "{r:?}");
     c.close().await;
     other.close().await;
 }
