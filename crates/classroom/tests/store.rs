@@ -696,12 +696,21 @@ async fn submissions_are_judged_by_check_answer(b: Backend) {
 
     let ws = Worksheet::load(WORKSHEET).unwrap();
     let key = ws.key(t.seed as u64).unwrap();
+    // Before the question closes, nothing a student gets holds its key.
+    let first = w.c.submit(&s2, w.a.id, "T", "1 s").await.unwrap();
+    let key_text = key.answer("T").unwrap().answer.text();
+    let seen =
+        serde_json::to_string(&(&first, w.c.my_team_work(&s2, w.a.id).await.unwrap())).unwrap();
+    assert!(!seen.contains(&key_text), "{key_text} in {seen}");
+    assert!(!seen.contains(&format!("{k}")));
+    assert!(!seen.contains(&format!("{:.3}", k)));
     let mut history = History::new();
+    history.push("T", "1 s");
     let tries = [
         (&s1, "T", "four seconds".to_string()),  // invalid: no attempt
         (&s2, "T", format!("{} s", 2.0 * k)),    // wrong (twice)
         (&s1, "T2", format!("{} s", 2.0 * k)),   // right, other question
-        (&s2, "T", format!("{} min", k / 60.0)), // right, other unit: attempt 2
+        (&s2, "T", format!("{} min", k / 60.0)), // right, other unit: attempt 3
         (&s1, "T", format!("{k}")),              // already correct
         (&s1, "why", "Because.".to_string()),    // recorded
     ];
@@ -720,6 +729,7 @@ async fn submissions_are_judged_by_check_answer(b: Backend) {
     assert_eq!(
         statuses,
         [
+            "wrong",
             "invalid",
             "wrong",
             "correct",
@@ -728,10 +738,12 @@ async fn submissions_are_judged_by_check_answer(b: Backend) {
             "recorded"
         ]
     );
-    assert_eq!(view.submissions[1].diagnosis.as_deref(), Some("twice"));
-    assert_eq!(view.submissions[1].student_name, "B");
-    assert!((view.submissions[3].points - 4.0 / 3.0).abs() < 1e-12);
-    assert_eq!(view.submissions[3].verdict["attempt"], 2);
+    assert_eq!(view.submissions[2].diagnosis.as_deref(), Some("twice"));
+    assert_eq!(view.submissions[2].student_name, "B");
+    assert!((view.submissions[4].points - 2.0 / 3.0).abs() < 1e-12);
+    assert_eq!(view.submissions[4].verdict["attempt"], 3);
+    // Closed now: the key is in the verdict.
+    assert!(view.submissions[4].verdict["key"].as_str().is_some());
     // Refusals that name the field, and a closed assignment.
     let long = w.c.submit(&s1, w.a.id, "T", &"1".repeat(201)).await;
     assert!(matches!(&long, Err(Error::Invalid { field, .. }) if field == "answer"));
