@@ -175,11 +175,30 @@ pub(crate) async fn open_sqlite(path: &Path, max_connections: u32) -> Result<Poo
         .foreign_keys(true)
         // Writers queue on SQLite's one write lock; a class's burst must wait, not fail.
         .busy_timeout(Duration::from_secs(30));
+    // sqlx's migration lock is a no-op on SQLite: two servers opening a new data
+    // directory at once would both apply migration 1 and one would fail ("table staff
+    // already exists"). An exclusive lock on a file beside the database serialises them
+    // (flock: across processes, and between two opens in one process); taken on a
+    // blocking thread, held until the migration is done.
+    let lock_path = path.with_extension("migrate-lock");
+    let lock = tokio::task::spawn_blocking(move || -> std::io::Result<std::fs::File> {
+        let f = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)?;
+        f.lock()?;
+        Ok(f)
+    })
+    .await
+    .map_err(|e| sqlx::Error::Io(std::io::Error::other(e)))??;
     let pool = SqlitePoolOptions::new()
         .max_connections(max_connections)
         .connect_with(options)
         .await?;
-    migrator(SQLITE_MIGRATIONS).run(&pool).await?;
+    let migrated = migrator(SQLITE_MIGRATIONS).run(&pool).await;
+    drop(lock);
+    migrated?;
     Ok(Pool::Sqlite(pool))
 }
 

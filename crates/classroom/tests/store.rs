@@ -42,6 +42,7 @@ both!(
     roster_random_and_copied_teams,
     export_then_import_into_the_other_backend,
     reopening_keeps_everything,
+    two_replicas_opening_at_once,
 );
 
 fn many_tries() -> Options {
@@ -1135,4 +1136,29 @@ async fn reopening_keeps_everything(b: Backend) {
     assert_eq!(view.submissions.len(), 1);
     assert_eq!(view.submissions[0].id, sub.id);
     c.close().await;
+}
+
+/// Two servers starting at once on a new database both open it (the migration runs
+/// once) and both print a setup token that works until the first is used.
+async fn two_replicas_opening_at_once(b: Backend) {
+    let db = fresh(b);
+    let (c1, c2) = tokio::join!(db.open(), db.open());
+    let (t1, t2) = (c1.setup_token().unwrap(), c2.setup_token().unwrap());
+    assert_ne!(t1, t2);
+    let (staff, _) = c2
+        .redeem_setup(t1, "prof", "Prof", "a long password")
+        .await
+        .unwrap();
+    let class = c1.create_class(&staff, "Seen by both").await.unwrap();
+    assert_eq!(
+        c2.class(&staff, class.id).await.unwrap().name,
+        "Seen by both"
+    );
+    assert!(
+        c1.redeem_setup(t2, "p2", "P", "a long password")
+            .await
+            .is_err()
+    );
+    c1.close().await;
+    c2.close().await;
 }
