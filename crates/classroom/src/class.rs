@@ -191,6 +191,52 @@ pub struct Team {
     pub members: Vec<Member>,
 }
 
+/// A worksheet file that an assignment can be made from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct CatalogEntry {
+    /// The worksheet's id.
+    pub id: String,
+    /// Its title.
+    pub title: String,
+    /// The activity it is about.
+    pub activity: String,
+    /// The file's text (what [`NewAssignment::worksheet_toml`] takes).
+    #[serde(skip)]
+    pub toml: String,
+}
+
+/// Reads every `*.toml` worksheet in `dir` (the repository's `worksheets/`), sorted by
+/// id; a file that does not load is refused with its name and the worksheet's message.
+pub fn load_worksheets(dir: &std::path::Path) -> Result<Vec<CatalogEntry>> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| invalid("worksheets", format!("cannot read {}: {e}", dir.display())))?;
+    let mut out = Vec::new();
+    for e in entries.flatten() {
+        let path = e.path();
+        if path.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        let field = format!("worksheets/{}", e.file_name().to_string_lossy());
+        let meta = std::fs::metadata(&path).map_err(|e| invalid(&field, e.to_string()))?;
+        if meta.len() > dynlab_worksheet::MAX_BYTES as u64 {
+            return Err(invalid(
+                &field,
+                format!("at most {} bytes", dynlab_worksheet::MAX_BYTES),
+            ));
+        }
+        let toml = std::fs::read_to_string(&path).map_err(|e| invalid(&field, e.to_string()))?;
+        let ws = Worksheet::load(&toml).map_err(|e| invalid(&field, e.to_string()))?;
+        out.push(CatalogEntry {
+            id: ws.id.clone(),
+            title: ws.title.clone(),
+            activity: ws.activity.id().to_string(),
+            toml,
+        });
+    }
+    out.sort_by(|a, b| a.id.cmp(&b.id));
+    Ok(out)
+}
+
 /// What a roster import did.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct RosterReport {

@@ -96,8 +96,8 @@ pub use auth::{
     StudentSession,
 };
 pub use class::{
-    Assignment, AttemptsPolicy, Class, ClassRole, MAX_ROSTER_BYTES, MAX_ROSTER_ROWS, MAX_TEAM_SIZE,
-    Member, NewAssignment, RosterReport, Student, Team,
+    Assignment, AttemptsPolicy, CatalogEntry, Class, ClassRole, MAX_ROSTER_BYTES, MAX_ROSTER_ROWS,
+    MAX_TEAM_SIZE, Member, NewAssignment, RosterReport, Student, Team, load_worksheets,
 };
 pub use db::{BackendKind, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
 pub use error::{Error, Result};

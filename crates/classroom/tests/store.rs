@@ -43,6 +43,7 @@ both!(
     export_then_import_into_the_other_backend,
     reopening_keeps_everything,
     two_replicas_opening_at_once,
+    the_shipped_worksheets_make_assignments,
 );
 
 fn many_tries() -> Options {
@@ -1161,4 +1162,68 @@ async fn two_replicas_opening_at_once(b: Backend) {
     );
     c1.close().await;
     c2.close().await;
+}
+
+/// Every worksheet in worksheets/ loads into the catalogue and makes an assignment; on
+/// pendulum-g, a team's right answer (its key, computed by dynlab) is correct.
+async fn the_shipped_worksheets_make_assignments(b: Backend) {
+    let db = fresh(b);
+    let w = world(&db).await;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../worksheets");
+    let catalog = dynlab_classroom::load_worksheets(std::path::Path::new(dir)).unwrap();
+    assert_eq!(catalog.len(), 7, "{catalog:?}");
+    let mut made = Vec::new();
+    for entry in &catalog {
+        let a =
+            w.c.create_assignment(
+                &w.staff,
+                w.class.id,
+                &NewAssignment {
+                    title: None,
+                    worksheet_toml: entry.toml.clone(),
+                    ..open_assignment(4)
+                },
+            )
+            .await
+            .unwrap();
+        assert_eq!(a.worksheet_id, entry.id);
+        assert_eq!(a.title, entry.title.chars().take(100).collect::<String>());
+        made.push(a);
+    }
+    let a = made
+        .iter()
+        .find(|a| a.worksheet_id == "pendulum-g")
+        .unwrap();
+    let s = student(&w, "A").await;
+    let t = w.c.create_team(&s, a.id, "T").await.unwrap();
+    let ws = Worksheet::load(&catalog.iter().find(|e| e.id == "pendulum-g").unwrap().toml).unwrap();
+    let key = ws.key(t.seed as u64).unwrap();
+    let answer = key.answer("g_small").unwrap().answer.text();
+    let v =
+        w.c.submit(&s, a.id, "g_small", &answer)
+            .await
+            .unwrap()
+            .verdict;
+    assert_eq!(
+        v.status,
+        dynlab_worksheet::Status::Correct,
+        "{answer}: {}",
+        v.message
+    );
+    // A bad file is refused naming the field.
+    let bad =
+        w.c.create_assignment(
+            &w.staff,
+            w.class.id,
+            &NewAssignment {
+                worksheet_toml: "[worksheet]\nid = 3\n".into(),
+                ..open_assignment(4)
+            },
+        )
+        .await;
+    assert!(
+        matches!(&bad, Err(Error::Invalid { field, .. }) if field == "worksheet"),
+        "{bad:?}"
+    );
+    w.c.close().await;
 }
