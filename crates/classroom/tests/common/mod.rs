@@ -22,10 +22,24 @@ pub enum Backend {
     Postgres,
 }
 
-/// A fresh, empty database; the SQLite directory is removed on drop.
+/// A fresh, empty database; the SQLite directory is removed on drop, and so is a
+/// database made on a `DYNLAB_TEST_POSTGRES` server (our own cluster goes whole).
 pub struct TestDb {
     pub target: Target,
     _dir: Option<tempfile::TempDir>,
+    external_db: Option<String>,
+}
+
+impl Drop for TestDb {
+    fn drop(&mut self) {
+        if let Some(name) = self.external_db.take() {
+            // FORCE (PostgreSQL 13+): the test's pools may still hold connections.
+            let _ = psql(
+                server(),
+                &format!("DROP DATABASE IF EXISTS {name} WITH (FORCE)"),
+            );
+        }
+    }
 }
 
 impl TestDb {
@@ -50,22 +64,27 @@ pub fn fresh(backend: Backend) -> TestDb {
             TestDb {
                 target: Target::SqliteDir(dir.path().join("data")),
                 _dir: Some(dir),
+                external_db: None,
             }
         }
-        Backend::Postgres => TestDb {
-            target: Target::Postgres(fresh_postgres_url()),
-            _dir: None,
-        },
+        Backend::Postgres => {
+            let (url, name) = fresh_postgres_database();
+            TestDb {
+                target: Target::Postgres(url),
+                _dir: None,
+                external_db: matches!(server(), Server::External(_)).then_some(name),
+            }
+        }
     }
 }
 
-/// A URL of a new, empty PostgreSQL database.
-pub fn fresh_postgres_url() -> String {
+/// The URL and name of a new, empty PostgreSQL database.
+pub fn fresh_postgres_database() -> (String, String) {
     let server = server();
     let name = format!("t_{:016x}", rand_u64());
     let out = psql(server, &format!("CREATE DATABASE {name}"));
     assert!(out.is_ok(), "CREATE DATABASE {name}: {}", out.unwrap_err());
-    server.url_of(&name)
+    (server.url_of(&name), name)
 }
 
 /// How to reach the server.
