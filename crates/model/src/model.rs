@@ -326,7 +326,7 @@ pub struct Lagrange {
     /// they are solved all the same, but not shown.
     pub hidden: Option<usize>,
     /// The accelerations solved for, `q'' = …`, factored for reading, where M is small
-    /// or diagonal enough to invert symbolically ([`solved_accelerations`]); empty
+    /// or diagonal enough to invert symbolically (`solved_accelerations`); empty
     /// otherwise.
     pub solved: Vec<(Expr, Expr)>,
 }

@@ -285,7 +285,7 @@ impl<'a> RunRequest<'a> {
 
 impl<'a> RunRequest<'a> {
     /// Runs the request on `activity`, as every route does: a failure is refused naming
-    /// the field to change ([`run_error`]), and so is an outcome with a value that is not
+    /// the field to change (`run_error`), and so is an outcome with a value that is not
     /// finite (`Outcome::finite`), naming the parameter furthest from its default.
     pub fn run(&self, activity: &'a dyn Activity) -> Result<Outcome<'a>, ApiError> {
         let outcome = activity
