@@ -636,19 +636,7 @@ impl Classroom {
             with_tx!(&mut tx, c => sqlx::query("UPDATE teams SET seed = $1 WHERE id = $2")
                 .bind(secret::team_seed(assignment_id, id)).bind(id).execute(c).await?.rows_affected());
             if let Some(student) = first_member {
-                let r = with_tx!(&mut tx, c => sqlx::query(
-                    "INSERT INTO team_members (team_id, student_id, assignment_id) VALUES ($1, $2, $3)")
-                    .bind(id).bind(student).bind(assignment_id).execute(c).await.map(|r| r.rows_affected()));
-                match r {
-                    Ok(_) => {}
-                    Err(e) if is_unique_violation(&e) => {
-                        return Err(conflict(
-                            "team",
-                            "already in a team for this assignment: leave it first",
-                        ));
-                    }
-                    Err(e) => return Err(e.into()),
-                }
+                insert_member(&mut tx, id, student, assignment_id).await?;
             }
             tx.commit().await?;
             return Ok(id);
@@ -678,19 +666,7 @@ impl Classroom {
                 format!("the team is full ({} members)", a.team_size),
             ));
         }
-        let r = with_tx!(&mut tx, c => sqlx::query(
-            "INSERT INTO team_members (team_id, student_id, assignment_id) VALUES ($1, $2, $3)")
-            .bind(team_id).bind(student_id).bind(a.id).execute(c).await.map(|r| r.rows_affected()));
-        match r {
-            Ok(_) => {}
-            Err(e) if is_unique_violation(&e) => {
-                return Err(conflict(
-                    "team",
-                    "already in a team for this assignment: leave it first",
-                ));
-            }
-            Err(e) => return Err(e.into()),
-        }
+        insert_member(&mut tx, team_id, student_id, a.id).await?;
         tx.commit().await?;
         Ok(())
     }
@@ -1037,6 +1013,27 @@ pub(crate) fn parse_roster(text: &str) -> Result<Vec<RosterRow>> {
         });
     }
     Ok(rows)
+}
+
+/// Puts a student in a team inside `tx`; a student already in a team of the assignment
+/// (the unique key on student and assignment) is refused.
+async fn insert_member(
+    tx: &mut crate::db::Tx,
+    team_id: i64,
+    student_id: i64,
+    assignment_id: i64,
+) -> Result<()> {
+    let r = with_tx!(tx, c => sqlx::query(
+        "INSERT INTO team_members (team_id, student_id, assignment_id) VALUES ($1, $2, $3)")
+        .bind(team_id).bind(student_id).bind(assignment_id).execute(c).await.map(|r| r.rows_affected()));
+    match r {
+        Ok(_) => Ok(()),
+        Err(e) if is_unique_violation(&e) => Err(conflict(
+            "team",
+            "already in a team for this assignment: leave it first",
+        )),
+        Err(e) => Err(e.into()),
+    }
 }
 
 #[cfg(test)]

@@ -72,11 +72,7 @@ struct Checker<'m> {
 
 impl<'m> Checker<'m> {
     fn name(&mut self, name: &str) -> Dim {
-        let unit = |text: &str| {
-            Dimension::of_unit(text)
-                .filter(|_| !text.trim().is_empty())
-                .map_or(Dim::Unknown, Dim::Known)
-        };
+        let known = |d: Option<Dimension>| d.map_or(Dim::Unknown, Dim::Known);
         match self.model.sym(name) {
             Some(Sym::T) => Dim::Known(Dimension::TIME),
             Some(Sym::Param(i)) => {
@@ -88,8 +84,8 @@ impl<'m> Checker<'m> {
                     Dim::Known(d)
                 }
             }
-            Some(Sym::State(i)) => unit(&self.model.states[i].unit),
-            Some(Sym::Accel(i)) => match unit(&self.model.states[i].unit) {
+            Some(Sym::State(i)) => known(self.model.states[i].dimension()),
+            Some(Sym::Accel(i)) => match known(self.model.states[i].dimension()) {
                 Dim::Known(d) => Dim::Known(d / Dimension::TIME.powi(2)),
                 other => other,
             },
@@ -98,7 +94,7 @@ impl<'m> Checker<'m> {
             None if name.ends_with("''") => {
                 let q = name.trim_end_matches('\'');
                 match self.model.states.iter().find(|s| s.name == q) {
-                    Some(s) => match unit(&s.unit) {
+                    Some(s) => match known(s.dimension()) {
                         Dim::Known(d) => Dim::Known(d / Dimension::TIME.powi(2)),
                         other => other,
                     },
@@ -117,9 +113,9 @@ impl<'m> Checker<'m> {
         // Mark it while it is being found: a cycle (refused by the loader) stays unknown.
         self.outputs[i] = Some(Dim::Unknown);
         let o = &self.model.outputs[i];
-        let d = match Dimension::of_unit(&o.unit) {
-            Some(d) if !o.unit.trim().is_empty() => Dim::Known(d),
-            _ => self.infer(&o.expr.expr).unwrap_or(Dim::Unknown),
+        let d = match o.dimension() {
+            Some(d) => Dim::Known(d),
+            None => self.infer(&o.expr.expr).unwrap_or(Dim::Unknown),
         };
         self.outputs[i] = Some(d);
         d
@@ -301,10 +297,7 @@ pub fn check(model: &Model) -> Result<(), ModelError> {
         model,
         outputs: vec![None; model.outputs.len()],
     };
-    let state_dim = |i: usize| {
-        let unit = &model.states[i].unit;
-        Dimension::of_unit(unit).filter(|_| !unit.trim().is_empty())
-    };
+    let state_dim = |i: usize| model.states[i].dimension();
     let mut places: Vec<(&Src, Dimension, String, String)> = Vec::new();
     if let Some(lag) = &model.lagrange {
         let energy = |what: &str| (Dimension::ENERGY, what.to_string());
@@ -341,7 +334,7 @@ pub fn check(model: &Model) -> Result<(), ModelError> {
     }
     places.extend(sides);
     for o in &model.outputs {
-        if let Some(d) = Dimension::of_unit(&o.unit).filter(|_| !o.unit.trim().is_empty()) {
+        if let Some(d) = o.dimension() {
             let why = format!("{} by its unit", o.name);
             places.push((&o.expr, d, format!("outputs.{}", o.name), why));
         }

@@ -151,6 +151,26 @@ pub struct State {
     pub meaning: String,
 }
 
+/// The dimension of a unit text as a file gives it: None when no unit is given (or
+/// one that cannot be read), so "unknown" is not mistaken for "a plain number".
+fn declared_dimension(unit: &str) -> Option<Dimension> {
+    Dimension::of_unit(unit).filter(|_| !unit.trim().is_empty())
+}
+
+impl State {
+    /// Its dimension, when its unit is known.
+    pub fn dimension(&self) -> Option<Dimension> {
+        declared_dimension(&self.unit)
+    }
+}
+
+impl Output {
+    /// Its dimension, when its unit is given.
+    pub fn dimension(&self) -> Option<Dimension> {
+        declared_dimension(&self.unit)
+    }
+}
+
 /// The equation giving one state's derivative.
 #[derive(Debug, Clone)]
 pub struct Equation {
@@ -794,6 +814,28 @@ impl Model {
             lhs: String,
             span: std::ops::Range<usize>,
         }
+        impl Eq {
+            /// `q'' = q''`: the acceleration of `q`, solved with the others at each
+            /// evaluation (implicit equations, or Lagrange's).
+            fn solved_together(q: &str, span: std::ops::Range<usize>) -> Eq {
+                let acc = acceleration_name(q);
+                Eq {
+                    name: q.to_string(),
+                    order: 2,
+                    rhs: Src {
+                        expr: Expr {
+                            kind: ExprKind::Var(acc.clone()),
+                            span: Span::default(),
+                        },
+                        text: acc.clone(),
+                        origin: span.start,
+                        exact: false,
+                    },
+                    lhs: acc,
+                    span,
+                }
+            }
+        }
         let mut eqs: Vec<Eq> = Vec::new();
         // Equations in the accelerations, not solved for them: both sides as written.
         let mut implicit_eqs: Vec<ImplicitEq> = Vec::new();
@@ -929,22 +971,7 @@ impl Model {
                 ));
             }
             for (q, span) in unknown {
-                let acc = acceleration_name(q);
-                eqs.push(Eq {
-                    name: q.clone(),
-                    order: 2,
-                    rhs: Src {
-                        expr: Expr {
-                            kind: ExprKind::Var(acc.clone()),
-                            span: Span::default(),
-                        },
-                        text: acc.clone(),
-                        origin: span.start,
-                        exact: false,
-                    },
-                    lhs: acc,
-                    span: span.clone(),
-                });
+                eqs.push(Eq::solved_together(q, span.clone()));
             }
             let n = eqs.iter().filter(|e| e.order == 2).count();
             if n > MAX_COORDINATES {
@@ -1016,22 +1043,7 @@ impl Model {
                     raw.state
                         .insert(v, Spanned::new(at.clone(), RawState::Short(rest)));
                 }
-                let acc = acceleration_name(q);
-                eqs.push(Eq {
-                    name: q.clone(),
-                    order: 2,
-                    rhs: Src {
-                        expr: Expr {
-                            kind: ExprKind::Var(acc.clone()),
-                            span: Span::default(),
-                        },
-                        text: acc.clone(),
-                        origin: at.start,
-                        exact: false,
-                    },
-                    lhs: acc,
-                    span: at,
-                });
+                eqs.push(Eq::solved_together(q, at));
             }
             if eqs.is_empty() {
                 return Err(l.err_at(lag_span, "lagrangian", "no coordinates".into()));
@@ -2011,7 +2023,7 @@ fn derive(
         }
         force.push(f);
     }
-    let (mut shown, unsimplified) = shown_equations(&mass, &force, &coords).map_err(|e| {
+    let display = shown_equations(&mass, &force, &coords).map_err(|e| {
         l.err_at(
             at(&kinetic),
             "lagrangian",
@@ -2021,6 +2033,7 @@ fn derive(
             ),
         )
     })?;
+    let (mut shown, unsimplified) = (display.shown, display.unsimplified);
     let size: usize = shown.iter().map(|(a, b)| a.size() + b.size()).sum();
     let hidden = (size > MAX_SHOWN_SIZE).then(|| {
         shown.clear();
@@ -2029,16 +2042,18 @@ fn derive(
     let solved = if hidden.is_some() || unsimplified > 0 {
         Vec::new()
     } else {
-        solved_accelerations(&mass, &force, &coords, &model.states).map_err(|e| {
-            l.err_at(
-                at(&kinetic),
-                "lagrangian",
-                format!(
-                    "lagrangian: {}",
-                    exhausted_message(&e, "solving the derived equations for display")
-                ),
-            )
-        })?
+        solved_accelerations(&display.mass, &display.force, &coords, &model.states).map_err(
+            |e| {
+                l.err_at(
+                    at(&kinetic),
+                    "lagrangian",
+                    format!(
+                        "lagrangian: {}",
+                        exhausted_message(&e, "solving the derived equations for display")
+                    ),
+                )
+            },
+        )?
     };
     Ok(Lagrange {
         kinetic,
@@ -2086,7 +2101,7 @@ fn shown_equations(
     mass: &[Expr],
     force: &[Expr],
     coords: &[&str],
-) -> Result<(Vec<(Expr, Expr)>, usize), dynlab_core::budget::Exhausted> {
+) -> Result<ShownEquations, dynlab_core::budget::Exhausted> {
     use crate::expr::{add, mul};
     let n = force.len();
     let mut left = MAX_SHOW_WORK;
@@ -2104,67 +2119,70 @@ fn shown_equations(
             Err(Stop::Time(t)) => Err(t),
         }
     };
+    let simple_mass = mass.iter().map(&mut show).collect::<Result<Vec<_>, _>>()?;
+    let simple_force = force.iter().map(&mut show).collect::<Result<Vec<_>, _>>()?;
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let mut lhs = Expr::num(0.0);
         for (j, q) in coords.iter().enumerate() {
-            let m = show(&mass[i * n + j])?;
-            if matches!(m.kind, ExprKind::Num(v) if v == 0.0) {
+            let m = &simple_mass[i * n + j];
+            if is_zero_number(m) {
                 continue;
             }
             let acc = Expr {
                 kind: ExprKind::Var(acceleration_name(q)),
                 span: Span::default(),
             };
-            lhs = add(lhs, mul(m, acc));
+            lhs = add(lhs, mul(m.clone(), acc));
         }
-        out.push((lhs, show(&force[i])?));
+        out.push((lhs, simple_force[i].clone()));
     }
-    Ok((out, unsimplified))
+    Ok(ShownEquations {
+        shown: out,
+        unsimplified,
+        mass: simple_mass,
+        force: simple_force,
+    })
+}
+
+/// What [`shown_equations`] gives: the equations as shown, how many entries are shown
+/// unsimplified, and the entries of M and f as simplified (or as derived, for those).
+struct ShownEquations {
+    shown: Vec<(Expr, Expr)>,
+    unsimplified: usize,
+    mass: Vec<Expr>,
+    force: Vec<Expr>,
+}
+
+fn is_zero_number(e: &Expr) -> bool {
+    matches!(e.kind, ExprKind::Num(v) if v == 0.0)
 }
 
 /// The accelerations solved from M q̈ = f symbolically, where the result reads like a
 /// textbook's: one coordinate (q̈ = f/M), two (Cramer's rule, over det M), or a diagonal
 /// M (q̈ᵢ = fᵢ/Mᵢᵢ); each factored with the states leading ([`crate::simplify::factored`]).
-/// Empty for larger coupled systems, or when simplifying would take more than
-/// [`MAX_SIMPLIFY_WORK`] per entry or the result more than [`MAX_SHOWN_SIZE`]
-/// operations. Fails only when the request's budget runs out.
+/// `ms` and `fs` are the entries of M and f already simplified for display, so that an
+/// angle difference stays one factor (cos(θ1 − θ2)) and is not expanded by the products
+/// of Cramer's rule. Empty for larger coupled systems, or when factoring would take more
+/// than [`MAX_SHOW_WORK`] or the result more than [`MAX_SHOWN_SIZE`] operations. Fails
+/// only when the request's budget runs out.
 pub(crate) fn solved_accelerations(
-    mass: &[Expr],
-    force: &[Expr],
+    ms: &[Expr],
+    fs: &[Expr],
     coords: &[&str],
     states: &[State],
 ) -> Result<Vec<(Expr, Expr)>, dynlab_core::budget::Exhausted> {
     use crate::expr::{mul, sub};
-    let n = force.len();
-    // All of it within one allowance, as the display of M and f is.
+    let n = fs.len();
+    let diagonal = (0..n).all(|i| (0..n).all(|j| i == j || is_zero_number(&ms[i * n + j])));
+    if !diagonal && n != 2 {
+        return Ok(Vec::new());
+    }
     let mut w = Work::new(MAX_SHOW_WORK);
     let stopped = |stop: Stop| match stop {
         Stop::Limit(_) => Ok(Vec::new()),
         Stop::Time(t) => Err(t),
     };
-    let mut diagonal = true;
-    for i in 0..n {
-        for j in (0..n).filter(|&j| j != i) {
-            match crate::simplify::is_zero_within(&mass[i * n + j], &mut w) {
-                Ok(zero) => diagonal &= zero,
-                Err(stop) => return stopped(stop),
-            }
-        }
-    }
-    if !diagonal && n != 2 {
-        return Ok(Vec::new());
-    }
-    // Each entry simplified first, so that an angle difference stays one factor
-    // (cos(θ1 − θ2)) and is not expanded by the products of Cramer's rule.
-    let mut simple = Vec::with_capacity(n * n + n);
-    for e in mass.iter().chain(force) {
-        match crate::simplify::simplify_within(e, &mut w) {
-            Ok(s) => simple.push(s),
-            Err(stop) => return stopped(stop),
-        }
-    }
-    let (ms, fs) = simple.split_at(n * n);
     let m = |i: usize, j: usize| ms[i * n + j].clone();
     let quotients: Vec<(Expr, Expr)> = if diagonal {
         (0..n).map(|i| (fs[i].clone(), m(i, i))).collect()

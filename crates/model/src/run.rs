@@ -507,10 +507,7 @@ impl ModelActivity {
             let (dim, slot) = if name == "t" {
                 (Dimension::TIME, None)
             } else if let Some(i) = names.iter().position(|n| *n == name) {
-                let unit = &m.states[i].unit;
-                let dim = Dimension::of_unit(unit)
-                    .filter(|_| !unit.trim().is_empty())
-                    .unwrap_or(Dimension::DIMENSIONLESS);
+                let dim = m.states[i].dimension().unwrap_or(Dimension::DIMENSIONLESS);
                 (dim, Some(i))
             } else {
                 let hint = dynlab_activities::param::closest(name, &names)
@@ -557,11 +554,9 @@ impl ModelActivity {
                     }
                 ));
             }
-            let unit = match Dimension::of_unit(&s.unit) {
-                Some(d) if !s.unit.trim().is_empty() => {
-                    (d / Dimension::TIME).si_unit().into_owned()
-                }
-                _ => String::new(),
+            let unit = match s.dimension() {
+                Some(d) => (d / Dimension::TIME).si_unit().into_owned(),
+                None => String::new(),
             };
             // The velocity's equation of a second-order coordinate is its acceleration.
             let lhs = match &m.lagrange {

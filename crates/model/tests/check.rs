@@ -4,24 +4,14 @@
 use dynlab_model::Model;
 use dynlab_model::check::{CheckOptions, check};
 
-/// The elastic pendulum derived by Lagrange's equations from its energies: θ from the
-/// horizontal, positive below it, so the mass is at height −R sin θ.
-const LAGRANGIAN: &str = r#"
-[model]
-id = "elastic-lagrange"
-[params]
-m = "0.25 kg"
-k = "10 N/m"
-L0 = "0.5 m"
-g = "9.81 m/s^2"
-[state]
-R = "0.75 m"
-theta = "0 rad"
-[lagrangian]
-coordinates = ["R", "theta"]
-T = "m*(Rdot^2 + R^2*thetadot^2)/2"
-V = "k*(R - L0)^2/2 - m*g*R*sin(theta)"
-"#;
+/// The elastic pendulum from its energies (tests/fixtures/elastic-lagrange.toml).
+fn lagrangian() -> String {
+    let path = format!(
+        "{}/tests/fixtures/elastic-lagrange.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    std::fs::read_to_string(path).unwrap()
+}
 
 fn typed() -> String {
     let path = format!(
@@ -39,7 +29,7 @@ fn parse(text: &str) -> Model {
 fn the_typed_elastic_pendulum_agrees_with_its_lagrangian() {
     let r = check(
         &parse(&typed()),
-        &parse(LAGRANGIAN),
+        &parse(&lagrangian()),
         &CheckOptions::default(),
     )
     .unwrap();
@@ -57,7 +47,12 @@ fn the_typed_elastic_pendulum_agrees_with_its_lagrangian() {
         r#""(m*R*thetadot^2 + m*g*sin(theta) - k*R + k*L0)/m""#,
     );
     assert_ne!(other, typed());
-    let r = check(&parse(&other), &parse(LAGRANGIAN), &CheckOptions::default()).unwrap();
+    let r = check(
+        &parse(&other),
+        &parse(&lagrangian()),
+        &CheckOptions::default(),
+    )
+    .unwrap();
     assert!(r.agree, "{r}");
 }
 
@@ -76,7 +71,12 @@ fn wrong_equations_are_caught_and_named() {
     ] {
         let wrong = typed().replace(from, to);
         assert_ne!(wrong, typed(), "{from}");
-        let r = check(&parse(&wrong), &parse(LAGRANGIAN), &CheckOptions::default()).unwrap();
+        let r = check(
+            &parse(&wrong),
+            &parse(&lagrangian()),
+            &CheckOptions::default(),
+        )
+        .unwrap();
         assert!(!r.agree, "{from} → {to} was not caught");
         let w = r.worst.as_ref().unwrap();
         assert_eq!(w.equation, off, "{from} → {to}: {r}");
@@ -100,7 +100,12 @@ fn wrong_equations_are_caught_and_named() {
 fn a_small_error_is_caught_too() {
     // g = 9.81 typed as a number in one equation, while the reference varies g.
     let wrong = typed().replace("g*cos(theta) - 2", "9.81*cos(theta) - 2");
-    let r = check(&parse(&wrong), &parse(LAGRANGIAN), &CheckOptions::default()).unwrap();
+    let r = check(
+        &parse(&wrong),
+        &parse(&lagrangian()),
+        &CheckOptions::default(),
+    )
+    .unwrap();
     assert!(!r.agree, "{r}");
     assert_eq!(r.worst.unwrap().equation, "theta''");
 }
@@ -110,14 +115,14 @@ fn mismatched_states_and_parameters_are_explained() {
     let renamed = typed().replace("theta", "phi");
     let e = check(
         &parse(&renamed),
-        &parse(LAGRANGIAN),
+        &parse(&lagrangian()),
         &CheckOptions::default(),
     )
     .unwrap_err();
     assert!(e.0.contains("yours has no theta"), "{}", e.0);
     assert!(e.0.contains("the reference has no phi"), "{}", e.0);
     // A parameter only one side has is held at its default and listed.
-    let no_m = LAGRANGIAN
+    let no_m = lagrangian()
         .replace("m = \"0.25 kg\"", "mass = \"0.25 kg\"")
         .replace("m*", "mass*");
     let r = check(&parse(&typed()), &parse(&no_m), &CheckOptions::default()).unwrap();

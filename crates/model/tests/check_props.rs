@@ -25,24 +25,6 @@ fn example(name: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
-/// The elastic pendulum from its energies (as in tests/check.rs).
-const ELASTIC_LAGRANGIAN: &str = r#"
-[model]
-id = "elastic-lagrange"
-[params]
-m = "0.25 kg"
-k = "10 N/m"
-L0 = "0.5 m"
-g = "9.81 m/s^2"
-[state]
-R = "0.75 m"
-theta = "0 rad"
-[lagrangian]
-coordinates = ["R", "theta"]
-T = "m*(Rdot^2 + R^2*thetadot^2)/2"
-V = "k*(R - L0)^2/2 - m*g*R*sin(theta)"
-"#;
-
 /// Correct sets (typed, explicit or implicit) and their references.
 fn cases() -> Vec<(String, String)> {
     vec![
@@ -54,7 +36,7 @@ fn cases() -> Vec<(String, String)> {
         ),
         (
             example("elastic-pendulum.toml"),
-            ELASTIC_LAGRANGIAN.to_string(),
+            fixture("elastic-lagrange.toml"),
         ),
         (
             example("double-pendulum.toml"),

@@ -18,27 +18,15 @@ fn parse(text: &str) -> Model {
     Model::parse(text).unwrap_or_else(|e| panic!("{}", e.render("test.toml")))
 }
 
-/// The elastic pendulum from its energies (θ from the horizontal, positive below it).
-const ELASTIC: &str = r#"
-[model]
-id = "elastic-lagrange"
-[params]
-m = "0.25 kg"
-k = "10 N/m"
-L0 = "0.5 m"
-g = "9.81 m/s^2"
-[state]
-R = "0.75 m"
-theta = "0 rad"
-[lagrangian]
-coordinates = ["R", "theta"]
-T = "m*(Rdot^2 + R^2*thetadot^2)/2"
-V = "k*(R - L0)^2/2 - m*g*R*sin(theta)"
-"#;
-
 #[test]
 fn the_elastic_pendulum_reads_as_its_typed_equations() {
-    let m = parse(ELASTIC);
+    let m = parse(
+        &std::fs::read_to_string(format!(
+            "{}/tests/fixtures/elastic-lagrange.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+    );
     let solved = &m.lagrange.as_ref().unwrap().solved;
     let shown: Vec<String> = solved.iter().map(|(l, r)| format!("{l} = {r}")).collect();
     // The typed model of the same pendulum (models/elastic-pendulum.toml) writes them so.

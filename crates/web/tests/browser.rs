@@ -402,18 +402,7 @@ async fn pages_in_headless_chromium() {
     no_errors(&driver, "a shared link").await;
 
     // The same link on a phone: one column, nothing wider than the screen.
-    driver.set_window_rect(0, 0, 390, 844).await.expect("phone");
-    tokio::time::sleep(Duration::from_millis(400)).await;
-    let overflow = js(
-        &driver,
-        "return document.documentElement.scrollWidth - window.innerWidth;",
-        vec![],
-    )
-    .await;
-    assert!(
-        overflow.as_i64().unwrap_or(1) <= 0,
-        "wider than a phone by {overflow} px"
-    );
+    on_a_phone(&driver).await;
     driver
         .screenshot(&screenshots().join("phone.png"))
         .await

@@ -290,18 +290,7 @@ async fn worksheet_page_in_headless_chromium() {
     no_errors(&driver, "after the reload").await;
 
     // The phone: one column, the questions below the activity, nothing wider than it.
-    driver.set_window_rect(0, 0, 390, 844).await.expect("phone");
-    tokio::time::sleep(Duration::from_millis(400)).await;
-    let overflow = js(
-        &driver,
-        "return document.documentElement.scrollWidth - window.innerWidth;",
-        vec![],
-    )
-    .await;
-    assert!(
-        overflow.as_i64().unwrap_or(1) <= 0,
-        "wider than a phone by {overflow} px"
-    );
+    on_a_phone(&driver).await;
     let below = js(
         &driver,
         "return document.getElementById('worksheet').getBoundingClientRect().top >= document.querySelector('.output').getBoundingClientRect().bottom;",

@@ -183,6 +183,23 @@ pub async fn no_errors(driver: &WebDriver, page: &str) {
     assert_eq!(errors, json!([]), "console errors on {page}");
 }
 
+/// Narrows the window to a phone's (390 × 844) and asserts that nothing on the page is
+/// wider than it.
+pub async fn on_a_phone(driver: &WebDriver) {
+    driver.set_window_rect(0, 0, 390, 844).await.expect("phone");
+    tokio::time::sleep(std::time::Duration::from_millis(400)).await;
+    let overflow = js(
+        driver,
+        "return document.documentElement.scrollWidth - window.innerWidth;",
+        vec![],
+    )
+    .await;
+    assert!(
+        overflow.as_i64().unwrap_or(1) <= 0,
+        "wider than a phone by {overflow} px"
+    );
+}
+
 pub async fn runs(driver: &WebDriver) -> u64 {
     js(
         driver,
