@@ -489,6 +489,16 @@ impl Classroom {
         }
     }
 
+    /// The CSRF token of the caller's session, for a page that was loaded after the
+    /// session began (the web layer's "who am I").
+    pub async fn csrf_of(&self, caller: &Caller) -> Result<String> {
+        let hash = caller_hash(caller).ok_or(Error::Forbidden("no session"))?;
+        let csrf: Option<String> = with_pool!(&self.pool, p => sqlx::query(
+            "SELECT csrf_token FROM sessions WHERE token_hash = $1")
+            .bind(hash).fetch_optional(p).await?.map(|r| r.try_get("csrf_token")).transpose()?);
+        csrf.ok_or(Error::Unauthenticated("no such session"))
+    }
+
     /// Ends the caller's session (sign out).
     pub async fn logout(&self, caller: &Caller) -> Result<()> {
         if let Some(hash) = caller_hash(caller) {

@@ -246,8 +246,10 @@ impl Classroom {
         self.pool.close().await
     }
 
-    /// The worksheet of assignment `id` (its stored TOML, parsed once).
-    pub(crate) async fn worksheet_of(&self, assignment: &Assignment) -> Result<Arc<Worksheet>> {
+    /// The worksheet of an assignment (its stored TOML, parsed once, with the
+    /// assignment's attempts policy applied): what the web layer describes to a team with
+    /// its variant. An [`Assignment`] comes only from a call that checked the caller.
+    pub async fn worksheet_of(&self, assignment: &Assignment) -> Result<Arc<Worksheet>> {
         if let Some(ws) = lock(&self.worksheets).get(&assignment.id) {
             return Ok(ws.clone());
         }

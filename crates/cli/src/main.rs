@@ -9,6 +9,7 @@
 mod analyze;
 mod limits;
 mod output;
+mod serve;
 mod solve;
 mod study;
 mod worksheet;
@@ -54,12 +55,9 @@ enum Command {
     /// name), `--csv FILE` writes FILE-1.csv, FILE-2.csv, …, and the plots, the workbook
     /// (one value column per run) and the animation overlay the runs.
     Run(Box<RunArgs>),
-    /// Serve the web app: every activity in the browser (loopback only unless told).
-    Serve {
-        /// Address to listen on; `0.0.0.0:8080` opens it to the network (a class).
-        #[arg(long, default_value = "127.0.0.1:8080")]
-        addr: std::net::SocketAddr,
-    },
+    /// Serve the web app: every activity in the browser, and the classroom (loopback only
+    /// unless told).
+    Serve(serve::ServeArgs),
     /// Compare integration methods on an activity: errors against a far tighter reference,
     /// observed orders, cost.
     Compare(study::CompareArgs),
@@ -475,20 +473,20 @@ fn print_results(a: &dyn Activity, how: &str, outcome: &dynlab_activities::Outco
     }
 }
 
-fn serve(addr: std::net::SocketAddr) -> Result<(), Failure> {
-    let runtime = tokio::runtime::Runtime::new()
-        .map_err(|e| Failure::Run(format!("cannot start the server: {e}")))?;
-    runtime.block_on(async {
-        // Bind first, so the URL printed is one that answers (and shows the port of :0).
-        let listener = tokio::net::TcpListener::bind(addr)
-            .await
-            .map_err(|e| Failure::Run(format!("cannot listen on {addr}: {e}")))?;
-        let local = listener.local_addr().unwrap_or(addr);
-        println!("dynlab serving on http://{local}/ (Ctrl-C stops it)");
-        dynlab_web::serve_on(listener)
-            .await
-            .map_err(|e| Failure::Run(format!("serving on {local} failed: {e}")))
-    })
+/// Where the classroom is stored: `--database URL` (PostgreSQL) or `--data DIR`.
+fn class_target(
+    database: Option<&str>,
+    data: &std::path::Path,
+) -> Result<dynlab_classroom::Target, Failure> {
+    match database {
+        Some(url) => match dynlab_classroom::Target::parse(url) {
+            t @ dynlab_classroom::Target::Postgres(_) => Ok(t),
+            dynlab_classroom::Target::SqliteDir(_) => Err(Failure::Input(format!(
+                "--database: '{url}' is not a PostgreSQL URL (postgres://user@host/db); for an SQLite file give --data DIR"
+            ))),
+        },
+        None => Ok(dynlab_classroom::Target::SqliteDir(data.to_path_buf())),
+    }
 }
 
 /// Writes a plot as `DIR/<id>.svg` and `.png` (creating DIR).
@@ -528,7 +526,7 @@ fn main() -> ExitCode {
             }
         }),
         Command::Run(args) => run(args),
-        Command::Serve { addr } => serve(*addr),
+        Command::Serve(args) => serve::serve(args),
         Command::Compare(args) => study::compare(args),
         Command::Sweep(args) => study::sweep(args),
         Command::Analyze(args) => analyze::analyze(args),

@@ -579,8 +579,15 @@ fn serve_answers_on_the_url_it_prints() {
 /// Starts `dynlab serve` on `addr` and returns it with the address it prints.
 fn serve_on(addr: &str) -> (std::process::Child, String) {
     use std::io::{BufRead, BufReader};
+    // The classroom's database in a directory of its own, not in the test's folder.
+    let data = std::env::temp_dir().join(format!(
+        "dynlab-cli-serve-{}-{}",
+        std::process::id(),
+        addr.replace([':', '.'], "-")
+    ));
     let mut child = Command::new(env!("CARGO_BIN_EXE_dynlab"))
-        .args(["serve", "--addr", addr])
+        .args(["serve", "--addr", addr, "--data"])
+        .arg(&data)
         .stdout(std::process::Stdio::piped())
         .spawn()
         .expect("serve starts");

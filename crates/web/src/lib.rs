@@ -68,7 +68,9 @@ pub use api::{
 };
 pub use error::ApiError;
 pub use fit::fit_json;
-pub use worksheet::{MAX_HISTORY_ENTRIES, MAX_SEED, worksheet_files};
+pub use worksheet::{
+    MAX_HISTORY_ENTRIES, MAX_SEED, public_verdict, sheet_json, worksheet_files, worksheet_sources,
+};
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
@@ -98,7 +100,14 @@ pub fn app() -> Router {
 
 /// The service with the given limits on concurrent work.
 pub fn app_with(limits: Limits) -> Router {
-    let routes = Router::new()
+    finish(routes(limits))
+}
+
+/// The routes of the lab (pages, assets and API) with their own body limits and the
+/// JSON fallback, before [`finish`]: another crate merges its routes with these (the
+/// classroom's, `dynlab-classroom-web`) and finishes the whole.
+pub fn routes(limits: Limits) -> Router {
+    Router::new()
         .route("/", get(assets::index_page))
         .route("/activities/{id}", get(assets::activity_page))
         .route("/activities/{id}/worksheet", get(assets::worksheet_page))
@@ -131,7 +140,12 @@ pub fn app_with(limits: Limits) -> Router {
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
         .layer(tower_http::timeout::RequestBodyTimeoutLayer::new(
             server::BODY_TIMEOUT,
-        ));
+        ))
+}
+
+/// The layers every answer passes through: a JSON 405 for a wrong method, the security
+/// headers (the content security policy, `nosniff`, no referrer) and compression.
+pub fn finish(routes: Router) -> Router {
     // The routes as one service, so the layers below see its finished answers (with the
     // `Allow` header of a 405).
     Router::new()

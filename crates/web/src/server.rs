@@ -67,9 +67,9 @@ pub async fn serve(listener: TcpListener, app: axum::Router) -> std::io::Result<
     let (stop_tx, stop_rx) = watch::channel(());
     let mut stopping = pin!(crate::shutdown_signal());
     loop {
-        let stream = tokio::select! {
+        let (stream, peer) = tokio::select! {
             accepted = listener.accept() => match accepted {
-                Ok((stream, _peer)) => stream,
+                Ok(accepted) => accepted,
                 // Out of file descriptors, or a connection reset before it was taken:
                 // wait a moment rather than spin, and go on.
                 Err(_) => {
@@ -85,7 +85,15 @@ pub async fn serve(listener: TcpListener, app: axum::Router) -> std::io::Result<
         };
         let _ = stream.set_nodelay(true);
         let io = hyper_util::rt::TokioIo::new(Idle::new(stream, IDLE_TIMEOUT));
-        let service = hyper_util::service::TowerToHyperService::new(app.clone());
+        // The client's address, for handlers that need it (the classroom's rate limits).
+        let app = tower::ServiceExt::map_request(
+            app.clone(),
+            move |mut r: hyper::Request<hyper::body::Incoming>| {
+                r.extensions_mut().insert(axum::extract::ConnectInfo(peer));
+                r
+            },
+        );
+        let service = hyper_util::service::TowerToHyperService::new(app);
         let mut stop = stop_rx.clone();
         tokio::spawn(async move {
             let mut builder = hyper::server::conn::http1::Builder::new();

@@ -75,6 +75,12 @@ const FILES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The worksheet files compiled in, `(file name, TOML)`: the catalogue an instructor
+/// picks an assignment's worksheet from.
+pub fn worksheet_sources() -> &'static [(&'static str, &'static str)] {
+    FILES
+}
+
 /// The names of the worksheet files compiled in (a test checks that every file of
 /// `worksheets/` is among them).
 pub fn worksheet_files() -> Vec<&'static str> {
@@ -206,12 +212,13 @@ pub async fn detail(
             ));
         }
     };
-    Ok(Json(questions_json(ws, seed)?))
+    Ok(Json(sheet_json(ws, seed)?))
 }
 
-/// The page's description of team `seed`'s worksheet: nothing in it depends on a run,
-/// so nothing in it can hold a key.
-fn questions_json(ws: &Worksheet, seed: u64) -> Result<Value, ApiError> {
+/// The page's description of team `seed`'s worksheet (the answer of `GET
+/// /api/worksheets/{id}?seed=N`; the classroom sends the same for a team's variant):
+/// nothing in it depends on a run, so nothing in it can hold a key.
+pub fn sheet_json(ws: &Worksheet, seed: u64) -> Result<Value, ApiError> {
     let variant = ws.variant(seed);
     let plots: Vec<Value> = ws
         .activity
@@ -431,10 +438,16 @@ async fn key(limits: &Limits, ws: &'static Worksheet, seed: u64) -> Result<Key, 
 /// The engine's verdict as sent: the key and the exact distance to it only once the
 /// question is closed.
 fn verdict_json(v: &dynlab_worksheet::Verdict) -> Result<Value, ApiError> {
-    let mut out =
+    let out =
         serde_json::to_value(v).map_err(|e| defect(format!("cannot write the verdict: {e}")))?;
-    // The engine shows the key exactly when the question is closed.
-    let closed = v.key.is_some();
+    Ok(public_verdict(out))
+}
+
+/// A verdict (the JSON of a [`dynlab_worksheet::Verdict`], as the classroom stores it)
+/// as a student may see it: `off_percent`, `tolerance_percent` and `key` only once the
+/// question is closed (the engine gives the key exactly then), and `"closed"` added.
+pub fn public_verdict(mut out: Value) -> Value {
+    let closed = out.get("key").is_some_and(|k| !k.is_null());
     if let Value::Object(o) = &mut out {
         if !closed {
             o.remove("off_percent");
@@ -443,7 +456,7 @@ fn verdict_json(v: &dynlab_worksheet::Verdict) -> Result<Value, ApiError> {
         }
         o.insert("closed".into(), json!(closed));
     }
-    Ok(out)
+    out
 }
 
 fn check_error(e: dynlab_worksheet::CheckError) -> ApiError {

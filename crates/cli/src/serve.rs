@@ -1,0 +1,95 @@
+//! `dynlab serve`: the lab and the classroom on one HTTP server.
+
+use crate::Failure;
+use clap::Args;
+use dynlab_classroom::{Classroom, Options, Target};
+use std::path::PathBuf;
+
+/// Serve the web app: every activity in the browser, and the classroom (loopback only
+/// unless told).
+#[derive(Args)]
+pub struct ServeArgs {
+    /// Address to listen on; `0.0.0.0:8080` opens it to the network (a class).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub addr: std::net::SocketAddr,
+    /// Where the classroom is stored: an SQLite file `classroom.sqlite3` in this
+    /// directory, created with its schema on first start.
+    #[arg(long, default_value = "dynlab-data", value_name = "DIR")]
+    pub data: PathBuf,
+    /// Store the classroom in PostgreSQL instead (`postgres://user@host/db`, or
+    /// `postgres:///db?host=/run/postgresql` for a socket); replicas may share one.
+    #[arg(long, value_name = "URL", conflicts_with = "data")]
+    pub database: Option<String>,
+    /// Mark the session cookie Secure: for a server behind an HTTPS proxy.
+    #[arg(long)]
+    pub secure_cookies: bool,
+}
+
+impl ServeArgs {
+    /// Where the classroom lives, from `--database` or `--data`.
+    pub fn target(&self) -> Result<Target, Failure> {
+        crate::class_target(self.database.as_deref(), &self.data)
+    }
+}
+
+/// How often expired sessions and old rate-limit counts are deleted.
+const PURGE_EVERY: std::time::Duration = std::time::Duration::from_secs(3600);
+
+pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
+    let target = args.target()?;
+    let runtime = tokio::runtime::Runtime::new()
+        .map_err(|e| Failure::Run(format!("cannot start the server: {e}")))?;
+    runtime.block_on(async {
+        let classroom = Classroom::open(&target, Options::default())
+            .await
+            .map_err(|e| Failure::Run(format!("cannot open the classroom at {}: {e}", where_(&target))))?;
+        let state = dynlab_classroom_web::ClassState::new(classroom.clone(), args.secure_cookies)
+            .map_err(|e| Failure::Run(format!("the compiled-in worksheets do not load (a defect, please report it): {e}")))?;
+        let app = dynlab_classroom_web::app(state, dynlab_web::Limits::default());
+        // Bind first, so the URL printed is one that answers (and shows the port of :0).
+        let listener = tokio::net::TcpListener::bind(args.addr)
+            .await
+            .map_err(|e| Failure::Run(format!("cannot listen on {}: {e}", args.addr)))?;
+        let local = listener.local_addr().unwrap_or(args.addr);
+        println!("dynlab serving on http://{local}/ (Ctrl-C stops it)");
+        println!("classroom stored in {}", where_(&target));
+        if let Some(token) = classroom.setup_token() {
+            println!(
+                "first start: the instructor's account is made at\n  http://{local}/class/setup#{token}\n(a one-time link, valid for 24 h; on another machine use this server's address)"
+            );
+        }
+        let purging = {
+            let c = classroom.clone();
+            tokio::spawn(async move {
+                let mut every = tokio::time::interval(PURGE_EVERY);
+                loop {
+                    every.tick().await;
+                    if let Err(e) = c.purge_expired().await {
+                        eprintln!("dynlab classroom: purging expired sessions: {e}");
+                    }
+                }
+            })
+        };
+        let served = dynlab_web::server::serve(listener, app)
+            .await
+            .map_err(|e| Failure::Run(format!("serving on {local} failed: {e}")));
+        purging.abort();
+        classroom.close().await;
+        served
+    })
+}
+
+fn where_(target: &Target) -> String {
+    match target {
+        Target::SqliteDir(dir) => dir
+            .join(dynlab_classroom::SQLITE_FILE)
+            .display()
+            .to_string(),
+        // The URL may carry a password: show only its scheme and host part.
+        Target::Postgres(url) => {
+            let rest = url.split_once("://").map_or(url.as_str(), |(_, r)| r);
+            let host = rest.rsplit_once('@').map_or(rest, |(_, h)| h);
+            format!("PostgreSQL at {}", host.split('?').next().unwrap_or(host))
+        }
+    }
+}
