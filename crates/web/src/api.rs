@@ -908,7 +908,7 @@ pub async fn fallback(uri: Uri) -> Response {
     if uri.path().starts_with("/api/") {
         ApiError::not_found(format!("no API route {}", uri.path())).into_response()
     } else {
-        crate::assets::not_found_page()
+        crate::pages::not_found()
     }
 }
 

@@ -1,8 +1,11 @@
 //! # dynlab-web: the interactive classroom
 //!
 //! `dynlab serve` runs this crate: a JSON API over the activities (the same contract as
-//! `dynlab run --json`) and the pages that drive it. The pages are static HTML, CSS and
-//! JavaScript embedded in the binary (no CDN, no build step), so one binary serves a class
+//! `dynlab run --json`) and the pages that drive it. The pages are HTML templates that
+//! extend one frame (`base.html`: the head, the header and the footer, once), rendered
+//! once each ([`pages`], which another crate uses to add pages in the same frame); their
+//! scripts and styles are plain JavaScript and CSS under `/assets/`. Templates and assets
+//! are embedded in the binary (no CDN, no build step), so one binary serves a class
 //! offline; the charting library (uPlot) is vendored at a pinned version with its licence.
 //!
 //! Routes:
@@ -59,6 +62,7 @@ mod assets;
 mod error;
 mod fit;
 mod models;
+pub mod pages;
 pub mod server;
 mod worksheet;
 
@@ -99,17 +103,17 @@ pub fn app() -> Router {
 /// The service with the given limits on concurrent work.
 pub fn app_with(limits: Limits) -> Router {
     let routes = Router::new()
-        .route("/", get(assets::index_page))
-        .route("/activities/{id}", get(assets::activity_page))
-        .route("/activities/{id}/worksheet", get(assets::worksheet_page))
-        .route("/video", get(assets::video_page))
+        .route("/", get(pages::index))
+        .route("/activities/{id}", get(pages::activity))
+        .route("/activities/{id}/worksheet", get(pages::worksheet))
+        .route("/video", get(pages::video))
         .route("/assets/{*path}", get(assets::asset))
         .route("/api/activities", get(api::list))
         .route("/api/activities/{id}", get(api::detail))
         .route("/api/activities/{id}/run", post(api::run))
         .route("/api/activities/{id}/csv", post(api::csv))
         .route("/api/activities/{id}/xlsx", post(api::xlsx))
-        .route("/models", get(assets::model_page))
+        .route("/models", get(pages::models))
         .route("/api/models/examples", get(models::examples))
         .route("/api/models/detail", post(models::detail))
         .route("/api/models/run", post(models::run))
@@ -117,7 +121,7 @@ pub fn app_with(limits: Limits) -> Router {
         .route("/api/models/check", post(models::check))
         .route("/api/fit", post(fit::fit))
         .route("/api/fit/activity", post(fit::fit_activity))
-        .route("/analysis", get(assets::analysis_page))
+        .route("/analysis", get(pages::analysis))
         .route("/api/analyze/examples", get(analyze::examples))
         .route("/api/analyze/pendulum-g", post(analyze::pendulum_g))
         .route("/api/analyze/restitution", post(analyze::restitution_route))
