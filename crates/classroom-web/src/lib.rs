@@ -54,6 +54,7 @@
 //! See docs/classroom.md for the whole picture.
 
 pub mod error;
+pub mod pages;
 pub mod people;
 pub mod session;
 pub mod staff;
@@ -114,6 +115,12 @@ pub fn catalog() -> Result<Vec<CatalogEntry>, String> {
 /// The classroom's routes (API and pages), to merge with the lab's.
 pub fn routes(state: ClassState) -> Router {
     Router::new()
+        .route("/class", get(pages::home))
+        .route("/class/setup", get(pages::setup))
+        .route("/class/classes/{id}", get(pages::staff_class))
+        .route("/class/assignments/{id}", get(pages::staff_assignment))
+        .route("/class/a/{id}", get(pages::student_assignment))
+        .route("/class/assets/{*path}", get(pages::asset))
         .route("/api/session", get(people::me))
         .route("/api/session/setup", post(people::setup))
         .route("/api/session/login", post(people::login))

@@ -176,3 +176,21 @@ pub fn with_cookie(cookie: HeaderValue, body: impl IntoResponse) -> Response {
         .insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
     response
 }
+
+/// The id in a route's path (`/api/classes/{id}`); anything but a whole number is a
+/// 404 in the API's JSON, as an id that does not exist is.
+pub struct Id(pub i64);
+
+impl<S: Send + Sync> FromRequestParts<S> for Id {
+    type Rejection = Response;
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Response> {
+        match axum::extract::Path::<i64>::from_request_parts(parts, state).await {
+            Ok(axum::extract::Path(id)) => Ok(Id(id)),
+            Err(_) => Err(refusal(
+                StatusCode::NOT_FOUND,
+                "no such id: ids are whole numbers",
+                None,
+            )),
+        }
+    }
+}

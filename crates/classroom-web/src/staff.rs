@@ -5,10 +5,10 @@
 
 use crate::ClassState;
 use crate::error::Refusal;
-use crate::session::AsStaff;
+use crate::session::{AsStaff, Id};
 use axum::Json;
 use axum::extract::rejection::JsonRejection;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Query, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use dynlab_classroom::{AttemptsPolicy, ClassRole, NewAssignment};
@@ -64,7 +64,7 @@ pub async fn create_class(
 pub async fn class(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let c = &state.classroom;
     let class = c.class(&staff, id).await?;
@@ -81,7 +81,7 @@ pub async fn class(
 pub async fn new_join_code(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let code = state.classroom.new_join_code(&staff, id).await?;
     Ok(private(json!({"join_code": code})))
@@ -99,7 +99,7 @@ pub struct NewClassStaff {
 pub async fn add_class_staff(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<NewClassStaff>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -123,7 +123,7 @@ pub struct RosterQuery {
 pub async fn import_roster(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
     query: Result<Query<RosterQuery>, axum::extract::rejection::QueryRejection>,
     csv: String,
 ) -> Result<Response, Refusal> {
@@ -162,7 +162,7 @@ pub struct NewAssignmentBody {
 pub async fn create_assignment(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<NewAssignmentBody>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -207,7 +207,7 @@ pub async fn create_assignment(
 pub async fn export(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let export = state.classroom.export_class(&staff, id).await?;
     let mut r = private(export);
@@ -249,7 +249,7 @@ pub async fn create_staff(
 pub async fn assignment(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let a = state.classroom.assignment_for_staff(&staff, id).await?;
     let teams = state.classroom.teams(&staff, id).await?;
@@ -268,7 +268,7 @@ pub struct Times {
 pub async fn set_times(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<Times>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -297,7 +297,7 @@ pub struct MakeTeams {
 pub async fn teams(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<MakeTeams>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -335,7 +335,7 @@ pub struct Move {
 pub async fn move_student(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<Move>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -348,7 +348,7 @@ pub async fn move_student(
 pub async fn gradebook(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let book = state.classroom.gradebook(&staff, id).await?;
     Ok(private(to_json(book)?))
@@ -358,7 +358,7 @@ pub async fn gradebook(
 pub async fn gradebook_csv(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let csv = state.classroom.gradebook_csv(&staff, id).await?;
     let disposition = format!("attachment; filename=\"dynlab-assignment-{id}-grades.csv\"");
@@ -381,7 +381,7 @@ pub async fn gradebook_csv(
 pub async fn sign_out_student(
     State(state): State<ClassState>,
     AsStaff(staff): AsStaff,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let n = state.classroom.revoke_student_sessions(&staff, id).await?;
     Ok(private(json!({"sessions_ended": n})))

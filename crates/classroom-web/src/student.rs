@@ -6,11 +6,11 @@
 
 use crate::ClassState;
 use crate::error::Refusal;
-use crate::session::{AsAnyone, AsStudent};
+use crate::session::{AsAnyone, AsStudent, Id};
 use crate::staff::private;
 use axum::Json;
+use axum::extract::State;
 use axum::extract::rejection::JsonRejection;
-use axum::extract::{Path, State};
 use axum::response::Response;
 use dynlab_classroom::{Caller, TeamView, now_ms};
 use serde::Deserialize;
@@ -77,7 +77,7 @@ pub async fn assignments(
 pub async fn assignment(
     State(state): State<ClassState>,
     AsStudent(me): AsStudent,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let c = &state.classroom;
     let a = c.assignment_for_student(&me, id).await?;
@@ -117,7 +117,7 @@ pub struct TeamBody {
 pub async fn team(
     State(state): State<ClassState>,
     AsStudent(me): AsStudent,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<TeamBody>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -153,7 +153,7 @@ pub struct SubmitBody {
 pub async fn submit(
     State(state): State<ClassState>,
     AsStudent(me): AsStudent,
-    Path(id): Path<i64>,
+    Id(id): Id,
     body: Result<Json<SubmitBody>, JsonRejection>,
 ) -> Result<Response, Refusal> {
     let Json(b) = body?;
@@ -177,7 +177,7 @@ pub async fn submit(
 pub async fn team_work(
     State(state): State<ClassState>,
     AsAnyone(caller): AsAnyone,
-    Path(id): Path<i64>,
+    Id(id): Id,
 ) -> Result<Response, Refusal> {
     let c = &state.classroom;
     match caller {

@@ -477,6 +477,14 @@ async fn another_teams_and_classes_ids_are_refused(backend: Backend) {
     assert_eq!(across.status, StatusCode::NOT_FOUND, "{}", across.text);
     assert_eq!(lee.read("/api/classes").await, json!([]));
 
+    // What is not an id is no such thing, in JSON for the API and the page for a page.
+    let not_id = prof.get("/api/classes/abc").await;
+    assert_eq!(not_id.status, StatusCode::NOT_FOUND);
+    assert!(not_id.body["error"].is_string(), "{}", not_id.text);
+    let page = prof.get("/class/a/abc").await;
+    assert_eq!(page.status, StatusCode::NOT_FOUND);
+    assert!(page.text.starts_with("<!doctype html>"), "{}", page.text);
+
     // Without a session: 401 everywhere.
     let mut nobody = Browser::new(&server);
     for path in [
@@ -631,6 +639,14 @@ async fn the_key_is_not_sent_before_the_question_closes(backend: Backend) {
 
     let list = ada.read("/api/my/assignments").await;
     holds_no_key("the assignments", &list, &key);
+    // The pages are shells, the same for everyone: no one's numbers in their source.
+    let mut nobody = Browser::new(&server);
+    for path in [format!("/class/a/{a}"), "/class".to_string()] {
+        let mine = ada.get(&path).await;
+        assert_eq!(mine.status, StatusCode::OK, "{path}");
+        assert_eq!(mine.text, nobody.get(&path).await.text, "{path}");
+        holds_no_key(&path, &Value::String(mine.text), &key);
+    }
     let page = ada.read(&format!("/api/my/assignments/{a}")).await;
     holds_no_key("the assignment's page", &page, &key);
     // Two wrong answers to a question of three attempts, close and far: no key yet.

@@ -239,11 +239,17 @@ pub async fn inked(driver: &WebDriver, selector: &str) -> f64 {
 
 /// Starts the app on a free port of 127.0.0.1 and returns its base URL.
 pub async fn serve() -> String {
+    serve_app(dynlab_web::app()).await
+}
+
+/// Starts `app` (the lab, or the lab with the classroom) on a free port of 127.0.0.1 and
+/// returns its base URL.
+pub async fn serve_app(app: axum::Router) -> String {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
         .await
         .expect("bind");
     let base = format!("http://{}", listener.local_addr().expect("addr"));
-    tokio::spawn(dynlab_web::serve_on(listener));
+    tokio::spawn(dynlab_web::server::serve(listener, app));
     base
 }
 

@@ -1,0 +1,1 @@
+// setup: to be written.

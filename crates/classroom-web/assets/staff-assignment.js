@@ -1,0 +1,1 @@
+// staff-assignment: to be written.

@@ -1,0 +1,1 @@
+// staff-class: to be written.

@@ -1,0 +1,1 @@
+// student-sheet: to be written.
