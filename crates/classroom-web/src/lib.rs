@@ -19,39 +19,8 @@
 //! which keeps the key and the exact distance to it out until the question is closed.
 //! Staff see the stored verdicts whole.
 //!
-//! The API (JSON in and out; times in Unix milliseconds; refusals `{"error", "field"}`):
-//!
-//! | route | who | what |
-//! |---|---|---|
-//! | `GET /api/session` | anyone | `{"signed_in": false}` or who is signed in, with the CSRF token |
-//! | `POST /api/session/setup` | the holder of the setup token | `{token, username, display_name, password}`: the first instructor |
-//! | `POST /api/session/login` | staff | `{username, password}` |
-//! | `POST /api/session/join` | a student | `{join_code, name, student_number?}`: answers the personal `rejoin_code`, shown once |
-//! | `POST /api/session/rejoin` | a student | `{join_code, name, rejoin_code}` |
-//! | `POST /api/session/logout` | anyone signed in | ends the session |
-//! | `GET /api/catalog` | staff | the worksheets an assignment can use |
-//! | `GET`, `POST /api/classes` | staff | my classes; `{name}` makes one |
-//! | `GET /api/classes/{id}` | staff of it | the class, its roster and assignments |
-//! | `POST /api/classes/{id}/join-code` | its instructor | a new join code (the old one stops working) |
-//! | `POST /api/classes/{id}/staff` | its instructor | `{username, role: "instructor" \| "ta"}` |
-//! | `POST /api/classes/{id}/roster` | staff of it | a roster CSV (`name,student_id,team` header), `text/csv` |
-//! | `POST /api/classes/{id}/assignments` | its instructor | `{worksheet, title?, opens_at, closes_at, team_size, attempts?}` |
-//! | `GET /api/classes/{id}/export` | its instructor | the class as one JSON file |
-//! | `POST /api/staff` | an admin | `{username, display_name, password, admin?}`: a staff account |
-//! | `GET /api/assignments/{id}` | staff | the assignment and its teams |
-//! | `PUT /api/assignments/{id}/times` | its instructor | `{opens_at, closes_at}` |
-//! | `POST /api/assignments/{id}/teams` | staff | `{name}`, `{random: true}` or `{copy_from: ID}` |
-//! | `POST /api/assignments/{id}/members` | staff | `{student_id, team_id \| null}`: move a student |
-//! | `GET /api/assignments/{id}/gradebook` | staff | per team, per student, per question, with statistics |
-//! | `GET /api/assignments/{id}/gradebook.csv` | staff | the LMS import CSV |
-//! | `POST /api/students/{id}/sign-out` | staff | ends every session of a student (a lost phone) |
-//! | `GET /api/teams/{id}/work` | staff of its class, or a member | the team's variant and every attempt |
-//! | `GET /api/my/assignments` | a student | my class's assignments, each with my team |
-//! | `GET /api/my/assignments/{id}` | a student | the assignment, my team, its worksheet and its work |
-//! | `POST /api/my/assignments/{id}/team` | a student | `{name}` makes a team, `{code}` joins one, `{leave: true}` leaves |
-//! | `POST /api/my/assignments/{id}/submit` | a student | `{question, answer}`: the verdict, once stored |
-//!
-//! See docs/classroom.md for the whole picture.
+//! The routes, what each takes and answers, and who may call it: docs/classroom.md (the
+//! table there is this crate's API; [`routes`] is where each is bound to its handler).
 
 pub mod error;
 pub mod pages;
