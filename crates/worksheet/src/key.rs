@@ -362,8 +362,8 @@ impl Runs<'_> {
                 .activity
                 .run(&p, numerics)
                 .map_err(|e| format!("the run ({}) failed: {e}", describe(numerics)))?;
-            out.finite(self.ws.activity)?;
-            Ok((scope(self.ws.activity, &out, &p), out.stats.is_some()))
+            out.finite(&*self.ws.activity)?;
+            Ok((scope(&*self.ws.activity, &out, &p), out.stats.is_some()))
         })();
         self.done.push((id, r.clone()));
         r

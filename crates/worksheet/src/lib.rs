@@ -69,7 +69,7 @@ pub use quantity::{Family, Unit, fmt_sig, round_sig};
 pub use sheet::{
     ChoiceAnswer, DEFAULT_ATTEMPTS, DEFAULT_EULER_DT, DEFAULT_RTOL, Draw, DrawRule, MAX_ATTEMPTS,
     MAX_BYTES, MAX_CHOICES, MAX_DRAWS, MAX_QUESTIONS, MAX_TEXT, MAX_VALUES, NumericSpec, Question,
-    QuestionKind, SheetError, Worksheet,
+    QuestionKind, SheetActivity, SheetError, Worksheet,
 };
 pub use variant::{Given, Variant};
 

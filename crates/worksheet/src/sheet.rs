@@ -13,10 +13,12 @@ use crate::quantity::Unit;
 use dynlab_activities::param::{Kind, Value, closest};
 use dynlab_activities::{Activity, Numerics, Params};
 use dynlab_core::Method;
+use dynlab_model::ModelActivity;
 use dynlab_model::expr::Expr;
 use indexmap::IndexMap;
 use serde::Deserialize;
 use std::borrow::Cow;
+use std::sync::Arc;
 
 /// The largest worksheet file read (the shipped ones are 3 to 8 KB).
 pub const MAX_BYTES: usize = 256 * 1024;
@@ -75,7 +77,8 @@ struct RawFile {
 #[serde(deny_unknown_fields)]
 struct RawHeader {
     id: String,
-    activity: String,
+    activity: Option<String>,
+    model: Option<String>,
     title: Option<String>,
     intro: Option<String>,
     euler_dt: Option<NumOrText>,
@@ -263,13 +266,49 @@ pub struct Question {
     pub kind: QuestionKind,
 }
 
+/// The activity a worksheet is about: one of dynlab's seven, or a model file written
+/// into the worksheet (`model = """…"""`), so that a worksheet stays one self-contained
+/// file (the classroom stores an assignment's worksheet as a snapshot of its text).
+#[derive(Clone)]
+pub enum SheetActivity {
+    /// One of dynlab's activities.
+    Builtin(&'static dyn Activity),
+    /// A model file's activity, with the model's text (for a page that runs it).
+    Model {
+        /// The loaded model.
+        activity: Arc<ModelActivity>,
+        /// The model file, as written in the worksheet.
+        text: Arc<str>,
+    },
+}
+
+impl SheetActivity {
+    /// The model file's text, for a worksheet on a model.
+    pub fn model_text(&self) -> Option<&str> {
+        match self {
+            SheetActivity::Builtin(_) => None,
+            SheetActivity::Model { text, .. } => Some(text),
+        }
+    }
+}
+
+impl std::ops::Deref for SheetActivity {
+    type Target = dyn Activity;
+    fn deref(&self) -> &(dyn Activity + 'static) {
+        match self {
+            SheetActivity::Builtin(a) => *a,
+            SheetActivity::Model { activity, .. } => activity.as_ref(),
+        }
+    }
+}
+
 /// A loaded, checked worksheet.
 #[derive(Clone)]
 pub struct Worksheet {
     /// Its id, part of every variant's seed.
     pub id: String,
     /// The activity it is about.
-    pub activity: &'static dyn Activity,
+    pub activity: SheetActivity,
     /// A title.
     pub title: String,
     /// The introduction shown above the questions.
@@ -479,20 +518,8 @@ impl Worksheet {
         if h.id.trim().is_empty() {
             return Err(err("worksheet.id", "must not be empty"));
         }
-        let activity = dynlab_activities::find(&h.activity).ok_or_else(|| {
-            let ids: Vec<&str> = dynlab_activities::all().iter().map(|a| a.id()).collect();
-            let hint = closest(&h.activity, &ids)
-                .map(|c| format!("did you mean '{c}'? "))
-                .unwrap_or_default();
-            err(
-                "worksheet.activity",
-                format!(
-                    "unknown activity '{}'; {hint}the activities are {}",
-                    h.activity,
-                    ids.join(", ")
-                ),
-            )
-        })?;
+        let activity = sheet_activity(h.activity.as_deref(), h.model.as_deref())?;
+        let activity_ref: &dyn Activity = &*activity;
         let sheet_rtol = match h.rtol {
             Some(r) => positive("worksheet.rtol", r)?,
             None => DEFAULT_RTOL,
@@ -508,7 +535,7 @@ impl Worksheet {
         };
 
         // Fixed parameters: each must be accepted by the activity.
-        let mut base = activity.defaults();
+        let mut base = activity_ref.defaults();
         let mut set = Vec::new();
         for (name, v) in &raw.set {
             let t = v.text();
@@ -527,7 +554,7 @@ impl Worksheet {
         }
         let mut draws = Vec::new();
         for (name, d) in &raw.variant {
-            draws.push(load_draw(activity, &base, name, d)?);
+            draws.push(load_draw(activity_ref, &base, name, d)?);
         }
 
         if raw.questions.len() > MAX_QUESTIONS {
@@ -539,7 +566,7 @@ impl Worksheet {
                 ),
             ));
         }
-        let known = known_names(activity);
+        let known = known_names(activity_ref);
         let mut questions: Vec<Question> = Vec::new();
         for (i, q) in raw.questions.iter().enumerate() {
             let at = |f: &str| {
@@ -555,13 +582,15 @@ impl Worksheet {
             if questions.iter().any(|p| p.id == q.id) {
                 return Err(err(at("id"), "another question has this id"));
             }
-            let question = load_question(activity, &base, &known, sheet_rtol, &questions, q, &at)?;
+            let question =
+                load_question(activity_ref, &base, &known, sheet_rtol, &questions, q, &at)?;
             questions.push(question);
         }
+        let title = h.title.unwrap_or_else(|| activity_ref.title().to_string());
         let sheet = Worksheet {
             id: h.id,
             activity,
-            title: h.title.unwrap_or_else(|| activity.title().to_string()),
+            title,
             intro: h.intro.unwrap_or_default(),
             set,
             draws,
@@ -1050,4 +1079,42 @@ fn load_question(
         set,
         kind,
     })
+}
+
+/// The worksheet's activity: `activity = "ID"` (one of dynlab's) or `model = """…"""` (a
+/// model file's text), exactly one of them.
+fn sheet_activity(id: Option<&str>, model: Option<&str>) -> Result<SheetActivity, SheetError> {
+    match (id, model) {
+        (Some(id), None) => dynlab_activities::find(id)
+            .map(SheetActivity::Builtin)
+            .ok_or_else(|| {
+                let ids: Vec<&str> = dynlab_activities::all().iter().map(|a| a.id()).collect();
+                let hint = closest(id, &ids)
+                    .map(|c| format!("did you mean '{c}'? "))
+                    .unwrap_or_default();
+                err(
+                    "worksheet.activity",
+                    format!(
+                        "unknown activity '{id}'; {hint}the activities are {} (or give a model file as model = \"\"\"…\"\"\")",
+                        ids.join(", ")
+                    ),
+                )
+            }),
+        (None, Some(text)) => {
+            let model = dynlab_model::Model::parse(text)
+                .map_err(|e| err("worksheet.model", e.to_string()))?;
+            Ok(SheetActivity::Model {
+                activity: Arc::new(ModelActivity::new(model)),
+                text: Arc::from(text),
+            })
+        }
+        (Some(_), Some(_)) => Err(err(
+            "worksheet.model",
+            "give either activity = \"ID\" or model = \"\"\"…\"\"\", not both",
+        )),
+        (None, None) => Err(err(
+            "worksheet.activity",
+            "required: activity = \"ID\" (one of dynlab's activities) or model = \"\"\"…\"\"\" (a model file)",
+        )),
+    }
 }

@@ -92,7 +92,7 @@ impl Worksheet {
         &self,
         variant: &Variant,
         question_set: &[(String, String)],
-    ) -> Result<Params<'static>, String> {
+    ) -> Result<Params<'_>, String> {
         let mut p = self.activity.defaults();
         for (name, text) in &self.set {
             assign(&mut p, name, text).map_err(|m| format!("set.{name}: {m}"))?;

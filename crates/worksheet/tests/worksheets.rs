@@ -134,8 +134,8 @@ fn keys_equal_the_activity_run_with_the_variant() {
                         && let Ok(i) = i.parse::<usize>()
                         && ws.activity.params().iter().any(|p| p.name == base)
                     {
-                        let p =
-                            params_from_text(ws.activity, sets.iter().map(String::as_str)).unwrap();
+                        let p = params_from_text(&*ws.activity, sets.iter().map(String::as_str))
+                            .unwrap();
                         let mut list = p.list(base).to_vec();
                         list[i - 1] = g.si;
                         let text: Vec<String> = list.iter().map(|v| format!("{v:?}")).collect();
@@ -146,7 +146,7 @@ fn keys_equal_the_activity_run_with_the_variant() {
                 }
                 sets.extend(q.set.iter().map(|(n, t)| format!("{n}={t}")));
                 let params =
-                    params_from_text(ws.activity, sets.iter().map(String::as_str)).unwrap();
+                    params_from_text(&*ws.activity, sets.iter().map(String::as_str)).unwrap();
                 let numerics = spec.numerics.clone().unwrap_or_default();
                 let out = ws.activity.run(&params, &numerics).unwrap();
                 let si_per_unit = Unit::parse(result.unit).unwrap().si;
@@ -430,7 +430,7 @@ proptest! {
         let ws = sheet("ballistic-pendulum");
         let key = ws.key(seed).unwrap();
         let sets: Vec<String> = key.given.iter().map(|g| format!("{}={:?}", g.param, g.si)).collect();
-        let a = ws.activity;
+        let a = &*ws.activity;
         let p = params_from_text(a, sets.iter().map(String::as_str)).unwrap();
         let out = a.run(&p, &Numerics::default()).unwrap();
         let particle = out.number("v_bullet_particle").unwrap();
@@ -444,7 +444,7 @@ proptest! {
         let sets: Vec<String> = std::iter::once("t_end=10".to_string())
             .chain(key.given.iter().map(|g| format!("{}={:?}", g.param, g.si)))
             .collect();
-        let a = ws.activity;
+        let a = &*ws.activity;
         let p = params_from_text(a, sets.iter().map(String::as_str)).unwrap();
         let euler = Numerics { method: Method::Euler, dt: Some(1e-3), ..Numerics::default() };
         let v_euler = a.run(&p, &euler).unwrap().number("max_speed").unwrap();
@@ -541,7 +541,7 @@ fn choice_text_and_plot_questions() {
             .iter()
             .map(|g| format!("{}={:?}", g.param, g.si))
             .collect();
-        let p = params_from_text(ws.activity, sets.iter().map(String::as_str)).unwrap();
+        let p = params_from_text(&*ws.activity, sets.iter().map(String::as_str)).unwrap();
         let hit = ws
             .activity
             .run(&p, &Numerics::default())
