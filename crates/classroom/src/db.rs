@@ -52,17 +52,31 @@ use std::str::FromStr;
 use std::time::Duration;
 
 /// The schema, SQLite dialect (embedded in the binary).
-pub const SQLITE_MIGRATIONS: &[(i64, &str, &str)] = &[(
-    1,
-    "classroom",
-    include_str!("../migrations/sqlite/0001_classroom.sql"),
-)];
+pub const SQLITE_MIGRATIONS: &[(i64, &str, &str)] = &[
+    (
+        1,
+        "classroom",
+        include_str!("../migrations/sqlite/0001_classroom.sql"),
+    ),
+    (
+        2,
+        "marks",
+        include_str!("../migrations/sqlite/0002_marks.sql"),
+    ),
+];
 /// The schema, PostgreSQL dialect (embedded in the binary).
-pub const POSTGRES_MIGRATIONS: &[(i64, &str, &str)] = &[(
-    1,
-    "classroom",
-    include_str!("../migrations/postgres/0001_classroom.sql"),
-)];
+pub const POSTGRES_MIGRATIONS: &[(i64, &str, &str)] = &[
+    (
+        1,
+        "classroom",
+        include_str!("../migrations/postgres/0001_classroom.sql"),
+    ),
+    (
+        2,
+        "marks",
+        include_str!("../migrations/postgres/0002_marks.sql"),
+    ),
+];
 
 /// Which database a [`crate::Classroom`] stores in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]

@@ -1,10 +1,13 @@
 //! One JSON file per class: backups, and moving a class from SQLite to PostgreSQL.
 //!
 //! The file holds the class's rows as they are stored (ids, times in Unix ms, the
-//! assignments' worksheet texts, every attempt with its verdict), and the staff who
-//! teach it by user name, with their argon2 hashes so they can sign in after a move
-//! (keep the file as private as the database). Sessions, setup tokens and rate-limit
-//! counts are not exported: after an import everyone signs in again.
+//! assignments' worksheet texts, every attempt with its verdict, every mark of a
+//! free-text answer with its history), and the staff who teach it by user name, with
+//! their argon2 hashes so they can sign in after a move (keep the file as private as the
+//! database); a mark names its marker by user name too. Sessions, setup tokens and
+//! rate-limit counts are not exported: after an import everyone signs in again.
+//!
+//! Version 2 added the marks; a version 1 file (no marks) still imports.
 //!
 //! [`Classroom::import_class`] loads a file into a database with no class yet (either
 //! backend), in one transaction, keeping every id, so the export of the imported class
@@ -19,8 +22,9 @@ use sqlx::Row;
 
 /// The `format` field of an export.
 pub const EXPORT_FORMAT: &str = "dynlab-class";
-/// The `version` field of an export.
-pub const EXPORT_VERSION: u32 = 1;
+/// The `version` field of an export (2: with the marks of free-text answers). Files of
+/// versions 1 to this one import.
+pub const EXPORT_VERSION: u32 = 2;
 
 /// A class, exported.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,6 +47,9 @@ pub struct ClassExport {
     pub members: Vec<MemberRow>,
     /// Every attempt.
     pub submissions: Vec<SubmissionRow>,
+    /// Every mark of a free-text answer, history included (absent in version 1).
+    #[serde(default)]
+    pub marks: Vec<MarkRow>,
 }
 
 /// Row types of the export: the tables' columns.
@@ -125,6 +132,18 @@ pub struct SubmissionRow {
     pub value_si: Option<f64>,
     pub diagnosis: Option<String>,
     pub verdict: String,
+    pub created_at: i64,
+}
+
+/// A mark of a free-text answer; the marker by user name (staff ids are not kept).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct MarkRow {
+    pub id: i64,
+    pub submission_id: i64,
+    pub staff_username: String,
+    pub points: f64,
+    pub comment: Option<String>,
     pub created_at: i64,
 }
 
@@ -268,6 +287,24 @@ impl Classroom {
                 created_at
             }
         );
+        let marks = rows!(
+            pool,
+            "SELECT mk.id, mk.submission_id, st.username AS staff_username, mk.points,
+                mk.comment, mk.created_at
+             FROM marks mk JOIN submissions x ON x.id = mk.submission_id
+             JOIN assignments a ON a.id = x.assignment_id
+             JOIN staff st ON st.id = mk.staff_id
+             WHERE a.class_id = $1 ORDER BY mk.id",
+            id,
+            MarkRow {
+                id,
+                submission_id,
+                staff_username,
+                points,
+                comment,
+                created_at
+            }
+        );
         Ok(ClassExport {
             format: EXPORT_FORMAT.into(),
             version: EXPORT_VERSION,
@@ -278,6 +315,7 @@ impl Classroom {
             teams,
             members,
             submissions,
+            marks,
         })
     }
 
@@ -292,11 +330,11 @@ impl Classroom {
     pub async fn import_class(&self, _: Operator, json: &str) -> Result<i64> {
         let e: ClassExport =
             serde_json::from_str(json).map_err(|e| invalid("json", e.to_string()))?;
-        if e.format != EXPORT_FORMAT || e.version != EXPORT_VERSION {
+        if e.format != EXPORT_FORMAT || !(1..=EXPORT_VERSION).contains(&e.version) {
             return Err(invalid(
                 "format",
                 format!(
-                    "expected {EXPORT_FORMAT} version {EXPORT_VERSION}, got {} version {}",
+                    "expected {EXPORT_FORMAT} version 1 to {EXPORT_VERSION}, got {} version {}",
                     e.format, e.version
                 ),
             ));
@@ -314,6 +352,8 @@ impl Classroom {
         with_tx!(&mut tx, c => sqlx::query(
             "INSERT INTO classes (id, name, join_code, created_at) VALUES ($1, $2, $3, $4)")
             .bind(k.id).bind(&k.name).bind(&k.join_code).bind(k.created_at).execute(c).await?.rows_affected());
+        // The file's staff by user name: marks name their marker so.
+        let mut staff_ids: Vec<(&str, i64)> = Vec::new();
         for s in &e.staff {
             crate::class::ClassRole::parse(&s.role)?;
             let existing: Option<i64> = with_tx!(&mut tx, c => sqlx::query(
@@ -330,6 +370,7 @@ impl Classroom {
             with_tx!(&mut tx, c => sqlx::query(
                 "INSERT INTO class_staff (class_id, staff_id, role) VALUES ($1, $2, $3)")
                 .bind(k.id).bind(id).bind(&s.role).execute(c).await?.rows_affected());
+            staff_ids.push((&s.username, id));
         }
         for s in &e.students {
             with_tx!(&mut tx, c => sqlx::query(
@@ -369,10 +410,37 @@ impl Classroom {
                 .bind(s.points).bind(s.value_si).bind(&s.diagnosis).bind(&s.verdict)
                 .bind(s.created_at).execute(c).await?.rows_affected());
         }
+        for m in &e.marks {
+            let staff_id = staff_ids
+                .iter()
+                .find(|(u, _)| *u == m.staff_username)
+                .map(|&(_, id)| id)
+                .ok_or_else(|| {
+                    invalid(
+                        "marks",
+                        format!(
+                            "mark {} names '{}', who is not among the file's staff",
+                            m.id, m.staff_username
+                        ),
+                    )
+                })?;
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO marks (id, submission_id, staff_id, points, comment, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6)")
+                .bind(m.id).bind(m.submission_id).bind(staff_id).bind(m.points)
+                .bind(&m.comment).bind(m.created_at).execute(c).await?.rows_affected());
+        }
         // PostgreSQL's identity sequences do not move for explicit ids: set each past the
         // largest id, or the next insert would collide. (SQLite takes max(id) + 1.)
         if let Pool::Postgres(_) = self.pool {
-            for table in ["classes", "students", "assignments", "teams", "submissions"] {
+            for table in [
+                "classes",
+                "students",
+                "assignments",
+                "teams",
+                "submissions",
+                "marks",
+            ] {
                 let sql = format!(
                     "SELECT setval(pg_get_serial_sequence('{table}', 'id'),
                         (SELECT COALESCE(MAX(id), 0) + 1 FROM {table}), false)"

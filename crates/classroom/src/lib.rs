@@ -38,7 +38,11 @@
 //!    its `History` expects), stores the attempt with its verdict, and commits before the
 //!    verdict is returned. Gradebook, per-question statistics and the LMS CSV are
 //!    computed from the stored attempts.
-//! 6. **Export/import** (`export` module): one JSON file per class, importable into an
+//! 6. **Marks** (`mark` module): free-text answers get no verdict; the class's staff mark
+//!    them ([`Classroom::mark`], the queue [`Classroom::unmarked`]), the gradebook counts
+//!    the mark of each team's latest answer, and the team sees it with its comment. A
+//!    new mark replaces the old one; the old one is kept as history.
+//! 7. **Export/import** (`export` module): one JSON file per class, importable into an
 //!    empty database of either backend, ids kept.
 //!
 //! Every text a person types has a size limit and a refusal naming the field
@@ -88,6 +92,7 @@ mod class;
 mod db;
 mod error;
 mod export;
+mod mark;
 pub mod secret;
 mod work;
 
@@ -102,9 +107,10 @@ pub use class::{
 pub use db::{BackendKind, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
 pub use error::{Error, Result};
 pub use export::{
-    AssignmentRow, ClassExport, ClassRow, EXPORT_FORMAT, EXPORT_VERSION, MemberRow, StaffRow,
-    StudentRow, SubmissionRow, TeamRow,
+    AssignmentRow, ClassExport, ClassRow, EXPORT_FORMAT, EXPORT_VERSION, MarkRow, MemberRow,
+    StaffRow, StudentRow, SubmissionRow, TeamRow,
 };
+pub use mark::{MAX_COMMENT, Mark};
 pub use work::{
     Gradebook, QuestionGrade, QuestionStats, StudentGrade, Submission, Submitted, TeamGrade,
     TeamView, WrongAnswer,

@@ -12,10 +12,13 @@
 //!
 //! The gradebook reads the stored attempts back: a team's points on a question are the
 //! largest `points` among its verdicts (check_answer reports the points earned so far,
-//! which never fall), its attempts the verdicts that counted.
+//! which never fall), its attempts the verdicts that counted. A free-text question has
+//! no verdict to read points from: its points are the staff's mark of the team's latest
+//! recorded answer (0 until that answer is marked; see the `mark` module).
 
 use crate::db::{with_pool, with_tx};
 use crate::error::{Error, Result, conflict, invalid};
+use crate::mark::{Mark, latest_text_answers};
 use crate::{Assignment, Classroom, Staff, StudentSession, Team, now_ms};
 use dynlab_worksheet::{History, MAX_ANSWER_BYTES, QuestionKind, Verdict, check_answer};
 use serde::Serialize;
@@ -51,6 +54,9 @@ pub struct Submission {
     pub verdict: serde_json::Value,
     /// When, Unix ms.
     pub created_at: i64,
+    /// The staff's latest mark of this answer (free-text questions only; `None` until
+    /// marked): what the team sees, with the comment and who marked it.
+    pub mark: Option<Mark>,
 }
 
 /// What [`Classroom::submit`] returns once the attempt is committed.
@@ -77,10 +83,12 @@ pub struct TeamView {
 /// Points and attempts on one question.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct QuestionGrade {
-    /// Points earned.
+    /// Points earned (a free-text question: the mark of the team's latest answer).
     pub points: f64,
-    /// Attempts that counted.
+    /// Attempts that counted (free-text answers never count as attempts).
     pub attempts: u32,
+    /// A free-text question whose latest answer has no mark yet.
+    pub awaiting_mark: bool,
 }
 
 /// One team's grades.
@@ -141,7 +149,7 @@ pub struct QuestionStats {
     pub question: String,
     /// Its points.
     pub max_points: f64,
-    /// Teams that made a counted attempt.
+    /// Teams that made a counted attempt (a free-text question: that answered it).
     pub teams_attempted: u32,
     /// Teams that earned points.
     pub teams_correct: u32,
@@ -151,6 +159,8 @@ pub struct QuestionStats {
     pub values: Vec<f64>,
     /// The most common wrong answers (up to 5), most common first.
     pub common_wrong: Vec<WrongAnswer>,
+    /// A free-text question: teams whose latest answer awaits a mark (0 otherwise).
+    pub awaiting_mark: u32,
 }
 
 /// An assignment's gradebook.
@@ -187,14 +197,32 @@ macro_rules! submission_from {
             verdict: serde_json::from_str(&$r.try_get::<String, _>("verdict")?)
                 .unwrap_or(serde_json::Value::Null),
             created_at: $r.try_get("created_at")?,
+            mark: match $r.try_get::<Option<i64>, _>("mark_id")? {
+                Some(id) => Some(Mark {
+                    id,
+                    submission_id: $r.try_get("id")?,
+                    staff_id: $r.try_get("mark_staff_id")?,
+                    marked_by: $r.try_get("mark_staff_name")?,
+                    points: $r.try_get("mark_points")?,
+                    comment: $r.try_get("mark_comment")?,
+                    created_at: $r.try_get("mark_created_at")?,
+                }),
+                None => None,
+            },
         }
     };
 }
 
+/// Submissions with their student's name and their latest mark (the mark with the
+/// largest id, if any, and the display name of the staff member who gave it).
 const SUBMISSION_SELECT: &str =
     "SELECT x.id, x.team_id, x.student_id, s.name AS student_name, x.question, x.answer,
-        x.status, x.counted, x.points, x.value_si, x.diagnosis, x.verdict, x.created_at
- FROM submissions x JOIN students s ON s.id = x.student_id";
+        x.status, x.counted, x.points, x.value_si, x.diagnosis, x.verdict, x.created_at,
+        mk.id AS mark_id, mk.staff_id AS mark_staff_id, st.display_name AS mark_staff_name,
+        mk.points AS mark_points, mk.comment AS mark_comment, mk.created_at AS mark_created_at
+ FROM submissions x JOIN students s ON s.id = x.student_id
+ LEFT JOIN marks mk ON mk.id = (SELECT MAX(m2.id) FROM marks m2 WHERE m2.submission_id = x.id)
+ LEFT JOIN staff st ON st.id = mk.staff_id";
 
 impl Classroom {
     /// Submits `text` as the student's team's answer to `question` of an assignment,
@@ -334,17 +362,25 @@ impl Classroom {
         })
     }
 
+    /// Every submission of an assignment, oldest first, with its latest mark.
+    pub(crate) async fn submissions_of_assignment(
+        &self,
+        assignment_id: i64,
+    ) -> Result<Vec<Submission>> {
+        let sql = format!("{SUBMISSION_SELECT} WHERE x.assignment_id = $1 ORDER BY x.id");
+        Ok(with_pool!(&self.pool, p => {
+            let rows = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(assignment_id).fetch_all(p).await?;
+            rows.iter().map(|r| Ok(submission_from!(r))).collect::<Result<Vec<_>>>()?
+        }))
+    }
+
     /// The gradebook of an assignment: per team, per student, per question.
     pub async fn gradebook(&self, staff: &Staff, assignment_id: i64) -> Result<Gradebook> {
         let a = self.assignment_for_staff(staff, assignment_id).await?;
         let ws = self.worksheet_of(&a).await?;
         let teams = self.teams(staff, a.id).await?;
         let students = self.students_of(a.class_id).await?;
-        let sql = format!("{SUBMISSION_SELECT} WHERE x.assignment_id = $1 ORDER BY x.id");
-        let subs: Vec<Submission> = with_pool!(&self.pool, p => {
-            let rows = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(a.id).fetch_all(p).await?;
-            rows.iter().map(|r| Ok(submission_from!(r))).collect::<Result<Vec<_>>>()?
-        });
+        let subs = self.submissions_of_assignment(a.id).await?;
         let questions: Vec<String> = ws.questions.iter().map(|q| q.id.clone()).collect();
         let max_total: f64 = ws.questions.iter().map(|q| q.points).sum();
 
@@ -361,6 +397,16 @@ impl Classroom {
                 g.attempts += 1;
                 *per_student_attempts.entry(s.student_id).or_default() += 1;
             }
+        }
+        // Free-text questions: the mark of the team's latest answer, or 0 awaiting one.
+        for ((team_id, question), s) in latest_text_answers(&ws, &subs) {
+            let g = per_team
+                .entry(team_id)
+                .or_default()
+                .entry(question.to_string())
+                .or_default();
+            g.points = s.mark.as_ref().map_or(0.0, |m| m.points);
+            g.awaiting_mark = s.mark.is_none();
         }
         let team_grades: Vec<TeamGrade> = teams
             .iter()
@@ -502,19 +548,35 @@ fn question_stats(
     let mut common_wrong: Vec<WrongAnswer> = groups.into_values().collect();
     common_wrong.sort_by_key(|w| std::cmp::Reverse(w.count));
     common_wrong.truncate(5);
+    // A free-text answer is never a counted attempt: a team that answered has a grade
+    // that is marked or awaiting a mark.
+    let teams_attempted = match q.kind {
+        QuestionKind::Text { .. } => teams
+            .iter()
+            .filter(|t| {
+                subs.iter()
+                    .any(|s| s.team_id == t.team_id && s.question == q.id && s.status == RECORDED)
+            })
+            .count(),
+        _ => grades.iter().filter(|g| g.attempts > 0).count(),
+    } as u32;
     QuestionStats {
         question: q.id.clone(),
         max_points: q.points,
-        teams_attempted: grades.iter().filter(|g| g.attempts > 0).count() as u32,
+        teams_attempted,
         teams_correct: grades.iter().filter(|g| g.points > 0.0).count() as u32,
         mean_score,
         values: counted.iter().filter_map(|s| s.value_si).collect(),
         common_wrong,
+        awaiting_mark: grades.iter().filter(|g| g.awaiting_mark).count() as u32,
     }
 }
 
+/// The status of a free-text answer kept for the staff (check_answer's `Recorded`).
+pub(crate) const RECORDED: &str = "recorded";
+
 /// Points as a spreadsheet reads them: up to 4 decimals, no trailing zeros.
-fn fmt_points(p: f64) -> String {
+pub(crate) fn fmt_points(p: f64) -> String {
     let s = format!("{p:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.into() }

@@ -44,6 +44,7 @@ both!(
     reopening_keeps_everything,
     two_replicas_opening_at_once,
     the_shipped_worksheets_make_assignments,
+    free_text_answers_are_marked,
 );
 
 fn many_tries() -> Options {
@@ -1073,7 +1074,14 @@ async fn export_then_import_into_the_other_backend(b: Backend) {
     let k = key_si(t.seed, "T");
     w.c.submit(&s1, w.a.id, "T", "1.5 s").await.unwrap();
     w.c.submit(&s2, w.a.id, "T", &format!("{k}")).await.unwrap();
-    w.c.submit(&s2, w.a.id, "why", "Newton, mostly.")
+    let why =
+        w.c.submit(&s2, w.a.id, "why", "Newton, mostly.")
+            .await
+            .unwrap();
+    w.c.mark(&w.staff, why.id, 0.5, Some("And Galileo?"))
+        .await
+        .unwrap();
+    w.c.mark(&w.staff, why.id, 0.75, Some("And Galileo."))
         .await
         .unwrap();
     w.c.import_roster(&w.staff, w.class.id, None, "name,student_id\nRostered,77\n")
@@ -1097,6 +1105,14 @@ async fn export_then_import_into_the_other_backend(b: Backend) {
         (e.students.len(), e.submissions.len(), e.teams.len()),
         (3, 3, 1)
     );
+    // Both marks (the history) travel, the marker by user name.
+    assert_eq!(e.version, dynlab_classroom::EXPORT_VERSION);
+    let marks: Vec<(f64, &str)> = e
+        .marks
+        .iter()
+        .map(|m| (m.points, m.staff_username.as_str()))
+        .collect();
+    assert_eq!(marks, [(0.5, "prof"), (0.75, "prof")]);
     // Only into a database with no class.
     let again = c2.import_class(op, &json).await;
     assert!(matches!(&again, Err(Error::Invalid { field, .. }) if field == "database"));
@@ -1106,6 +1122,21 @@ async fn export_then_import_into_the_other_backend(b: Backend) {
     let (prof, _) = c2.login("x", "prof", "a long password").await.unwrap();
     let g = c2.gradebook(&prof, w.a.id).await.unwrap();
     assert_eq!(g.teams[0].questions["T"].attempts, 2);
+    // The imported mark counts and is the one the team sees.
+    assert_eq!(g.teams[0].questions["why"].points, 0.75);
+    let view = c2.team_work_staff(&prof, t.id).await.unwrap();
+    let seen = view.submissions.iter().find(|x| x.id == why.id).unwrap();
+    let mark = seen.mark.as_ref().expect("the imported mark");
+    assert_eq!(
+        (
+            mark.points,
+            mark.comment.as_deref(),
+            mark.marked_by.as_str()
+        ),
+        (0.75, Some("And Galileo."), "Prof. Gray")
+    );
+    let remark = c2.mark(&prof, why.id, 1.0, None).await.unwrap();
+    assert!(remark.id > e.marks.iter().map(|m| m.id).max().unwrap());
     let s3 = c2
         .join("x", &w.class.join_code, "C", None)
         .await
@@ -1119,6 +1150,24 @@ async fn export_then_import_into_the_other_backend(b: Backend) {
     let c3 = c2.create_class(&prof, "Another").await.unwrap();
     assert!(c3.id > id);
     c2.close().await;
+
+    // A version 1 file (before marks) still imports; a later version does not.
+    let mut v1: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v1["version"] = 1.into();
+    v1.as_object_mut().unwrap().remove("marks");
+    let old = fresh(b);
+    let c4 = old.open_with(many_tries()).await;
+    let mut future = v1.clone();
+    future["version"] = (dynlab_classroom::EXPORT_VERSION + 1).into();
+    let r = c4.import_class(op, &future.to_string()).await;
+    assert!(
+        matches!(&r, Err(Error::Invalid { field, .. }) if field == "format"),
+        "{r:?}"
+    );
+    assert_eq!(c4.import_class(op, &v1.to_string()).await.unwrap(), id);
+    let e4 = c4.export_class_operator(op, id).await.unwrap();
+    assert_eq!((e4.submissions.len(), e4.marks.len()), (3, 0));
+    c4.close().await;
 }
 
 /// Closing and reopening (a restart) keeps sessions, teams and work.
@@ -1225,5 +1274,180 @@ async fn the_shipped_worksheets_make_assignments(b: Backend) {
         matches!(&bad, Err(Error::Invalid { field, .. }) if field == "worksheet"),
         "{bad:?}"
     );
+    w.c.close().await;
+}
+
+/// Free-text answers: the class's staff mark them (points within the question's, a
+/// comment), a later mark replaces the earlier and the earlier is kept, the gradebook
+/// counts the mark of each team's latest answer, and the team sees it.
+async fn free_text_answers_are_marked(b: Backend) {
+    let db = fresh(b);
+    let w = world(&db).await;
+    let (ada, bo, cy) = (
+        student(&w, "Ada").await,
+        student(&w, "Bo").await,
+        student(&w, "Cy").await,
+    );
+    let alpha = w.c.create_team(&ada, w.a.id, "Alpha").await.unwrap();
+    w.c.join_team(&bo, w.a.id, &alpha.code).await.unwrap();
+    w.c.create_team(&cy, w.a.id, "Beta").await.unwrap();
+    let k = key_si(alpha.seed, "T");
+    let right =
+        w.c.submit(&ada, w.a.id, "T", &format!("{k} s"))
+            .await
+            .unwrap();
+    assert_eq!(right.verdict.points, 2.0);
+    let empty = w.c.submit(&bo, w.a.id, "why", "   ").await.unwrap();
+    assert_eq!(empty.verdict.status, dynlab_worksheet::Status::Invalid);
+    let first =
+        w.c.submit(&bo, w.a.id, "why", "The period depends on L and g only.")
+            .await
+            .unwrap();
+    let beta_why = w.c.submit(&cy, w.a.id, "why", "Gravity.").await.unwrap();
+    let queue = |c: &Classroom, s: &Staff| {
+        let (c, s, a) = (c.clone(), s.clone(), w.a.id);
+        async move {
+            let q = c.unmarked(&s, a).await.unwrap();
+            q.iter().map(|x| x.id).collect::<Vec<_>>()
+        }
+    };
+    // Both teams' recorded answers wait, oldest first; the empty one is not among them.
+    assert_eq!(queue(&w.c, &w.staff).await, [first.id, beta_why.id]);
+
+    // Refusals: points outside 0..=1 (the question's), a numeric question's submission,
+    // an answer that was not recorded, a long comment, an id that does not exist.
+    for p in [1.5, -0.1, f64::NAN, f64::INFINITY] {
+        let r = w.c.mark(&w.staff, first.id, p, None).await;
+        assert!(
+            matches!(&r, Err(Error::Invalid { field, .. }) if field == "points"),
+            "{p}: {r:?}"
+        );
+    }
+    for id in [right.id, empty.id] {
+        let r = w.c.mark(&w.staff, id, 0.0, None).await;
+        assert!(
+            matches!(&r, Err(Error::Invalid { field, .. }) if field == "submission"),
+            "{r:?}"
+        );
+    }
+    let long = "x".repeat(dynlab_classroom::MAX_COMMENT + 1);
+    let r = w.c.mark(&w.staff, first.id, 1.0, Some(&long)).await;
+    assert!(matches!(&r, Err(Error::Invalid { field, .. }) if field == "comment"));
+    assert!(is_not_found(
+        w.c.mark(&w.staff, beta_why.id + 1000, 1.0, None).await
+    ));
+    // Another class's instructor: the submission and the queue do not exist for them.
+    let other =
+        w.c.create_staff(&w.staff, "other", "Other Prof", "a long password", false)
+            .await
+            .unwrap();
+    let (other, _) =
+        w.c.login("o", &other.username, "a long password")
+            .await
+            .unwrap();
+    w.c.create_class(&other, "Statics").await.unwrap();
+    assert!(is_not_found(w.c.mark(&other, first.id, 1.0, None).await));
+    assert!(is_not_found(w.c.unmarked(&other, w.a.id).await));
+    assert_eq!(queue(&w.c, &w.staff).await, [first.id, beta_why.id]);
+
+    // A TA of the class marks; the instructor marks again: the later mark is the mark.
+    w.c.create_staff(&w.staff, "ta1", "A TA", "another long one", false)
+        .await
+        .unwrap();
+    w.c.add_class_staff(&w.staff, w.class.id, "ta1", ClassRole::Ta)
+        .await
+        .unwrap();
+    let (ta, _) = w.c.login("t", "ta1", "another long one").await.unwrap();
+    let m1 =
+        w.c.mark(&ta, first.id, 0.5, Some(" Half: and the amplitude? "))
+            .await
+            .unwrap();
+    assert_eq!(
+        (m1.points, m1.comment.as_deref(), m1.marked_by.as_str()),
+        (0.5, Some("Half: and the amplitude?"), "A TA")
+    );
+    let m2 =
+        w.c.mark(&w.staff, first.id, 1.0, Some("On reflection: complete."))
+            .await
+            .unwrap();
+    assert!(m2.id > m1.id);
+    assert_eq!(queue(&w.c, &w.staff).await, [beta_why.id]);
+
+    // The gradebook: Alpha 2 (T) + 1 (why); Beta's answer awaits its mark, 0 until then.
+    let g = w.c.gradebook(&w.staff, w.a.id).await.unwrap();
+    let team = |name: &str| g.teams.iter().find(|t| t.name == name).unwrap().clone();
+    let (ta_g, tb_g) = (team("Alpha"), team("Beta"));
+    assert_eq!(ta_g.total, 3.0);
+    assert_eq!(
+        (
+            ta_g.questions["why"].points,
+            ta_g.questions["why"].awaiting_mark
+        ),
+        (1.0, false)
+    );
+    assert_eq!(
+        (
+            tb_g.questions["why"].points,
+            tb_g.questions["why"].awaiting_mark
+        ),
+        (0.0, true)
+    );
+    assert_eq!(tb_g.total, 0.0);
+    let why = g.stats.iter().find(|s| s.question == "why").unwrap();
+    assert_eq!(
+        (why.teams_attempted, why.teams_correct, why.awaiting_mark),
+        (2, 1, 1)
+    );
+    assert_eq!(why.mean_score, 0.5);
+    let ada_g = g.students.iter().find(|s| s.name == "Ada").unwrap();
+    assert_eq!((ada_g.total, ada_g.points["why"]), (3.0, 1.0));
+    let csv = w.c.gradebook_csv(&w.staff, w.a.id).await.unwrap();
+    assert!(csv.lines().any(|l| l == ",Ada,Alpha,3,2,0,1"), "{csv}");
+    assert!(csv.lines().any(|l| l == ",Cy,Beta,0,0,0,0"), "{csv}");
+
+    // The team sees the mark (the latest), its comment and who gave it; nothing else of
+    // theirs is marked.
+    let view = w.c.my_team_work(&ada, w.a.id).await.unwrap();
+    for s in &view.submissions {
+        if s.id == first.id {
+            assert_eq!(s.mark.as_ref(), Some(&m2));
+        } else {
+            assert_eq!(s.mark, None, "{s:?}");
+        }
+    }
+    let seen = serde_json::to_value(&view).unwrap();
+    assert!(
+        seen.to_string().contains("On reflection: complete."),
+        "{seen}"
+    );
+    assert_eq!(
+        w.c.team_work(&bo, alpha.id).await.unwrap().submissions,
+        view.submissions
+    );
+
+    // A new answer replaces the marked one: it waits, and counts 0 until it is marked;
+    // the earlier answer keeps its mark.
+    let again =
+        w.c.submit(&ada, w.a.id, "why", "Because T = 2π√(L/g).")
+            .await
+            .unwrap();
+    assert_eq!(queue(&w.c, &w.staff).await, [beta_why.id, again.id]);
+    let g = w.c.gradebook(&w.staff, w.a.id).await.unwrap();
+    let alpha_g = g.teams.iter().find(|t| t.name == "Alpha").unwrap();
+    assert_eq!(
+        (alpha_g.total, alpha_g.questions["why"].awaiting_mark),
+        (2.0, true)
+    );
+    let view = w.c.team_work_staff(&w.staff, alpha.id).await.unwrap();
+    let old = view.submissions.iter().find(|s| s.id == first.id).unwrap();
+    assert_eq!(old.mark.as_ref().map(|m| m.points), Some(1.0));
+    // The history: both marks of the first answer, in order, by user name.
+    let e = w.c.export_class(&w.staff, w.class.id).await.unwrap();
+    let history: Vec<(i64, f64, &str)> = e
+        .marks
+        .iter()
+        .map(|m| (m.submission_id, m.points, m.staff_username.as_str()))
+        .collect();
+    assert_eq!(history, [(first.id, 0.5, "ta1"), (first.id, 1.0, "prof")]);
     w.c.close().await;
 }
