@@ -340,6 +340,17 @@ impl Classroom {
         student_number: Option<&str>,
     ) -> Result<Joined> {
         self.throttle(&format!("join:{client}")).await?;
+        self.join_unthrottled(join_code, name, student_number).await
+    }
+
+    /// [`Classroom::join`] without the rate limit: the crate's own students (the demo
+    /// class), who are not guessing codes.
+    pub(crate) async fn join_unthrottled(
+        &self,
+        join_code: &str,
+        name: &str,
+        student_number: Option<&str>,
+    ) -> Result<Joined> {
         let name = check_text("name", name, MAX_NAME)?;
         let student_number = student_number
             .filter(|s| !s.trim().is_empty())

@@ -14,7 +14,7 @@
 //! equals the file (a test goes SQLite → JSON → PostgreSQL → JSON). Staff accounts whose
 //! user name exists already are reused.
 
-use crate::db::{Pool, with_tx};
+use crate::db::{Pool, with_pool, with_tx};
 use crate::error::{Error, Result, invalid};
 use crate::{Classroom, Operator, Staff};
 use serde::{Deserialize, Serialize};
@@ -145,6 +145,25 @@ pub struct MarkRow {
     pub points: f64,
     pub comment: Option<String>,
     pub created_at: i64,
+}
+
+/// A class as the operator lists it (`dynlab class list`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ClassSummary {
+    /// Its id.
+    pub id: i64,
+    /// Its name.
+    pub name: String,
+    /// The code students join with.
+    pub join_code: String,
+    /// When it was created, Unix ms.
+    pub created_at: i64,
+    /// Its students.
+    pub students: i64,
+    /// Its assignments.
+    pub assignments: i64,
+    /// The user names of its instructors.
+    pub instructors: Vec<String>,
 }
 
 /// `rows!(pool, SQL, bind, Row { field, … })`: the query's rows into the struct, each
@@ -317,6 +336,39 @@ impl Classroom {
             submissions,
             marks,
         })
+    }
+
+    /// Every class in the database, by id, with its size and its instructors (the
+    /// command line's `dynlab class list`).
+    pub async fn list_classes(&self, _: Operator) -> Result<Vec<ClassSummary>> {
+        let mut classes: Vec<ClassSummary> = with_pool!(&self.pool, p => {
+            let rows = sqlx::query(
+                "SELECT c.id, c.name, c.join_code, c.created_at,
+                    (SELECT COUNT(*) FROM students s WHERE s.class_id = c.id) AS students,
+                    (SELECT COUNT(*) FROM assignments a WHERE a.class_id = c.id) AS assignments
+                 FROM classes c ORDER BY c.id")
+                .fetch_all(p).await?;
+            rows.iter().map(|r| Ok(ClassSummary {
+                id: r.try_get("id")?, name: r.try_get("name")?, join_code: r.try_get("join_code")?,
+                created_at: r.try_get("created_at")?, students: r.try_get("students")?,
+                assignments: r.try_get("assignments")?, instructors: Vec::new(),
+            })).collect::<Result<Vec<_>>>()?
+        });
+        let instructors: Vec<(i64, String)> = with_pool!(&self.pool, p => {
+            let rows = sqlx::query(
+                "SELECT cs.class_id, st.username FROM class_staff cs
+                 JOIN staff st ON st.id = cs.staff_id
+                 WHERE cs.role = 'instructor' ORDER BY st.username")
+                .fetch_all(p).await?;
+            rows.iter().map(|r| Ok((r.try_get("class_id")?, r.try_get("username")?)))
+                .collect::<Result<Vec<_>>>()?
+        });
+        for (class_id, username) in instructors {
+            if let Some(c) = classes.iter_mut().find(|c| c.id == class_id) {
+                c.instructors.push(username);
+            }
+        }
+        Ok(classes)
     }
 
     /// Exports as pretty JSON text.

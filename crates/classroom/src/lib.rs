@@ -43,7 +43,11 @@
 //!    the mark of each team's latest answer, and the team sees it with its comment. A
 //!    new mark replaces the old one; the old one is kept as history.
 //! 7. **Export/import** (`export` module): one JSON file per class, importable into an
-//!    empty database of either backend, ids kept.
+//!    empty database of either backend, ids kept; [`Classroom::list_classes`] for the
+//!    command line.
+//! 8. **The demo class** (`demo` module): [`Classroom::create_demo_class`] fills a class
+//!    with students, teams and work checked by the real checker, so the instructor's
+//!    pages show something at once.
 //!
 //! Every text a person types has a size limit and a refusal naming the field
 //! ([`Error::Invalid`]); nothing here panics on user input.
@@ -90,6 +94,7 @@
 mod auth;
 mod class;
 mod db;
+mod demo;
 mod error;
 mod export;
 mod mark;
@@ -105,10 +110,11 @@ pub use class::{
     MAX_TEAM_SIZE, Member, NewAssignment, RosterReport, Student, Team, load_worksheets,
 };
 pub use db::{BackendKind, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
+pub use demo::{DEMO_CLASS_NAME, DemoClass, DemoStudent};
 pub use error::{Error, Result};
 pub use export::{
-    AssignmentRow, ClassExport, ClassRow, EXPORT_FORMAT, EXPORT_VERSION, MarkRow, MemberRow,
-    StaffRow, StudentRow, SubmissionRow, TeamRow,
+    AssignmentRow, ClassExport, ClassRow, ClassSummary, EXPORT_FORMAT, EXPORT_VERSION, MarkRow,
+    MemberRow, StaffRow, StudentRow, SubmissionRow, TeamRow,
 };
 pub use mark::{MAX_COMMENT, Mark};
 pub use work::{

@@ -45,6 +45,7 @@ both!(
     two_replicas_opening_at_once,
     the_shipped_worksheets_make_assignments,
     free_text_answers_are_marked,
+    the_demo_class_shows_real_work,
 );
 
 fn many_tries() -> Options {
@@ -1449,5 +1450,144 @@ async fn free_text_answers_are_marked(b: Backend) {
         .map(|m| (m.submission_id, m.points, m.staff_username.as_str()))
         .collect();
     assert_eq!(history, [(first.id, 0.5, "ta1"), (first.id, 1.0, "prof")]);
+    w.c.close().await;
+}
+
+/// The demo class: four teams with their own variants, right, wrong and diagnosed
+/// attempts on each assignment (a unit slip among them), free-text answers marked and
+/// awaiting a mark, students who can sign in with their codes, no sessions left over,
+/// and no rate limit in the way of a second demo.
+async fn the_demo_class_shows_real_work(b: Backend) {
+    let db = fresh(b);
+    let w = world(&db).await;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../worksheets");
+    let catalog = dynlab_classroom::load_worksheets(std::path::Path::new(dir)).unwrap();
+    let sessions_before = stored_session_hashes(&db).await.len();
+    let demo = w.c.create_demo_class(&w.staff, &catalog).await.unwrap();
+    assert_eq!(
+        w.c.class(&w.staff, demo.class_id).await.unwrap().name,
+        dynlab_classroom::DEMO_CLASS_NAME
+    );
+    assert_eq!(demo.students.len(), 15);
+    assert_eq!(demo.assignment_ids.len(), 2);
+    assert_eq!(w.c.roster(&w.staff, demo.class_id).await.unwrap().len(), 15);
+    // The sessions made while building it are gone.
+    assert_eq!(stored_session_hashes(&db).await.len(), sessions_before);
+    let unit_slips = [
+        "degrees_as_radians",
+        "radians_as_degrees",
+        "rpm_as_rad_per_s",
+        "rad_per_s_as_rpm",
+        "grams_as_kilograms",
+        "kilograms_as_grams",
+    ];
+    let now = now_ms();
+    for &id in &demo.assignment_ids {
+        let a = w.c.assignment_for_staff(&w.staff, id).await.unwrap();
+        assert!(a.is_open(now) && a.closes_at - a.opens_at == 14 * 24 * 3_600_000);
+        let g = w.c.gradebook(&w.staff, id).await.unwrap();
+        assert_eq!(g.teams.len(), 4, "{}", a.worksheet_id);
+        let mut sizes: Vec<usize> = g.teams.iter().map(|t| t.members.len()).collect();
+        sizes.sort();
+        assert_eq!(sizes, [3, 4, 4, 4]);
+        let mut seeds: Vec<i64> = g.teams.iter().map(|t| t.seed).collect();
+        seeds.dedup();
+        assert_eq!(seeds.len(), 4, "each team its own variant");
+        assert!(g.teams.iter().all(|t| t.total > 0.0), "{:?}", g.teams);
+        let mut subs = Vec::new();
+        for t in &g.teams {
+            subs.extend(
+                w.c.team_work_staff(&w.staff, t.team_id)
+                    .await
+                    .unwrap()
+                    .submissions,
+            );
+        }
+        let count = |f: &dyn Fn(&dynlab_classroom::Submission) -> bool| {
+            subs.iter().filter(|s| f(s)).count()
+        };
+        let correct = count(&|s| s.status == "correct");
+        let wrong = count(&|s| s.status == "wrong" && s.diagnosis.is_none());
+        let diagnosed = count(&|s| s.diagnosis.is_some());
+        let slips = count(&|s| {
+            s.diagnosis
+                .as_deref()
+                .is_some_and(|d| unit_slips.contains(&d))
+        });
+        let recorded = count(&|s| s.status == "recorded");
+        assert!(
+            correct >= 4 && wrong >= 1 && diagnosed >= 1 && slips >= 1 && recorded >= 1,
+            "{}: {correct} correct, {wrong} wrong, {diagnosed} diagnosed ({slips} unit slips), {recorded} recorded",
+            a.worksheet_id
+        );
+        // Every answer was read as meant: none unreadable, none merely close.
+        assert_eq!(
+            count(&|s| s.status == "invalid" || s.status == "close"),
+            0,
+            "{:?}",
+            subs.iter()
+                .filter(|s| s.status == "invalid" || s.status == "close")
+                .map(|s| (&s.question, &s.answer, &s.verdict["message"]))
+                .collect::<Vec<_>>()
+        );
+        // Each stored verdict is check_answer's on the team's own key and history.
+        let entry = catalog.iter().find(|e| e.id == a.worksheet_id).unwrap();
+        let ws = Worksheet::load(&entry.toml).unwrap();
+        for t in &g.teams {
+            let key = ws.key(t.seed as u64).unwrap();
+            let mut history = History::new();
+            for s in subs.iter().filter(|s| s.team_id == t.team_id) {
+                let want = check_answer(&ws, &key, &s.question, &history, &s.answer).unwrap();
+                assert_eq!(s.verdict, serde_json::to_value(&want).unwrap());
+                history.push(&s.question, &s.answer);
+            }
+        }
+        assert!(!w.c.unmarked(&w.staff, id).await.unwrap().is_empty());
+    }
+    // Two free-text answers of the first assignment are marked, and count.
+    let first = demo.assignment_ids[0];
+    let g = w.c.gradebook(&w.staff, first).await.unwrap();
+    let text_points: f64 = g
+        .teams
+        .iter()
+        .flat_map(|t| t.questions.values())
+        .filter(|q| q.attempts == 0 && !q.awaiting_mark && q.points > 0.0)
+        .map(|q| q.points)
+        .sum();
+    assert_eq!(text_points, 1.5);
+    // A student signs in with their rejoin code and sees their team's mark.
+    let s = &demo.students[0];
+    let (session, _) =
+        w.c.rejoin("10.0.0.9", &demo.join_code, &s.name, &s.rejoin_code)
+            .await
+            .unwrap();
+    let view = w.c.my_team_work(&session, first).await.unwrap();
+    assert_eq!(view.team.name, s.team);
+    let marked = view
+        .submissions
+        .iter()
+        .find_map(|x| x.mark.as_ref())
+        .unwrap();
+    assert_eq!(
+        (marked.points, marked.marked_by.as_str()),
+        (1.0, "Prof. Gray")
+    );
+    // The operator lists it; a second demo, under the default rate limit, works too.
+    let c = db.open().await;
+    let again = c.create_demo_class(&w.staff, &catalog).await.unwrap();
+    assert_ne!(again.class_id, demo.class_id);
+    let list = c
+        .list_classes(Operator::with_database_access())
+        .await
+        .unwrap();
+    let ids: Vec<i64> = list.iter().map(|c| c.id).collect();
+    assert_eq!(ids, [w.class.id, demo.class_id, again.class_id]);
+    let d = &list[1];
+    assert_eq!(
+        (d.students, d.assignments, d.instructors.clone()),
+        (15, 2, vec!["prof".to_string()])
+    );
+    assert_eq!(d.join_code, demo.join_code);
+    c.close().await;
     w.c.close().await;
 }
