@@ -7,6 +7,7 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod analyze;
+mod class;
 mod limits;
 mod output;
 mod solve;
@@ -88,6 +89,9 @@ enum Command {
     Worksheet(worksheet::WorksheetArgs),
     /// Check a team's answer to one worksheet question: the verdict the web page gives.
     Answer(worksheet::AnswerArgs),
+    /// The classroom's database (docs/classroom.md): export a class to a JSON file,
+    /// import one into an empty database, list the classes.
+    Class(class::ClassArgs),
 }
 
 #[derive(clap::Args)]
@@ -537,6 +541,7 @@ fn main() -> ExitCode {
         Command::Check(args) => solve::check(args),
         Command::Worksheet(args) => worksheet::worksheet(args),
         Command::Answer(args) => worksheet::answer(args),
+        Command::Class(args) => class::class(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
