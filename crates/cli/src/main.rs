@@ -7,6 +7,7 @@
 #![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod analyze;
+mod class;
 mod limits;
 mod output;
 mod serve;
@@ -86,6 +87,9 @@ enum Command {
     Worksheet(worksheet::WorksheetArgs),
     /// Check a team's answer to one worksheet question: the verdict the web page gives.
     Answer(worksheet::AnswerArgs),
+    /// The classroom's database (docs/classroom.md): export a class to a JSON file,
+    /// import one into an empty database, list the classes.
+    Class(class::ClassArgs),
 }
 
 #[derive(clap::Args)]
@@ -473,22 +477,6 @@ fn print_results(a: &dyn Activity, how: &str, outcome: &dynlab_activities::Outco
     }
 }
 
-/// Where the classroom is stored: `--database URL` (PostgreSQL) or `--data DIR`.
-fn class_target(
-    database: Option<&str>,
-    data: &std::path::Path,
-) -> Result<dynlab_classroom::Target, Failure> {
-    match database {
-        Some(url) => match dynlab_classroom::Target::parse(url) {
-            t @ dynlab_classroom::Target::Postgres(_) => Ok(t),
-            dynlab_classroom::Target::SqliteDir(_) => Err(Failure::Input(format!(
-                "--database: '{url}' is not a PostgreSQL URL (postgres://user@host/db); for an SQLite file give --data DIR"
-            ))),
-        },
-        None => Ok(dynlab_classroom::Target::SqliteDir(data.to_path_buf())),
-    }
-}
-
 /// Writes a plot as `DIR/<id>.svg` and `.png` (creating DIR).
 fn write_plot(dir: &std::path::Path, plot: &dynlab_activities::view::Plot) -> Result<(), Failure> {
     output::write_plot(dir, plot)
@@ -535,6 +523,7 @@ fn main() -> ExitCode {
         Command::Check(args) => solve::check(args),
         Command::Worksheet(args) => worksheet::worksheet(args),
         Command::Answer(args) => worksheet::answer(args),
+        Command::Class(args) => class::class(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

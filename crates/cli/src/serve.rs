@@ -3,7 +3,6 @@
 use crate::Failure;
 use clap::Args;
 use dynlab_classroom::{Classroom, Options, Target};
-use std::path::PathBuf;
 
 /// Serve the web app: every activity in the browser, and the classroom (loopback only
 /// unless told).
@@ -12,31 +11,19 @@ pub struct ServeArgs {
     /// Address to listen on; `0.0.0.0:8080` opens it to the network (a class).
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub addr: std::net::SocketAddr,
-    /// Where the classroom is stored: an SQLite file `classroom.sqlite3` in this
-    /// directory, created with its schema on first start.
-    #[arg(long, default_value = "dynlab-data", value_name = "DIR")]
-    pub data: PathBuf,
-    /// Store the classroom in PostgreSQL instead (`postgres://user@host/db`, or
-    /// `postgres:///db?host=/run/postgresql` for a socket); replicas may share one.
-    #[arg(long, value_name = "URL", conflicts_with = "data")]
-    pub database: Option<String>,
+    /// Where the classroom is stored (created with its schema on first start).
+    #[command(flatten)]
+    pub store: crate::class::Store,
     /// Mark the session cookie Secure: for a server behind an HTTPS proxy.
     #[arg(long)]
     pub secure_cookies: bool,
-}
-
-impl ServeArgs {
-    /// Where the classroom lives, from `--database` or `--data`.
-    pub fn target(&self) -> Result<Target, Failure> {
-        crate::class_target(self.database.as_deref(), &self.data)
-    }
 }
 
 /// How often expired sessions and old rate-limit counts are deleted.
 const PURGE_EVERY: std::time::Duration = std::time::Duration::from_secs(3600);
 
 pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
-    let target = args.target()?;
+    let target = args.store.target();
     let runtime = tokio::runtime::Runtime::new()
         .map_err(|e| Failure::Run(format!("cannot start the server: {e}")))?;
     runtime.block_on(async {
