@@ -3,45 +3,157 @@
 //
 // This script runs before activity.js and makes the team's variant the page's source of
 // parameters (window.dynSource): the form starts from the worksheet's numbers in their
-// shown units ("15 deg"), the URL keeps ?seed=N (so a link reproduces the numbers), and
+// shown units ("15 deg"), each such field says so (and says "what if" once changed), and
 // "Reset" goes back to them.
 //
-// Progress lives in this browser (localStorage, one entry per worksheet and seed): the
-// texts typed per question, oldest first, which is the engine's History. Each check sends
-// it; the server replays it through the worksheet engine's check_answer and answers the
-// verdict, with the key only once the question is closed. Nothing here judges an answer.
+// Where the sheet comes from and where answers go is a backend. A page script may set
+// `window.dynWorksheetBackend` before this one runs (the classroom's assignment page,
+// whose answers the classroom keeps per team); otherwise it is self-study:
+//
+//   activity        the activity's id when known before load() (else the sheet's)
+//   load()          → {sheet, progress}: the sheet as GET /api/worksheets/{id}?seed=N
+//                     answers it, and the progress: a list of {question, verdict,
+//                     answer, attempts?}, or a function answering a promise of one
+//                     (asked once the questions are shown), or null
+//   submit(q, text) → the verdict of that answer (the backend keeps what counted)
+//   watch(f)        optional: the backend calls f({progress, readOnly}) when the
+//                   progress changed elsewhere (a teammate's answer)
+//   readOnly        optional: why answers cannot be handed in now (null: they can)
+//   keepInUrl()     what the page's URL keeps besides the values the student changed
+//   onDetail(d)     optional: after the activity's description is shown
+//   onError(e)      optional: true when it showed a failure to load itself
+//   notes           optional: {reset, given, written}: words of the page's buttons
+//
+// Self-study keeps progress in this browser (localStorage, one entry per worksheet and
+// seed): the texts typed per question, oldest first, which is the engine's History. Each
+// check sends it; the server replays it through the worksheet engine's check_answer and
+// answers the verdict, with the key only once the question is closed. The URL keeps
+// ?seed=N, so a link reproduces the numbers. Nothing here judges an answer.
 'use strict';
 
 (function () {
-  const parts = location.pathname.split('/').filter(Boolean); // activities, ID, worksheet
-  const activityId = decodeURIComponent(parts[1] || '');
   const $ = (sel) => document.querySelector(sel);
   const enc = encodeURIComponent;
 
-  /** A short seed for a new team: short links, easy to read out in class. */
-  const randomSeed = (not) => {
-    for (;;) {
-      const s = 1 + Math.floor(Math.random() * 999999);
-      if (String(s) !== not) return s;
-    }
-  };
+  /** Self-study: the seed in the URL, the answers in this browser. */
+  function selfStudy() {
+    const parts = location.pathname.split('/').filter(Boolean); // activities, ID, worksheet
+    const activityId = decodeURIComponent(parts[1] || '');
 
-  const query = new URLSearchParams(location.search);
-  let seedText = (query.get('seed') || '').trim();
-  if (seedText === '') {
-    seedText = String(randomSeed(''));
-    query.delete('seed');
-    const rest = query.toString();
-    history.replaceState(null, '', `${location.pathname}?seed=${seedText}${rest ? '&' + rest : ''}`);
+    /** A short seed for a new team: short links, easy to read out in class. */
+    const randomSeed = (not) => {
+      for (;;) {
+        const s = 1 + Math.floor(Math.random() * 999999);
+        if (String(s) !== not) return s;
+      }
+    };
+
+    const query = new URLSearchParams(location.search);
+    let seedText = (query.get('seed') || '').trim();
+    if (seedText === '') {
+      seedText = String(randomSeed(''));
+      query.delete('seed');
+      const rest = query.toString();
+      history.replaceState(null, '', `${location.pathname}?seed=${seedText}${rest ? '&' + rest : ''}`);
+    }
+    $('#ws-seed').textContent = seedText;
+
+    let sheet = null;
+    let kept = { answers: {} }; // the engine's History
+    const storeKey = () => `dynlab.worksheet.${sheet.id}.${sheet.seed}`;
+
+    function loadHistory() {
+      let raw = null;
+      try {
+        raw = localStorage.getItem(storeKey());
+      } catch (_) {
+        raw = null;
+      }
+      if (!raw) return { answers: {} };
+      try {
+        const h = JSON.parse(raw);
+        const answers = {};
+        const ids = new Set(sheet.questions.map((q) => q.id));
+        for (const [q, texts] of Object.entries((h && h.answers) || {})) {
+          if (ids.has(q) && Array.isArray(texts)) answers[q] = texts.filter((t) => typeof t === 'string');
+        }
+        return { answers };
+      } catch (_) {
+        return { answers: {} };
+      }
+    }
+
+    function saveHistory() {
+      try {
+        localStorage.setItem(storeKey(), JSON.stringify(kept));
+      } catch (_) {
+        $('#ws-about').prepend(dyn.el('strong', { text: 'This browser does not keep your answers (storage is off or full): they are lost on reload. ' }));
+      }
+    }
+
+    const post = (route, body) => dyn.fetchJson(`/api/worksheets/${enc(sheet.id)}/${route}`, {
+      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body),
+    });
+
+    /** After a reload: each question's verdict on its last answer, replayed by the server. */
+    async function replay() {
+      const p = await post('progress', { seed: sheet.seed, history: kept });
+      return p.questions.map(({ question, verdict }) => {
+        const texts = kept.answers[question] || [];
+        return { question, verdict, answer: texts.length ? texts[texts.length - 1] : undefined };
+      });
+    }
+
+    $('#new-numbers').addEventListener('click', () => {
+      location.assign(`${location.pathname}?seed=${randomSeed(seedText)}`);
+    });
+    $('#ws-forget').addEventListener('click', () => {
+      if (!sheet) return;
+      if (!window.confirm('Forget every answer of this seed in this browser and start over?')) return;
+      try { localStorage.removeItem(storeKey()); } catch (_) { /* nothing kept anyway */ }
+      location.reload();
+    });
+
+    return {
+      activity: activityId,
+      async load() {
+        const list = await dyn.fetchJson('/api/worksheets');
+        const entry = list.find((w) => w.activity === activityId);
+        if (!entry) throw new Error(`the activity '${activityId}' has no worksheet`);
+        sheet = await dyn.fetchJson(`/api/worksheets/${enc(entry.id)}?seed=${enc(seedText)}`);
+        kept = loadHistory();
+        const any = Object.values(kept.answers).some((t) => t.length);
+        return { sheet, progress: any ? replay : null };
+      },
+      async submit(question, answer) {
+        const v = await post('check', { seed: sheet.seed, question, history: kept, answer });
+        // What counted is kept (an unreadable answer costs nothing and is not kept).
+        if (v.counted || v.status === 'recorded') {
+          (kept.answers[question] = kept.answers[question] || []).push(answer);
+          saveHistory();
+        }
+        return v;
+      },
+      readOnly: null,
+      keepInUrl: () => new URLSearchParams({ seed: seedText }),
+    };
   }
-  // Sent as a number when it is one, else as typed, for the server to say what is wrong.
-  const seed = /^[0-9]{1,16}$/.test(seedText) ? Number(seedText) : seedText;
+
+  const backend = window.dynWorksheetBackend || selfStudy();
+  const notes = Object.assign({
+    reset: 'Reset to your numbers',
+    given: 'Drawn for your team',
+    written: 'written answers are kept for you to compare; in a class the instructor marks them',
+  }, backend.notes || {});
 
   const state = {
-    sheet: null, // GET /api/worksheets/{id}?seed=N
-    history: { answers: {} }, // the engine's History
+    activity: backend.activity || null,
+    sheet: null,
+    loadError: null,
     verdicts: {}, // question id -> the last verdict shown
-    storage: true,
+    filled: {}, // question id -> the answer text this page last put in or sent
+    busy: {}, // question id -> true while its answer is being checked
+    readOnly: null,
   };
 
   function setStatus(kind, message) {
@@ -51,68 +163,45 @@
     document.body.dataset.sheet = kind;
   }
 
-  // ---- progress in the browser ------------------------------------------------------------
-
-  const storeKey = () => `dynlab.worksheet.${state.sheet.id}.${state.sheet.seed}`;
-
-  function loadHistory() {
-    let raw = null;
-    try {
-      raw = localStorage.getItem(storeKey());
-    } catch (_) {
-      state.storage = false;
-    }
-    if (!raw) return { answers: {} };
-    try {
-      const h = JSON.parse(raw);
-      const answers = {};
-      const ids = new Set(state.sheet.questions.map((q) => q.id));
-      for (const [q, texts] of Object.entries((h && h.answers) || {})) {
-        if (ids.has(q) && Array.isArray(texts)) answers[q] = texts.filter((t) => typeof t === 'string');
-      }
-      return { answers };
-    } catch (_) {
-      return { answers: {} };
-    }
-  }
-
-  function saveHistory() {
-    try {
-      localStorage.setItem(storeKey(), JSON.stringify(state.history));
-    } catch (_) {
-      state.storage = false;
-      $('#ws-about').prepend(dyn.el('strong', { text: 'This browser does not keep your answers (storage is off or full): they are lost on reload. ' }));
-    }
-  }
-
   // ---- the source of the activity page's parameters ---------------------------------------
 
   const sheetParams = () => new URLSearchParams((state.sheet && state.sheet.params) || {});
 
   window.dynSource = {
-    name: () => activityId,
+    name: () => state.activity,
     async detail() {
-      const [detail] = await Promise.all([
-        dyn.fetchJson(`/api/activities/${enc(activityId)}`),
-        loadSheet(),
-      ]);
-      return detail;
+      if (state.activity) {
+        const [detail] = await Promise.all([
+          dyn.fetchJson(`/api/activities/${enc(state.activity)}`),
+          loadSheet(),
+        ]);
+        return detail;
+      }
+      // The activity is the sheet's: it comes first.
+      await loadSheet();
+      if (!state.sheet) throw state.loadError;
+      state.activity = state.sheet.activity;
+      return dyn.fetchJson(`/api/activities/${enc(state.activity)}`);
     },
-    url: (kind) => `/api/activities/${enc(activityId)}/${kind}`,
+    url: (kind) => `/api/activities/${enc(state.activity)}/${kind}`,
     body: (b) => b,
-    // The URL keeps the seed and whatever the student changed from the team's numbers.
+    // The URL keeps what the backend keeps and what the student changed from the team's
+    // numbers; each field of the team's numbers says whether it still holds them.
     syncUrl(qs) {
       const mine = sheetParams();
-      const out = new URLSearchParams();
-      out.set('seed', seedText);
+      const out = backend.keepInUrl();
       for (const [k, v] of new URLSearchParams(qs)) if (mine.get(k) !== v) out.set(k, v);
-      history.replaceState(null, '', `${location.pathname}?${out.toString()}`);
+      const s = out.toString();
+      history.replaceState(null, '', s ? `${location.pathname}?${s}` : location.pathname);
+      markTeamNumbers();
     },
     onDetail(detail) {
-      $('#crumb-activity').href = `/activities/${enc(activityId)}`;
+      const crumb = $('#crumb-activity');
+      if (crumb) crumb.href = `/activities/${enc(state.activity)}`;
       document.title = `Worksheet: ${detail.title} — dynlab`;
+      if (backend.onDetail) backend.onDetail(detail);
     },
-    onError: () => false,
+    onError: (e) => Boolean(backend.onError && backend.onError(e)),
     // The team's numbers, then what the URL changes (the seed is not a parameter).
     query() {
       const q = sheetParams();
@@ -121,7 +210,31 @@
     },
     preset: () => sheetParams(),
   };
-  $('#reset').textContent = 'Reset to your numbers';
+  $('#reset').textContent = notes.reset;
+
+  /** Beside each field the worksheet sets: its value for this team, and "what if" once
+   * the student has changed it (the questions are about the team's numbers). */
+  function markTeamNumbers() {
+    if (!state.sheet) return;
+    const drawn = new Set(state.sheet.given.map((g) => g.param));
+    for (const [name, text] of sheetParams()) {
+      const row = document.querySelector(`#params .field[data-param="${CSS.escape(name)}"]`);
+      const input = document.getElementById('in-' + name);
+      if (!row || !input) continue;
+      let note = document.getElementById('team-' + name);
+      if (!note) {
+        note = dyn.el('p', { class: 'team-value', id: 'team-' + name });
+        row.insertBefore(note, row.querySelector('.hint'));
+        row.classList.add('team-number');
+      }
+      const whose = drawn.has(name) ? "your team's number" : "the worksheet's value";
+      const changed = input.value.trim() !== text.trim();
+      row.classList.toggle('what-if', changed);
+      note.textContent = '';
+      note.append(changed ? `What if? The questions are about ${whose}, ` : `${whose[0].toUpperCase()}${whose.slice(1)}: `,
+        dyn.el('strong', { text }), changed ? ' (Reset returns to it).' : '');
+    }
+  }
 
   // ---- the questions ------------------------------------------------------------------------
 
@@ -129,36 +242,48 @@
   const plural = (n, word) => `${n} ${word}${n === 1 ? '' : 's'}`;
   /** Points to two decimals (a third of a point is 0.33). */
   const pts = (v) => String(Number((v || 0).toFixed(2)));
+  const question = (id) => state.sheet.questions.find((x) => x.id === id);
 
   async function loadSheet() {
     setStatus('loading', 'Loading the questions…');
+    let loaded;
     try {
-      const list = await dyn.fetchJson('/api/worksheets');
-      const entry = list.find((w) => w.activity === activityId);
-      if (!entry) throw new Error(`the activity '${activityId}' has no worksheet`);
-      state.sheet = await dyn.fetchJson(`/api/worksheets/${enc(entry.id)}?seed=${enc(seedText)}`);
+      loaded = await backend.load();
+      state.sheet = loaded.sheet;
     } catch (e) {
+      state.loadError = e;
       setStatus('error', 'No worksheet: ' + (e.field ? `${e.field} — ` : '') + e.message);
-      $('#ws-seed').textContent = seedText;
       return;
     }
     showSheet();
+    let progress = loaded.progress;
+    if (typeof progress === 'function') {
+      setStatus('loading', 'Restoring your answers…');
+      try {
+        progress = await progress();
+      } catch (e) {
+        setStatus('error', 'Your answers could not be restored: ' + (e.field ? `${e.field} — ` : '') + e.message);
+        return;
+      }
+    }
+    showProgress({ progress, readOnly: backend.readOnly });
+    setStatus('ready', '');
+    if (backend.watch) backend.watch(showProgress);
   }
 
   function showSheet() {
     const s = state.sheet;
     $('#ws-title').textContent = s.title;
-    $('#ws-seed').textContent = String(s.seed);
+    const seed = $('#ws-seed');
+    if (seed) seed.textContent = String(s.seed);
     $('#ws-intro').textContent = s.intro;
     $('#ws-given').textContent = s.given.length
-      ? 'Drawn for your team: ' + s.given.map((g) => `${g.param} = ${g.text}`).join(', ') + ' (already set in the parameters).'
+      ? `${notes.given}: ` + s.given.map((g) => `${g.param} = ${g.text}`).join(', ') + ' (already set in the parameters).'
       : '';
     const list = $('#questions');
     list.textContent = '';
     s.questions.forEach((q) => list.append(questionItem(q)));
-    state.history = loadHistory();
     showScore();
-    restore();
   }
 
   function questionItem(q) {
@@ -222,6 +347,19 @@
     el.value = text;
   }
 
+  /** An answer as the student would read it: a choice's letter and words, a plot's title. */
+  function answerLabel(q, text) {
+    if (q.type === 'choice') {
+      const i = Number(text) - 1;
+      return q.choices[i] === undefined ? text : `(${String.fromCharCode(97 + i)}) ${q.choices[i]}`;
+    }
+    if (q.type === 'plot') {
+      const p = q.plots.find((x) => x.id === text);
+      return p ? p.title : text;
+    }
+    return text;
+  }
+
   function showVerdict(q, v) {
     const item = document.getElementById(`q-${q.id}`);
     const p = document.getElementById(`verdict-${q.id}`);
@@ -247,6 +385,77 @@
     item.querySelectorAll('input, select, textarea, button.check').forEach((e) => { e.disabled = Boolean(v.closed); });
   }
 
+  /** The attempts made on `q` so far, each with who handed it in (the classroom's). */
+  function showAttempts(q, attempts) {
+    const item = document.getElementById(`q-${q.id}`);
+    let box = document.getElementById(`attempts-${q.id}`);
+    if (!attempts.length) {
+      if (box) box.remove();
+      return;
+    }
+    if (!box) {
+      box = dyn.el('details', { class: 'attempts', id: `attempts-${q.id}`, open: true },
+        dyn.el('summary'), dyn.el('ol'));
+      item.append(box);
+    }
+    box.querySelector('summary').textContent = `Your team's answers (${attempts.length})`;
+    const list = box.querySelector('ol');
+    list.textContent = '';
+    for (const a of attempts) {
+      const when = a.at ? new Date(a.at).toLocaleTimeString([], { hour: '2-digit', minute: '2-digit' }) : '';
+      list.append(dyn.el('li', { class: `attempt ${a.status}`, 'data-status': a.status },
+        dyn.el('span', { class: 'a-answer', text: answerLabel(q, a.answer) }),
+        dyn.el('span', { class: 'a-who', text: ` — submitted by ${a.who}${a.mine ? ' (you)' : ''}${when ? ' at ' + when : ''}` }),
+        dyn.el('span', { class: 'a-message', text: a.message })));
+    }
+  }
+
+  /** The page's place in the work: what each question holds now, and whether answers can
+   * still be handed in. A field the student is typing in is left alone. */
+  function showProgress({ progress, readOnly }) {
+    if (!state.sheet) return;
+    for (const item of progress || []) {
+      const q = question(item.question);
+      if (!q || state.busy[q.id]) continue;
+      if (item.verdict) {
+        if (item.answer !== undefined && mayFill(q)) {
+          setAnswerText(q, item.answer);
+          state.filled[q.id] = item.answer;
+        }
+        state.verdicts[q.id] = item.verdict;
+        showVerdict(q, item.verdict);
+      }
+      if (item.attempts) showAttempts(q, item.attempts);
+    }
+    state.readOnly = readOnly || null;
+    showReadOnly();
+    showScore();
+  }
+
+  /** True when the answer box of `q` holds nothing the student typed since this page
+   * last filled it (and they are not typing in it). */
+  function mayFill(q) {
+    const line = document.querySelector(`#q-${CSS.escape(q.id)} .answer-line`);
+    if (line && line.contains(document.activeElement)) return false;
+    const now = answerText(q);
+    return now === '' || now === state.filled[q.id];
+  }
+
+  function showReadOnly() {
+    let note = $('#ws-closed');
+    if (state.readOnly && !note) {
+      note = dyn.el('p', { id: 'ws-closed', class: 'ws-closed', role: 'status' });
+      $('#questions').before(note);
+    }
+    if (note) {
+      note.textContent = state.readOnly || '';
+      note.hidden = !state.readOnly;
+    }
+    if (!state.readOnly) return;
+    document.querySelectorAll('#questions input, #questions select, #questions textarea, #questions button.check')
+      .forEach((e) => { e.disabled = true; });
+  }
+
   function showScore() {
     const s = state.sheet;
     const verdicts = Object.values(state.verdicts);
@@ -255,54 +464,22 @@
     const score = $('#ws-score');
     score.textContent = `Score: ${pts(points)} of ${pts(s.points)} points · ${closed} of ${s.questions.length} questions done`;
     if (s.questions.some((q) => q.type === 'text')) {
-      score.append(dyn.el('span', { class: 'note', text: ' (written answers are kept for you to compare; in a class the instructor marks them)' }));
-    }
-  }
-
-  const api = (route) => `/api/worksheets/${enc(state.sheet.id)}/${route}`;
-  const post = (route, body) => dyn.fetchJson(api(route), {
-    method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body),
-  });
-
-  /** After a reload: each question's verdict on its last answer, replayed by the server. */
-  async function restore() {
-    const any = Object.values(state.history.answers).some((t) => t.length);
-    if (!any) {
-      setStatus('ready', '');
-      return;
-    }
-    setStatus('loading', 'Restoring your answers…');
-    try {
-      const p = await post('progress', { seed: state.sheet.seed, history: state.history });
-      for (const { question, verdict } of p.questions) {
-        if (!verdict) continue;
-        const q = state.sheet.questions.find((x) => x.id === question);
-        const texts = state.history.answers[question] || [];
-        if (texts.length) setAnswerText(q, texts[texts.length - 1]);
-        state.verdicts[question] = verdict;
-        showVerdict(q, verdict);
-      }
-      showScore();
-      setStatus('ready', '');
-    } catch (e) {
-      setStatus('error', 'Your answers could not be restored: ' + (e.field ? `${e.field} — ` : '') + e.message);
+      score.append(dyn.el('span', { class: 'note', text: ` (${notes.written})` }));
     }
   }
 
   async function check(q) {
+    if (state.readOnly) return;
     const text = answerText(q);
     const button = document.getElementById(`check-${q.id}`);
     const p = document.getElementById(`verdict-${q.id}`);
     button.disabled = true;
+    state.busy[q.id] = true;
     p.className = 'verdict checking';
     p.textContent = 'Checking…';
     try {
-      const v = await post('check', { seed: state.sheet.seed, question: q.id, history: state.history, answer: text });
-      // What counted is kept (an unreadable answer costs nothing and is not kept).
-      if (v.counted || v.status === 'recorded') {
-        (state.history.answers[q.id] = state.history.answers[q.id] || []).push(text);
-        saveHistory();
-      }
+      const v = await backend.submit(q.id, text);
+      state.filled[q.id] = text;
       state.verdicts[q.id] = v;
       showVerdict(q, v);
       showScore();
@@ -311,16 +488,9 @@
       p.className = 'verdict error';
       p.textContent = 'Not checked: ' + (e.field ? `${e.field} — ` : '') + e.message;
       button.disabled = false;
+    } finally {
+      state.busy[q.id] = false;
+      showReadOnly();
     }
   }
-
-  $('#new-numbers').addEventListener('click', () => {
-    location.assign(`${location.pathname}?seed=${randomSeed(seedText)}`);
-  });
-  $('#ws-forget').addEventListener('click', () => {
-    if (!state.sheet) return;
-    if (!window.confirm('Forget every answer of this seed in this browser and start over?')) return;
-    try { localStorage.removeItem(storeKey()); } catch (_) { /* nothing kept anyway */ }
-    location.reload();
-  });
 })();

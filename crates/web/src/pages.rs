@@ -19,7 +19,11 @@
 //! `activity.html` adds blocks of its own, through which `model.html` (`/models`) and
 //! `worksheet.html` (`/activities/{id}/worksheet`) are the activity page with their parts
 //! in it: `scripts` (before `activity.js`), `main_class`, `crumbs`, `after_summary`,
-//! `problem`, `results_card` and `after_output`.
+//! `problem`, `results_card` and `after_output`. `worksheet.html` in turn has `ws_team`
+//! (the line above the questions: whose numbers these are) and `ws_about` (the note
+//! below them: where the answers are kept), through which the classroom's assignment
+//! page is the worksheet page with a team's numbers and its answers kept by the server
+//! (`worksheet.js` takes its backend from the page: see that file).
 //!
 //! The templates are embedded in the binary (rust-embed, as the assets are), so the server
 //! needs nothing on disk at run time. This crate's pages are static: each is rendered once,
