@@ -1,1 +1,243 @@
-// student-sheet: to be written.
+// `/class/a/{id}` (templates/student-assignment.html): a student's assignment. Without
+// a team, the team panel (make a team, or join one with its code); with one, the
+// worksheet page on the team's variant, whose answers go to the classroom.
+//
+// This script runs before worksheet.js and gives it its backend
+// (window.dynWorksheetBackend, described in worksheet.js): the sheet and the team's work
+// from GET /api/my/assignments/{id}, each answer to POST …/submit (the verdict comes back
+// once it is stored). The server holds the history, so there is no seed in the URL, no
+// "new numbers" and nothing kept in this browser; the team's work is asked for again
+// every 10 s (and after each answer) so that teammates' answers appear.
+'use strict';
+
+(function () {
+  const $ = (sel) => document.querySelector(sel);
+  const id = location.pathname.split('/').filter(Boolean).pop(); // class, a, ID
+  const path = `/api/my/assignments/${encodeURIComponent(id)}`;
+  /** How often the team's work is asked for again, ms. */
+  const POLL_MS = 10000;
+
+  let me = null; // GET /api/session
+  let page = null; // the last GET of the assignment: {assignment, open, team, sheet, work}
+  let watcher = null;
+  let ready; // resolves the first load once the student has a team
+  const first = new Promise((resolve, reject) => { ready = { resolve, reject }; });
+  first.catch(() => {}); // load() reports it; this only keeps the rejection handled
+
+  const setClass = (kind) => { document.body.dataset.class = kind; };
+
+  /** Why answers cannot be handed in now, or null. */
+  function readOnly(p) {
+    if (p.open) return null;
+    const a = p.assignment;
+    return Date.now() < a.opens_at
+      ? `This assignment opens ${dynClass.when(a.opens_at)}: the questions can be answered from then.`
+      : `This assignment closed ${dynClass.when(a.closes_at)}: the questions are read-only.`;
+  }
+
+  function showWhen(p) {
+    const a = p.assignment;
+    const line = $('#a-when');
+    line.textContent = '';
+    const kind = p.open ? 'open' : Date.now() < a.opens_at ? 'later' : 'closed';
+    line.append(dyn.el('span', { class: `badge ${kind}`, text: kind === 'open' ? 'open' : kind === 'later' ? 'not open yet' : 'closed' }), ' ',
+      p.open ? `Open until ${dynClass.when(a.closes_at)}` : kind === 'later' ? `Opens ${dynClass.when(a.opens_at)}` : `Closed since ${dynClass.when(a.closes_at)}`);
+  }
+
+  function showTeam(team) {
+    $('#team-name').textContent = team.name;
+    $('#team-size').textContent = `(${team.members.length} of ${page.assignment.team_size})`;
+    $('#team-members').textContent = team.members
+      .map((m) => (m.student_id === me.id ? `${m.name} (you)` : m.name)).join(', ');
+    $('#team-code').textContent = dynClass.code(team.code);
+  }
+
+  /** The team's work as the worksheet page's progress: per question, the last verdict,
+   * the last answer, and every answer with who handed it in. */
+  function progressOf(p) {
+    const byQuestion = {};
+    for (const s of p.work.submissions) (byQuestion[s.question] = byQuestion[s.question] || []).push(s);
+    return p.sheet.questions.map((q) => {
+      const subs = byQuestion[q.id] || [];
+      const last = subs[subs.length - 1];
+      return {
+        question: q.id,
+        verdict: last ? last.verdict : null,
+        answer: last ? last.answer : undefined,
+        attempts: subs.map((s) => ({
+          who: s.student_name,
+          mine: s.student_id === me.id,
+          answer: s.answer,
+          status: s.verdict.status,
+          message: s.verdict.message,
+          at: s.created_at,
+        })),
+      };
+    });
+  }
+
+  function fail(message, link) {
+    setClass('error');
+    $('#title').textContent = 'Assignment';
+    const box = $('#class-message');
+    box.textContent = '';
+    box.append(dyn.el('p', { text: message }));
+    if (link) box.append(dyn.el('p', {}, dyn.el('a', { href: link.href, text: link.text })));
+    box.hidden = false;
+  }
+
+  // ---- the team: make one, join one, leave ----------------------------------------------------
+
+  async function withTeam() {
+    page = await dynClass.api('GET', path);
+    if (!page.team) throw new Error('no team');
+    $('#team-panel').hidden = true;
+    showTeam(page.team);
+    setClass('team');
+    ready.resolve(page);
+  }
+
+  dynClass.onSubmit($('#make-team'), async () => {
+    await dynClass.api('POST', `${path}/team`, { name: $('#team-name-in').value });
+    await withTeam();
+  });
+  dynClass.onSubmit($('#join-team'), async () => {
+    await dynClass.api('POST', `${path}/team`, { code: $('#team-code-in').value });
+    await withTeam();
+  });
+  $('#leave-team').addEventListener('click', async (ev) => {
+    const button = ev.currentTarget;
+    if (!window.confirm(`Leave team ${page.team.name}? Its answers stay the team’s; you can join a team again with its code.`)) return;
+    button.disabled = true;
+    try {
+      await dynClass.api('POST', `${path}/team`, { leave: true });
+      location.reload();
+    } catch (e) {
+      button.disabled = false;
+      $('#ws-status').textContent = 'Not left: ' + e.message;
+      $('#ws-status').className = 'status error';
+    }
+  });
+
+  // ---- the team's work, asked for again --------------------------------------------------------
+
+  let refreshing = false;
+  let again = false;
+  async function refresh() {
+    if (!page || !page.team) return;
+    if (refreshing) {
+      again = true;
+      return;
+    }
+    refreshing = true;
+    try {
+      const p = await dynClass.api('GET', path);
+      // Moved to another team (or out of it) by the staff: another variant, a new page.
+      if (!p.team || p.team.id !== page.team.id) {
+        location.reload();
+        return;
+      }
+      page = p;
+      showTeam(p.team);
+      showWhen(p);
+      document.body.classList.remove('class-stale');
+      if (watcher) watcher({ progress: progressOf(p), readOnly: readOnly(p) });
+    } catch (e) {
+      if (e.status === 401) {
+        fail('You have been signed out. Sign in again on the classroom page (with your name and personal code).', { href: '/class', text: 'To the classroom →' });
+        return;
+      }
+      // A network hiccup: the next round tries again.
+      document.body.classList.add('class-stale');
+    } finally {
+      refreshing = false;
+      if (again) {
+        again = false;
+        refresh();
+      }
+    }
+  }
+
+  window.dynWorksheetBackend = {
+    activity: null, // the sheet's
+    readOnly: null,
+    notes: {
+      reset: 'Reset to your team’s numbers',
+      given: 'Your team’s numbers',
+      written: 'your instructor marks the written answers',
+    },
+    keepInUrl: () => new URLSearchParams(),
+    async load() {
+      const p = await first;
+      this.readOnly = readOnly(p);
+      return { sheet: p.sheet, progress: progressOf(p) };
+    },
+    async submit(question, answer) {
+      try {
+        const r = await dynClass.api('POST', `${path}/submit`, { question, answer });
+        return r.verdict;
+      } finally {
+        refresh();
+      }
+    },
+    watch(f) {
+      watcher = f;
+      setInterval(() => { if (!document.hidden) refresh(); }, POLL_MS);
+      document.addEventListener('visibilitychange', () => { if (!document.hidden) refresh(); });
+    },
+    onDetail(detail) {
+      const title = page.assignment.title;
+      $('#title').textContent = title;
+      $('#crumb-title').textContent = title;
+      document.title = `${title} — dynlab`;
+      $('#summary').prepend(dyn.el('strong', { text: `${detail.title}. ` }));
+    },
+    onError(e) {
+      if (document.body.dataset.class !== 'error') fail('The worksheet did not load: ' + e.message);
+      return true;
+    },
+  };
+
+  async function start() {
+    try {
+      me = await dynClass.session();
+    } catch (e) {
+      fail('The classroom did not answer: ' + e.message);
+      ready.reject(e);
+      return;
+    }
+    if (!me.signed_in || me.kind !== 'student') {
+      const staff = me.signed_in && me.kind === 'staff';
+      fail(staff
+        ? 'This is a student’s page. Staff see the assignment, its teams and their work on its staff page.'
+        : 'Sign in first: join your class, or sign in again, on the classroom page.',
+      staff
+        ? { href: `/class/assignments/${encodeURIComponent(id)}`, text: 'The assignment’s staff page →' }
+        : { href: '/class', text: 'To the classroom →' });
+      ready.reject(new Error(staff ? 'signed in as staff' : 'not signed in'));
+      return;
+    }
+    try {
+      page = await dynClass.api('GET', path);
+    } catch (e) {
+      fail(e.status === 404
+        ? 'No such assignment in your class.'
+        : 'The assignment did not load: ' + e.message, { href: '/class', text: 'My assignments →' });
+      ready.reject(e);
+      return;
+    }
+    $('#title').textContent = page.assignment.title;
+    $('#crumb-title').textContent = page.assignment.title;
+    document.title = `${page.assignment.title} — dynlab`;
+    showWhen(page);
+    if (page.team) {
+      showTeam(page.team);
+      setClass('team');
+      ready.resolve(page);
+    } else {
+      setClass('no-team');
+      $('#team-panel').hidden = false;
+    }
+  }
+  start();
+})();
