@@ -4,9 +4,10 @@
 //! between teams with the "move to…" list and by drag and drop, checked through the API
 //! and the library; the over-size warning; the gradebook, the histogram and the
 //! diagnosed wrong answers compared with `Classroom::gradebook`; a team's work; new
-//! times). Students, teams and answers are made through the library, the answers from
-//! each team's key (`Worksheet::key`), never typed here. Screenshots at desktop and
-//! phone widths land in `target/screenshots/staff-*.png`.
+//! times), then both pages as the TA sees them. Students, teams and answers are made
+//! through the library, the answers from each team's key (`Worksheet::key`), never
+//! typed here. Screenshots at desktop and phone widths land in
+//! `target/screenshots/staff-*.png`.
 
 #[path = "../../web/tests/common/mod.rs"]
 mod browser;
@@ -807,5 +808,48 @@ async fn the_staff_pages_in_headless_chromium() {
     assert_eq!(after.closes_at, expected);
     assert_eq!(after.opens_at, made.opens_at);
     no_errors(&driver, "the assignment page").await;
+
+    // The TA, signed in in the same browser: the instructors' parts are hidden (the
+    // server refuses them to a TA anyway), the rest is there.
+    let (status, body) = fetch(
+        &driver,
+        "POST",
+        "/api/session/login",
+        Some(json!({"username": "lee", "password": "another long password"})),
+    )
+    .await;
+    assert_eq!(status, 200, "{body}");
+    let hidden = "return [...arguments[0]].map(id => document.getElementById(id).closest('[hidden]') !== null);";
+    driver
+        .goto(format!("{base}/class/classes/{}", class.id))
+        .await
+        .expect("page");
+    wait_ready(&driver, "the class page, for the TA").await;
+    assert_eq!(shown(&driver, "#my-role").await, "a TA");
+    assert_eq!(
+        js(
+            &driver,
+            hidden,
+            vec![json!([
+                "new-code",
+                "na-create",
+                "staff-add",
+                "export",
+                "roster-import"
+            ])]
+        )
+        .await,
+        json!([true, true, true, true, false])
+    );
+    driver
+        .goto(format!("{base}/class/assignments/{a}"))
+        .await
+        .expect("page");
+    wait_ready(&driver, "the assignment page, for the TA").await;
+    assert_eq!(
+        js(&driver, hidden, vec![json!(["t-save", "random", "csv"])]).await,
+        json!([true, false, false])
+    );
+    no_errors(&driver, "the TA's pages").await;
     driver.quit().await.expect("quit");
 }
