@@ -101,6 +101,7 @@ pub fn routes(state: ClassState) -> Router {
             "/api/classes",
             get(staff::classes).post(staff::create_class),
         )
+        .route("/api/classes/demo", post(staff::create_demo_class))
         .route("/api/classes/{id}", get(staff::class))
         .route("/api/classes/{id}/join-code", post(staff::new_join_code))
         .route("/api/classes/{id}/staff", post(staff::add_class_staff))
@@ -123,6 +124,8 @@ pub fn routes(state: ClassState) -> Router {
             "/api/assignments/{id}/gradebook.csv",
             get(staff::gradebook_csv),
         )
+        .route("/api/assignments/{id}/unmarked", get(staff::unmarked))
+        .route("/api/submissions/{id}/mark", post(staff::mark))
         .route("/api/students/{id}/sign-out", post(staff::sign_out_student))
         .route("/api/teams/{id}/work", get(student::team_work))
         .route("/api/my/assignments", get(student::assignments))

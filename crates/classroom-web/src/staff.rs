@@ -386,3 +386,55 @@ pub async fn sign_out_student(
     let n = state.classroom.revoke_student_sessions(&staff, id).await?;
     Ok(private(json!({"sessions_ended": n})))
 }
+
+/// `POST /api/classes/demo`: a demo class taught by the caller, with teams, variants and
+/// right, wrong, unit-mistaken and free-text attempts, so the instructor's pages show
+/// something at once. Answers the class id, join code, assignments and the demo
+/// students' names and rejoin codes (to sign in as one of them).
+pub async fn create_demo_class(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+) -> Result<Response, Refusal> {
+    Ok(private(
+        state
+            .classroom
+            .create_demo_class(&staff, &state.catalog)
+            .await?,
+    ))
+}
+
+/// A mark of a free-text answer.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkBody {
+    points: f64,
+    #[serde(default)]
+    comment: Option<String>,
+}
+
+/// `POST /api/submissions/{id}/mark`: the instructor's or a TA's mark of a team's
+/// free-text answer (the latest mark counts; the team sees it).
+pub async fn mark(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(id): Id,
+    body: Result<Json<MarkBody>, JsonRejection>,
+) -> Result<Response, Refusal> {
+    let Json(b) = body?;
+    Ok(private(
+        state
+            .classroom
+            .mark(&staff, id, b.points, b.comment.as_deref())
+            .await?,
+    ))
+}
+
+/// `GET /api/assignments/{id}/unmarked`: each team's latest free-text answer that has no
+/// mark yet.
+pub async fn unmarked(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(id): Id,
+) -> Result<Response, Refusal> {
+    Ok(private(state.classroom.unmarked(&staff, id).await?))
+}

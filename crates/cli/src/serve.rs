@@ -17,6 +17,11 @@ pub struct ServeArgs {
     /// Mark the session cookie Secure: for a server behind an HTTPS proxy.
     #[arg(long)]
     pub secure_cookies: bool,
+    /// On a classroom with no account yet: make a demo instructor (user `demo`, a random
+    /// password printed here) and a demo class with teams and attempts, to try the
+    /// classroom at once.
+    #[arg(long)]
+    pub demo: bool,
 }
 
 /// How often expired sessions and old rate-limit counts are deleted.
@@ -32,7 +37,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Run(format!("cannot open the classroom at {}: {e}", where_(&target))))?;
         let state = dynlab_classroom_web::ClassState::new(classroom.clone(), args.secure_cookies)
             .map_err(|e| Failure::Run(format!("the compiled-in worksheets do not load (a defect, please report it): {e}")))?;
-        let app = dynlab_classroom_web::app(state, dynlab_web::Limits::default());
+        let app = dynlab_classroom_web::app(state.clone(), dynlab_web::Limits::default());
         // Bind first, so the URL printed is one that answers (and shows the port of :0).
         let listener = tokio::net::TcpListener::bind(args.addr)
             .await
@@ -40,7 +45,20 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         let local = listener.local_addr().unwrap_or(args.addr);
         println!("dynlab serving on http://{local}/ (Ctrl-C stops it)");
         println!("classroom stored in {}", where_(&target));
-        if let Some(token) = classroom.setup_token() {
+        let setup_token = match (args.demo, classroom.setup_token()) {
+            (true, Some(token)) => {
+                demo(&classroom, &state, token, local).await?;
+                None
+            }
+            (true, None) => {
+                println!(
+                    "--demo: this classroom has accounts already; sign in and press \"Make a demo class\" on http://{local}/class (or start on a new --data DIR)"
+                );
+                None
+            }
+            (false, token) => token,
+        };
+        if let Some(token) = setup_token {
             println!(
                 "first start: the instructor's account is made at\n  http://{local}/class/setup#{token}\n(a one-time link, valid for 24 h; on another machine use this server's address)"
             );
@@ -64,6 +82,33 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         classroom.close().await;
         served
     })
+}
+
+/// The demo instructor and class of `--demo`, made with the first start's setup token.
+async fn demo(
+    classroom: &Classroom,
+    state: &dynlab_classroom_web::ClassState,
+    token: &str,
+    local: std::net::SocketAddr,
+) -> Result<(), Failure> {
+    let failed = |e: dynlab_classroom::Error| Failure::Run(format!("--demo: {e}"));
+    let password = dynlab_classroom::secret::random_code(12).map_err(failed)?;
+    let (staff, _) = classroom
+        .redeem_setup(token, "demo", "Demo instructor", &password)
+        .await
+        .map_err(failed)?;
+    let made = classroom
+        .create_demo_class(&staff, &state.catalog)
+        .await
+        .map_err(failed)?;
+    println!("demo class made: sign in at http://{local}/class as user demo, password {password}");
+    if let Some(s) = made.students.first() {
+        println!(
+            "  or as a student: join code {}, name {}, rejoin code {} (\"Sign in again\")",
+            made.join_code, s.name, s.rejoin_code
+        );
+    }
+    Ok(())
 }
 
 fn where_(target: &Target) -> String {
