@@ -51,6 +51,9 @@ pub struct ClassState {
     pub catalog: Arc<Vec<CatalogEntry>>,
     /// Mark session cookies `Secure` (the server sits behind TLS).
     pub secure_cookies: bool,
+    /// Take the client's address from the last `X-Forwarded-For` entry (the server sits
+    /// behind a reverse proxy that sets it); otherwise from the connection.
+    pub trust_proxy: bool,
 }
 
 impl ClassState {
@@ -60,6 +63,7 @@ impl ClassState {
             classroom,
             catalog: Arc::new(catalog()?),
             secure_cookies,
+            trust_proxy: false,
         })
     }
 }

@@ -117,18 +117,37 @@ impl FromRequestParts<ClassState> for AsStudent {
 
 /// The client's address (for the rate limits of sign-in and join): the peer of the
 /// connection the server accepted, or `unknown` when there is none (tests without a
-/// socket). Behind a reverse proxy every client is the proxy: the limits then count
-/// per user name and per student, which the classroom throttles as well.
+/// socket). Behind a reverse proxy every peer is the proxy, so a whole class would share
+/// one address's limit: with [`ClassState::trust_proxy`] (`dynlab serve --behind-proxy`)
+/// the address is the last one of `X-Forwarded-For`, the one the proxy itself added.
 pub struct Client(pub String);
 
-impl<S: Send + Sync> FromRequestParts<S> for Client {
+impl FromRequestParts<ClassState> for Client {
     type Rejection = std::convert::Infallible;
-    async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, Self::Rejection> {
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &ClassState,
+    ) -> Result<Self, Self::Rejection> {
+        let peer = parts
+            .extensions
+            .get::<ConnectInfo<SocketAddr>>()
+            .map(|c| c.0.ip().to_string());
+        let forwarded = state
+            .trust_proxy
+            .then(|| {
+                parts
+                    .headers
+                    .get_all("x-forwarded-for")
+                    .iter()
+                    .filter_map(|v| v.to_str().ok())
+                    .flat_map(|v| v.split(','))
+                    .map(str::trim)
+                    .rfind(|a| a.parse::<std::net::IpAddr>().is_ok())
+                    .map(str::to_string)
+            })
+            .flatten();
         Ok(Client(
-            parts
-                .extensions
-                .get::<ConnectInfo<SocketAddr>>()
-                .map_or_else(|| "unknown".to_string(), |c| c.0.ip().to_string()),
+            forwarded.or(peer).unwrap_or_else(|| "unknown".to_string()),
         ))
     }
 }

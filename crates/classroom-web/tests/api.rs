@@ -49,10 +49,16 @@ struct Server {
 }
 
 async fn server(backend: Backend, options: Options) -> Server {
+    server_with(backend, options, false).await
+}
+
+/// A server; `trust_proxy`: behind a reverse proxy (`dynlab serve --behind-proxy`).
+async fn server_with(backend: Backend, options: Options, trust_proxy: bool) -> Server {
     let db = fresh(backend);
     let classroom = db.open_with(options).await;
     let setup_token = classroom.setup_token().expect("a first start").to_string();
-    let state = ClassState::new(classroom.clone(), false).expect("the catalogue loads");
+    let mut state = ClassState::new(classroom.clone(), false).expect("the catalogue loads");
+    state.trust_proxy = trust_proxy;
     Server {
         app: app(state, dynlab_web::Limits::default()),
         classroom,
@@ -67,6 +73,8 @@ struct Browser {
     app: Router,
     cookie: Option<String>,
     csrf: Option<String>,
+    /// An `X-Forwarded-For` header to send (a reverse proxy's).
+    forwarded: Option<String>,
 }
 
 struct Answer {
@@ -82,6 +90,7 @@ impl Browser {
             app: server.app.clone(),
             cookie: None,
             csrf: None,
+            forwarded: None,
         }
     }
 
@@ -92,6 +101,9 @@ impl Browser {
         }
         if let Some(t) = &self.csrf {
             req = req.header("x-csrf-token", t);
+        }
+        if let Some(f) = &self.forwarded {
+            req = req.header("x-forwarded-for", f);
         }
         let req = match body {
             Some(b) => req
@@ -726,7 +738,7 @@ async fn sign_in_and_join_are_rate_limited(backend: Backend) {
         rate_max: 3,
         ..Options::default()
     };
-    let server = server(backend, options).await;
+    let server = server(backend, options.clone()).await;
     let mut prof = instructor(&server).await;
     let (_, code, _) = class_with_assignment(&mut prof, "ME 370").await;
     let mut guesser = Browser::new(&server);

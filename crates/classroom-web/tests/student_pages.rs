@@ -369,7 +369,8 @@ async fn student_pages_in_headless_chromium() {
             class.id,
             &NewAssignment {
                 title: Some("Lab 2: the same, last week".into()),
-                worksheet_toml: toml.clone(),
+                // Locked: the team's numbers cannot be changed on its page.
+                worksheet_toml: toml.replacen("[worksheet]", "[worksheet]\nlock = true", 1),
                 opens_at: now - 3 * hour,
                 closes_at: now - hour,
                 team_size: 3,
@@ -973,6 +974,28 @@ async fn student_pages_in_headless_chromium() {
     .await;
     assert_eq!(enabled, json!(0), "nothing to answer with");
     assert!(text(&driver, "a-when").await.contains("Closed since"));
+    // The worksheet locks the team's numbers: their fields are read-only, their sliders off.
+    let locked = js(
+        &driver,
+        "return [...document.querySelectorAll('#params .field.locked')].map(f => { \
+           const name = f.dataset.param; \
+           const slider = document.getElementById('sl-' + name); \
+           return [name, document.getElementById('in-' + name).readOnly, !slider || slider.disabled, \
+                   document.getElementById('team-' + name).textContent]; });",
+        vec![],
+    )
+    .await;
+    let locked = locked.as_array().expect("a list").clone();
+    assert!(locked.len() >= 2, "{locked:?}");
+    for f in &locked {
+        assert_eq!((&f[1], &f[2]), (&json!(true), &json!(true)), "{f}");
+        assert!(
+            f[3].as_str()
+                .unwrap_or("")
+                .contains("fixed by the worksheet"),
+            "{f}"
+        );
+    }
     no_errors(&driver, "a closed assignment").await;
     js(
         &driver,

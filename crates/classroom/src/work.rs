@@ -127,13 +127,17 @@ pub struct StudentGrade {
     pub attempts: u32,
 }
 
-/// A wrong answer that several teams gave.
+/// A wrong answer that several teams gave: the same diagnosed mistake, or the same
+/// distance from each team's own key.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WrongAnswer {
     /// One of the texts typed.
     pub answer: String,
-    /// The value as read (SI), rounded to 3 figures for grouping.
+    /// The value of the example answer as read (SI), to 3 figures.
     pub value_si: Option<f64>,
+    /// For an undiagnosed numeric answer: how far off its team's key, in % of the key,
+    /// to 2 figures (what the group shares: +100 is twice the key, -200 its negative).
+    pub off_percent: Option<f64>,
     /// How many counted attempts gave it.
     pub count: u32,
     /// The diagnosis kind, if the checker recognised the mistake.
@@ -517,32 +521,39 @@ fn question_stats(
     } else {
         grades.iter().map(|g| g.points).sum::<f64>() / (teams.len() as f64 * q.points)
     };
-    // Group wrong answers by (value to 3 figures, or the text when not numeric;
-    // diagnosis).
-    let mut groups: BTreeMap<(String, Option<String>), WrongAnswer> = BTreeMap::new();
+    // Each team has its own numbers, so the same mistake gives each team another value:
+    // group a diagnosed answer by its diagnosis, another numeric one by how far off its
+    // team's key it is (to 2 figures: a factor of 2 is +100 % for every team), and a
+    // choice or an answer without a distance by its text.
+    let mut groups: BTreeMap<String, WrongAnswer> = BTreeMap::new();
     let numeric = matches!(q.kind, QuestionKind::Numeric(_));
     for s in counted
         .iter()
         .filter(|s| s.status == "wrong" || s.status == "close")
     {
-        let rounded = s.value_si.map(|v| dynlab_worksheet::round_sig(v, 3));
-        let key = match (numeric, rounded) {
-            (true, Some(v)) => format!("{v:e}"),
-            _ => s.answer.trim().to_lowercase(),
+        let off = s
+            .verdict
+            .get("off_percent")
+            .and_then(serde_json::Value::as_f64)
+            .filter(|v| v.is_finite())
+            .map(|v| dynlab_worksheet::round_sig(v, 2));
+        let group = match (&s.diagnosis, numeric, off) {
+            (Some(d), _, _) => format!("diagnosis {d}"),
+            (None, true, Some(off)) => format!("off {off:e}"),
+            _ => format!("text {}", s.answer.trim().to_lowercase()),
         };
-        let e = groups
-            .entry((key, s.diagnosis.clone()))
-            .or_insert_with(|| WrongAnswer {
-                answer: s.answer.clone(),
-                value_si: rounded,
-                count: 0,
-                diagnosis: s.diagnosis.clone(),
-                diagnosis_message: s
-                    .verdict
-                    .pointer("/diagnosis/message")
-                    .and_then(|m| m.as_str())
-                    .map(str::to_string),
-            });
+        let e = groups.entry(group).or_insert_with(|| WrongAnswer {
+            answer: s.answer.clone(),
+            value_si: s.value_si.map(|v| dynlab_worksheet::round_sig(v, 3)),
+            off_percent: if s.diagnosis.is_none() { off } else { None },
+            count: 0,
+            diagnosis: s.diagnosis.clone(),
+            diagnosis_message: s
+                .verdict
+                .pointer("/diagnosis/message")
+                .and_then(|m| m.as_str())
+                .map(str::to_string),
+        });
         e.count += 1;
     }
     let mut common_wrong: Vec<WrongAnswer> = groups.into_values().collect();

@@ -963,15 +963,16 @@ async fn gradebook_statistics_and_csv(b: Backend) {
     assert_eq!((st.teams_attempted, st.teams_correct), (2, 1));
     assert!((st.mean_score - (4.0 / 3.0) / (2.0 * 2.0)).abs() < 1e-12);
     assert_eq!(st.values.len(), 5);
-    // The most common wrong answer: Beta's 2·kb three times, diagnosed "twice".
+    // The most common wrong answer: twice the key, Beta's 2·kb three times and Alpha's
+    // 2·ka once, one mistake though the values differ, diagnosed "twice".
     let top = &st.common_wrong[0];
-    assert_eq!((top.count, top.diagnosis.as_deref()), (3, Some("twice")));
+    assert_eq!((top.count, top.diagnosis.as_deref()), (4, Some("twice")));
     assert!(
         top.diagnosis_message
             .as_deref()
             .is_some_and(|m| !m.is_empty())
     );
-    assert_eq!(st.common_wrong[1].count, 1);
+    assert_eq!(st.common_wrong.len(), 1);
     // The CSV: one row per student, formula-looking cells neutralised.
     let csv = w.c.gradebook_csv(&w.staff, w.a.id).await.unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -980,6 +981,31 @@ async fn gradebook_statistics_and_csv(b: Backend) {
     assert!(lines.contains(&",'=Ada,Alpha,2.3333,1.3333,1,0"), "{csv}");
     assert!(lines.contains(&",Cy,Beta,0,0,0,0"), "{csv}");
     assert!(lines.contains(&",Dee,,0,0,0,0"), "{csv}");
+
+    // An undiagnosed mistake two teams share is one group too: the same distance from
+    // each team's own key (+37 %), with two different values.
+    let tc = w.c.create_team(&_nobody, w.a.id, "Gamma").await.unwrap();
+    let kc = key_si(tc.seed, "T");
+    w.c.submit(&cy, w.a.id, "T2", &format!("{} s", 1.37 * 2.0 * kb))
+        .await
+        .unwrap();
+    w.c.submit(&_nobody, w.a.id, "T2", &format!("{} s", 1.37 * 2.0 * kc))
+        .await
+        .unwrap();
+    let g = w.c.gradebook(&w.staff, w.a.id).await.unwrap();
+    let t2 = g.stats.iter().find(|s| s.question == "T2").unwrap();
+    let shared = &t2.common_wrong[0];
+    assert_eq!(
+        (
+            shared.count,
+            shared.diagnosis.as_deref(),
+            shared.off_percent
+        ),
+        (2, None, Some(37.0)),
+        "{:?}",
+        t2.common_wrong
+    );
+    assert_ne!(kb, kc, "two teams' own numbers");
     w.c.close().await;
 }
 

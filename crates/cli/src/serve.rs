@@ -17,6 +17,11 @@ pub struct ServeArgs {
     /// Mark the session cookie Secure: for a server behind an HTTPS proxy.
     #[arg(long)]
     pub secure_cookies: bool,
+    /// The server sits behind a reverse proxy that sets X-Forwarded-For: the rate limits
+    /// of sign-in and join count per client address from that header (without it, every
+    /// client is the proxy, and a class shares one address's limit).
+    #[arg(long)]
+    pub behind_proxy: bool,
     /// On a classroom with no account yet: make a demo instructor (user `demo`, a random
     /// password printed here) and a demo class with teams and attempts, to try the
     /// classroom at once.
@@ -35,8 +40,9 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         let classroom = Classroom::open(&target, Options::default())
             .await
             .map_err(|e| Failure::Run(format!("cannot open the classroom at {}: {e}", where_(&target))))?;
-        let state = dynlab_classroom_web::ClassState::new(classroom.clone(), args.secure_cookies)
+        let mut state = dynlab_classroom_web::ClassState::new(classroom.clone(), args.secure_cookies)
             .map_err(|e| Failure::Run(format!("the compiled-in worksheets do not load (a defect, please report it): {e}")))?;
+        state.trust_proxy = args.behind_proxy;
         let app = dynlab_classroom_web::app(state.clone(), dynlab_web::Limits::default());
         // Bind first, so the URL printed is one that answers (and shows the port of :0).
         let listener = tokio::net::TcpListener::bind(args.addr)

@@ -202,10 +202,14 @@
       if (backend.onDetail) backend.onDetail(detail);
     },
     onError: (e) => Boolean(backend.onError && backend.onError(e)),
-    // The team's numbers, then what the URL changes (the seed is not a parameter).
+    // The team's numbers, then what the URL changes (the seed is not a parameter; on a
+    // locked sheet, not the team's numbers either).
     query() {
       const q = sheetParams();
-      for (const [k, v] of new URLSearchParams(location.search)) if (k !== 'seed') q.set(k, v);
+      const fixed = state.sheet && state.sheet.lock ? new Set(q.keys()) : new Set();
+      for (const [k, v] of new URLSearchParams(location.search)) {
+        if (k !== 'seed' && !fixed.has(k)) q.set(k, v);
+      }
       return q;
     },
     preset: () => sheetParams(),
@@ -228,6 +232,18 @@
         row.classList.add('team-number');
       }
       const whose = drawn.has(name) ? "your team's number" : "the worksheet's value";
+      if (state.sheet.lock) {
+        // Fixed by the worksheet: the field shows the team's number and cannot change.
+        input.value = text;
+        input.readOnly = true;
+        const slider = document.getElementById('sl-' + name);
+        if (slider) slider.disabled = true;
+        row.classList.add('locked');
+        note.textContent = '';
+        note.append(`${whose[0].toUpperCase()}${whose.slice(1)}, fixed by the worksheet: `,
+          dyn.el('strong', { text }));
+        continue;
+      }
       const changed = input.value.trim() !== text.trim();
       row.classList.toggle('what-if', changed);
       note.textContent = '';

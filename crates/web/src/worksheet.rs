@@ -270,6 +270,7 @@ pub fn sheet_json(ws: &Worksheet, seed: u64) -> Result<Value, ApiError> {
         "params": form_params(ws, &variant)?,
         "questions": questions,
         "points": ws.questions.iter().map(|q| q.points).sum::<f64>(),
+        "lock": ws.lock,
     }))
 }
 

@@ -83,6 +83,8 @@ struct RawHeader {
     intro: Option<String>,
     euler_dt: Option<NumOrText>,
     rtol: Option<f64>,
+    #[serde(default)]
+    lock: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -321,6 +323,9 @@ pub struct Worksheet {
     pub questions: Vec<Question>,
     /// The step of the Euler run behind the "Euler result" diagnosis, s.
     pub euler_dt: f64,
+    /// `lock = true`: the parameters the worksheet sets or draws are fixed on its page
+    /// (read-only fields, no "what if"), for a sheet whose point is the team's numbers.
+    pub lock: bool,
 }
 
 impl std::fmt::Debug for Worksheet {
@@ -596,6 +601,7 @@ impl Worksheet {
             draws,
             questions,
             euler_dt,
+            lock: h.lock,
         };
         for (i, q) in sheet.questions.iter().enumerate() {
             sheet
