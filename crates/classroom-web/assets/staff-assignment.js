@@ -1,11 +1,14 @@
 // staff-assignment: an assignment for its class's staff — the teams (drag a student to
 // another team, or the "move to…" list: the keyboard's and the phone's way), the
-// gradebook per team and per student, each question's statistics (a histogram of the
-// submitted values, the most common wrong answers with the checker's diagnosis), and a
-// team's work (its numbers and every attempt, verdicts whole: staff see the key once
-// the question is closed for the team).
+// free-text answers to mark (GET …/unmarked: points and a comment, POST
+// /api/submissions/{id}/mark), the gradebook per team and per student, each question's
+// statistics (a histogram of the submitted values, the most common wrong answers with
+// the checker's diagnosis), and a team's work (its numbers and every attempt, verdicts
+// whole: staff see the key once the question is closed for the team; a free-text
+// answer with its mark, to mark again there).
 //
-// Sources: GET /api/assignments/{id} (the assignment and its teams), its gradebook, its
+// Sources: GET /api/assignments/{id} (the assignment and its teams), its gradebook, the
+// answers to mark, its
 // class (the role, the roster, the other assignments to copy teams from), and, for the
 // questions' words, the catalogue and the lab's GET /api/worksheets/{id} when the
 // assignment's worksheet is one of the lab's (an uploaded one shows question ids only).
@@ -20,6 +23,7 @@
     teams: [], // its teams, with members
     cls: null, // GET /api/classes/{id}: class, roster, assignments
     book: null, // the gradebook
+    unmarked: [], // GET …/unmarked: the free-text answers without a mark, oldest first
     sheet: null, // the lab's description of the worksheet (question texts, units), or null
     activity: null, // the worksheet's activity, when it is in the catalogue
   };
@@ -418,7 +422,9 @@
       if (numeric) {
         card.append(histogram(s.values));
       } else if (q && q.type === 'text') {
-        card.append(el('p', { class: 'note', text: 'Free-text answers: read them in each team\'s work.' }));
+        const left = !s.teams_attempted ? 'none handed in yet'
+          : s.awaiting_mark ? `${s.awaiting_mark} waiting in “To mark”` : 'every team’s latest one marked';
+        card.append(el('p', { class: 'note', text: `Free-text answers: ${left}. Each team’s are in its work.` }));
       }
       if (s.common_wrong.length) {
         card.append(el('h4', { text: 'Most common wrong answers' }),
@@ -431,21 +437,129 @@
     }));
   }
 
+  // ---- marking free-text answers ------------------------------------------------------
+
+  /** The most points a question gives (the gradebook's statistics), or null. */
+  function maxPoints(q) {
+    const s = state.book && state.book.stats.find((x) => x.question === q);
+    return s ? s.max_points : null;
+  }
+
+  function teamName(teamId) {
+    const t = state.teams.find((x) => x.id === teamId);
+    return t ? t.name : `team ${teamId}`;
+  }
+
+  /** A mark in words: "1.5 of 2 points, marked by Prof. Gray". */
+  function markWords(m, max) {
+    return `${pts(m.points)}${max === null ? '' : ` of ${pts(max)}`} point${m.points === 1 && max === null ? '' : 's'}, marked by ${m.marked_by}`;
+  }
+
+  /**
+   * The form that marks submission `s` (ids prefixed with `prefix`, unique on the page):
+   * points from 0 to the question's, a comment, "Mark". A refusal shows beside the field
+   * it names; `done(mark)` runs once the mark is stored.
+   */
+  function markForm(s, prefix, done) {
+    const max = maxPoints(s.question);
+    const id = `${prefix}-${s.id}`;
+    const old = s.mark || null;
+    const points = el('input', {
+      id: `${id}-points`, type: 'number', min: '0', max: max === null ? null : String(max), step: 'any',
+      inputmode: 'decimal', 'data-field': 'points', class: 'mark-points', required: true,
+      value: old ? String(old.points) : null, 'aria-describedby': `err-${id}-points`,
+    });
+    const comment = el('textarea', {
+      id: `${id}-comment`, rows: '2', maxlength: '2000', 'data-field': 'comment', class: 'mark-comment',
+      placeholder: 'for the team (optional)', 'aria-describedby': `err-${id}-comment`,
+    });
+    if (old && old.comment) comment.value = old.comment;
+    const form = el('form', { class: 'mark-form', id: `${id}-form`, novalidate: true, 'data-submission': s.id },
+      el('div', { class: 'field points-field' },
+        el('label', { for: points.id, text: 'Points' }),
+        el('span', { class: 'points-of' }, points, max === null ? null : el('span', { class: 'of', text: ` of ${pts(max)}` })),
+        el('p', { class: 'field-error', id: `err-${points.id}`, role: 'alert' })),
+      el('div', { class: 'field comment-field' },
+        el('label', { for: comment.id, text: 'Comment' }), comment,
+        el('p', { class: 'field-error', id: `err-${comment.id}`, role: 'alert' })),
+      el('p', { class: 'form-error', role: 'alert' }),
+      el('p', { class: 'buttons' }, el('button', {
+        type: 'submit', id: `${id}-submit`, class: 'primary', text: old ? 'Mark again' : 'Mark',
+      })));
+    dynClass.onSubmit(form, async () => {
+      const p = points.value.trim() === '' ? NaN : Number(points.value);
+      if (!Number.isFinite(p) || p < 0 || (max !== null && p > max)) {
+        const e = new Error(max === null ? 'A number of points, 0 or more.' : `A number of points from 0 to ${pts(max)}.`);
+        e.field = 'points';
+        throw e;
+      }
+      const body = { points: p };
+      if (comment.value.trim()) body.comment = comment.value;
+      const mark = await dynClass.api('POST', `/api/submissions/${s.id}/mark`, body);
+      await done(mark);
+    });
+    return form;
+  }
+
+  function showUnmarked() {
+    const list = $('mark-list');
+    const n = state.unmarked.length;
+    $('mark-count').textContent = n ? `${n} answer${n === 1 ? '' : 's'}` : '';
+    $('mark-none').hidden = n > 0;
+    list.replaceChildren(...state.unmarked.map((s) => {
+      const q = question(s.question);
+      return el('li', { class: 'mark-item', id: `tomark-${s.id}`, 'data-submission': s.id, 'data-team': s.team_id },
+        el('p', { class: 'mark-meta' },
+          teamButton(s.team_id, teamName(s.team_id)),
+          el('span', { class: 'who', text: ` · ${s.student_name} · ${when(s.created_at)}` })),
+        el('p', { class: 'mark-q' }, el('code', { text: s.question }),
+          q ? el('span', { class: 'q-text', text: ` ${q.text}` }) : null),
+        el('blockquote', { class: 'mark-answer', text: s.answer }),
+        markForm(s, 'tomark', (m) => marked(s, m)));
+    }));
+  }
+
+  /** After a mark: the queue, the gradebook and (if open) the team's work again. */
+  async function marked(s, m) {
+    const words = `${teamName(s.team_id)}, ${s.question}: ${markWords(m, maxPoints(s.question))}.`;
+    state.unmarked = state.unmarked.filter((x) => x.id !== s.id);
+    showUnmarked();
+    say('mark-msg', `Marked — ${words}`, 'ok');
+    try {
+      const [book, unmarked] = await Promise.all([
+        dynClass.api('GET', `/api/assignments/${assignmentId}/gradebook`),
+        dynClass.api('GET', `/api/assignments/${assignmentId}/unmarked`),
+      ]);
+      state.book = book;
+      state.unmarked = unmarked;
+      showGrades();
+      showStats();
+      showUnmarked();
+    } catch (e) {
+      say('mark-msg', `Marked — ${words} (the gradebook could not be reloaded: ${e.message})`, 'error');
+    }
+    if (!$('work').hidden && $('work').dataset.team === String(s.team_id)) openWork(s.team_id, true);
+  }
+
   // ---- a team's work ------------------------------------------------------------------
 
-  async function openWork(teamId) {
+  /** Opens the team's work (`again`: reloads it where it is, after a mark). */
+  async function openWork(teamId, again) {
     const panel = $('work');
     panel.hidden = false;
     panel.dataset.team = String(teamId);
     panel.dataset.state = 'loading';
-    $('work-body').replaceChildren();
-    $('work-status').textContent = 'Loading…';
-    $('work-status').className = 'status loading';
-    panel.scrollIntoView({ block: 'start' });
-    panel.focus({ preventScroll: true });
+    if (!again) {
+      $('work-body').replaceChildren();
+      $('work-status').textContent = 'Loading…';
+      $('work-status').className = 'status loading';
+      panel.scrollIntoView({ block: 'start' });
+      panel.focus({ preventScroll: true });
+    }
     try {
       const w = await dynClass.api('GET', `/api/teams/${teamId}/work`);
       if (panel.dataset.team !== String(teamId)) return; // another team was asked for since
+      $('work-body').replaceChildren();
       showWork(w);
       $('work-status').textContent = '';
       $('work-status').className = 'status';
@@ -488,6 +602,18 @@
         el('span', { class: `badge ${s.status}`, text: statusWords(s.status) }), ' ',
         el('span', { class: 'message', text: v.message || '' }));
       if (v.key) verdict.append(el('span', { class: 'key' }, 'Key: ', el('strong', { text: v.key })));
+      // A recorded (free-text) answer: its mark, and the form to mark it (again).
+      const text = s.status === 'recorded';
+      const max = text ? maxPoints(s.question) : null;
+      if (text) {
+        verdict.append(s.mark
+          ? el('span', { class: 'mark' }, el('strong', { class: 'mark-points', text: markWords(s.mark, max) }),
+            s.mark.comment ? el('span', { class: 'mark-comment-text', text: s.mark.comment }) : null)
+          : el('span', { class: 'mark awaiting', text: 'not marked yet' }));
+        verdict.append(el('details', { class: 'remark' },
+          el('summary', { text: s.mark ? 'Mark again' : 'Mark it' }),
+          markForm(s, 'remark', (m) => marked(s, m))));
+      }
       // data-label: a phone shows each attempt as a block, the labels before the cells.
       return el('tr', { 'data-submission': s.id, class: s.counted ? '' : 'uncounted' },
         el('td', { class: 'when', text: when(s.created_at, true) }),
@@ -497,7 +623,8 @@
         verdict,
         el('td', {
           class: 'num points', 'data-label': 'Points',
-          text: v.max_points !== undefined ? `${pts(s.points)} / ${pts(v.max_points)}` : pts(s.points),
+          text: text ? (s.mark ? `${pts(s.mark.points)} / ${pts(max)}` : `— / ${pts(max)}`)
+            : v.max_points !== undefined ? `${pts(s.points)} / ${pts(v.max_points)}` : pts(s.points),
         }));
     });
     body.append(el('div', { class: 'table-wrap' }, el('table', { class: 'results attempts stack', id: 'work-attempts' },
@@ -551,13 +678,15 @@
         document.body.dataset.state = 'error';
         return;
       }
-      const [a, book] = await Promise.all([
+      const [a, book, unmarked] = await Promise.all([
         dynClass.api('GET', `/api/assignments/${assignmentId}`),
         dynClass.api('GET', `/api/assignments/${assignmentId}/gradebook`),
+        dynClass.api('GET', `/api/assignments/${assignmentId}/unmarked`),
       ]);
       state.assignment = a.assignment;
       state.teams = a.teams;
       state.book = book;
+      state.unmarked = unmarked;
       const [cls] = await Promise.all([
         dynClass.api('GET', `/api/classes/${state.assignment.class_id}`),
         describeSheet(),
@@ -570,6 +699,7 @@
       }
       showAbout();
       showTeams();
+      showUnmarked();
       showGrades();
       showStats();
       $('page').hidden = false;
