@@ -52,14 +52,33 @@
     $('#team-code').textContent = dynClass.code(team.code);
   }
 
+  /** Points as the worksheet page shows them: at most two decimals. */
+  const pts = (x) => String(Math.round(x * 100) / 100);
+
+  /** The staff's mark of a free-text answer in words; the team's latest recorded answer
+   * (the one the gradebook counts) says so while it waits for one. */
+  function markOf(q, s, latest) {
+    if (q.type !== 'text' || s.status !== 'recorded') return undefined;
+    if (s.mark) {
+      return {
+        text: `Mark: ${pts(s.mark.points)} of ${pts(q.points)} point${q.points === 1 ? '' : 's'} — marked by ${s.mark.marked_by}`,
+        comment: s.mark.comment || null,
+      };
+    }
+    return s === latest ? { text: 'Awaiting the instructor’s mark.', awaiting: true } : undefined;
+  }
+
   /** The team's work as the worksheet page's progress: per question, the last verdict,
-   * the last answer, and every answer with who handed it in. */
+   * the last answer, and every answer with who handed it in (and a free-text answer's
+   * mark). */
   function progressOf(p) {
     const byQuestion = {};
     for (const s of p.work.submissions) (byQuestion[s.question] = byQuestion[s.question] || []).push(s);
     return p.sheet.questions.map((q) => {
       const subs = byQuestion[q.id] || [];
       const last = subs[subs.length - 1];
+      const recorded = subs.filter((s) => s.status === 'recorded');
+      const latest = recorded[recorded.length - 1];
       return {
         question: q.id,
         verdict: last ? last.verdict : null,
@@ -71,6 +90,7 @@
           status: s.verdict.status,
           message: s.verdict.message,
           at: s.created_at,
+          mark: markOf(q, s, latest),
         })),
       };
     });

@@ -14,6 +14,8 @@
 //   load()          → {sheet, progress}: the sheet as GET /api/worksheets/{id}?seed=N
 //                     answers it, and the progress: a list of {question, verdict,
 //                     answer, attempts?}, or a function answering a promise of one
+//                     (an attempt: {who, mine, answer, status, message, at, mark?},
+//                     mark: {text, comment?, awaiting?}, the staff's mark in words)
 //                     (asked once the questions are shown), or null
 //   submit(q, text) → the verdict of that answer (the backend keeps what counted)
 //   watch(f)        optional: the backend calls f({progress, readOnly}) when the
@@ -406,7 +408,9 @@
       list.append(dyn.el('li', { class: `attempt ${a.status}`, 'data-status': a.status },
         dyn.el('span', { class: 'a-answer', text: answerLabel(q, a.answer) }),
         dyn.el('span', { class: 'a-who', text: ` — submitted by ${a.who}${a.mine ? ' (you)' : ''}${when ? ' at ' + when : ''}` }),
-        dyn.el('span', { class: 'a-message', text: a.message })));
+        dyn.el('span', { class: 'a-message', text: a.message }),
+        a.mark ? dyn.el('span', { class: `a-mark${a.mark.awaiting ? ' awaiting' : ''}`, text: a.mark.text }) : null,
+        a.mark && a.mark.comment ? dyn.el('span', { class: 'a-comment', text: a.mark.comment }) : null));
     }
   }
 
