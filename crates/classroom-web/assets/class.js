@@ -1,7 +1,7 @@
 // `/class` (templates/class.html): after GET /api/session, the sign-in forms (join a
 // class, sign in again, staff sign-in), a student's assignments, or a staff member's
-// classes with a form for a new one. A join answers the personal rejoin code, which is
-// shown here once: the server keeps only its hash.
+// classes with a form for a new one and a button for a demo class. A join answers the
+// personal rejoin code, which is shown here once: the server keeps only its hash.
 'use strict';
 
 (function () {
@@ -111,6 +111,27 @@
   dynClass.onSubmit($('#class-form'), async () => {
     const c = await dynClass.api('POST', '/api/classes', { name: $('#class-name').value });
     location.assign(`/class/classes/${enc(c.id)}`);
+  });
+
+  // The demo class takes a few seconds (15 joins and some 60 answers, each checked):
+  // the button stays disabled and the line says so until its page opens.
+  $('#demo-make').addEventListener('click', async (ev) => {
+    const button = ev.currentTarget;
+    const line = $('#demo-progress');
+    button.disabled = true;
+    line.className = 'status loading';
+    line.textContent = 'Making the demo class: students joining, teams forming, answers checked… (a few seconds)';
+    document.body.dataset.demo = 'making';
+    try {
+      const demo = await dynClass.api('POST', '/api/classes/demo');
+      line.textContent = 'Made: opening it…';
+      location.assign(`/class/classes/${enc(demo.class_id)}`);
+    } catch (e) {
+      button.disabled = false;
+      line.className = 'status error';
+      line.textContent = 'No demo class: ' + e.message;
+      document.body.dataset.demo = 'error';
+    }
   });
 
   // ---- signing out --------------------------------------------------------------------------
