@@ -29,10 +29,33 @@ pub struct ServeArgs {
     pub demo: bool,
 }
 
+/// A line on the console that may be gone: a server whose output was piped into
+/// `head`, or whose terminal closed, goes on serving (main restores the default SIGPIPE
+/// for the other commands, which would kill it; `serve` ignores the signal, and a failed
+/// write is dropped).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+macro_rules! say_err {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 /// How often expired sessions and old rate-limit counts are deleted.
 const PURGE_EVERY: std::time::Duration = std::time::Duration::from_secs(3600);
 
 pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
+    #[cfg(unix)]
+    // SAFETY: called before the server's threads start; SIG_IGN is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+    }
     let target = args.store.target();
     let runtime = tokio::runtime::Runtime::new()
         .map_err(|e| Failure::Run(format!("cannot start the server: {e}")))?;
@@ -49,15 +72,15 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
             .await
             .map_err(|e| Failure::Run(format!("cannot listen on {}: {e}", args.addr)))?;
         let local = listener.local_addr().unwrap_or(args.addr);
-        println!("dynlab serving on http://{local}/ (Ctrl-C stops it)");
-        println!("classroom stored in {}", where_(&target));
+        say!("dynlab serving on http://{local}/ (Ctrl-C stops it)");
+        say!("classroom stored in {}", where_(&target));
         let setup_token = match (args.demo, classroom.setup_token()) {
             (true, Some(token)) => {
                 demo(&classroom, &state, token, local).await?;
                 None
             }
             (true, None) => {
-                println!(
+                say!(
                     "--demo: this classroom has accounts already; sign in and press \"Make a demo class\" on http://{local}/class (or start on a new --data DIR)"
                 );
                 None
@@ -65,7 +88,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
             (false, token) => token,
         };
         if let Some(token) = setup_token {
-            println!(
+            say!(
                 "first start: the instructor's account is made at\n  http://{local}/class/setup#{token}\n(a one-time link, valid for 24 h; on another machine use this server's address)"
             );
         }
@@ -76,7 +99,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
                 loop {
                     every.tick().await;
                     if let Err(e) = c.purge_expired().await {
-                        eprintln!("dynlab classroom: purging expired sessions: {e}");
+                        say_err!("dynlab classroom: purging expired sessions: {e}");
                     }
                 }
             })
@@ -107,11 +130,13 @@ async fn demo(
         .create_demo_class(&staff, &state.catalog)
         .await
         .map_err(failed)?;
-    println!("demo class made: sign in at http://{local}/class as user demo, password {password}");
+    say!("demo class made: sign in at http://{local}/class as user demo, password {password}");
     if let Some(s) = made.students.first() {
-        println!(
+        say!(
             "  or as a student: join code {}, name {}, rejoin code {} (\"Sign in again\")",
-            made.join_code, s.name, s.rejoin_code
+            made.join_code,
+            s.name,
+            s.rejoin_code
         );
     }
     Ok(())
