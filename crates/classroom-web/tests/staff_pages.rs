@@ -688,8 +688,8 @@ async fn the_staff_pages_in_headless_chromium() {
         .map(|b| b[1].as_u64().unwrap_or(0))
         .sum();
     assert_eq!(outside, 2, "the deg/s answers outside the bulk: {bars:?}");
-    // The wrong answers as the library groups them (by value to 3 figures: each team's
-    // deg/s slip is its own, since each team has its own numbers), each diagnosed.
+    // The wrong answers as the library groups them: both teams' deg/s slips are one
+    // mistake (grouped by the diagnosis, though each team has its own numbers).
     let listed = js(
         &driver,
         "return [...document.querySelectorAll(arguments[0] + ' ol.wrong li')].map(l => [
@@ -712,7 +712,8 @@ async fn the_staff_pages_in_headless_chromium() {
         })
         .collect();
     assert_eq!(listed, json!(want));
-    assert_eq!(stats.common_wrong.len(), 2);
+    assert_eq!(stats.common_wrong.len(), 1);
+    assert_eq!(stats.common_wrong[0].count, 2);
     assert!(
         stats
             .common_wrong

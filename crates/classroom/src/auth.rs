@@ -28,6 +28,10 @@ pub struct Staff {
     is_admin: bool,
     #[serde(skip)]
     token_hash: Option<String>,
+    /// The session's CSRF token, when this proof came from [`Classroom::authenticate`]
+    /// (read with the session, so checking it costs no second query).
+    #[serde(skip)]
+    csrf: Option<String>,
 }
 
 impl Staff {
@@ -57,6 +61,9 @@ pub struct StudentSession {
     name: String,
     #[serde(skip)]
     token_hash: String,
+    /// The session's CSRF token (see [`Staff`]'s).
+    #[serde(skip)]
+    csrf: Option<String>,
 }
 
 impl StudentSession {
@@ -216,6 +223,7 @@ impl Classroom {
             display_name,
             is_admin: true,
             token_hash: None,
+            csrf: None,
         };
         self.new_staff_session(staff).await
     }
@@ -298,6 +306,7 @@ impl Classroom {
                     display_name,
                     is_admin,
                     token_hash: None,
+                    csrf: None,
                 };
                 self.new_staff_session(staff).await
             }
@@ -394,6 +403,7 @@ impl Classroom {
                 class_id,
                 name,
                 token_hash: secret::hash_token(&session.token),
+                csrf: Some(session.csrf.clone()),
             },
             session,
             rejoin_code,
@@ -429,6 +439,7 @@ impl Classroom {
                 class_id,
                 name,
                 token_hash: secret::hash_token(&session.token),
+                csrf: Some(session.csrf.clone()),
             },
             session,
         ))
@@ -447,7 +458,7 @@ impl Classroom {
     pub async fn authenticate(&self, token: &str) -> Result<Caller> {
         let hash = secret::hash_token(token);
         let row = with_pool!(&self.pool, p => sqlx::query(
-            "SELECT s.staff_id, s.student_id, s.expires_at,
+            "SELECT s.staff_id, s.student_id, s.expires_at, s.csrf_token,
                     st.username, st.display_name, st.is_admin,
                     su.class_id, su.name
              FROM sessions s
@@ -457,13 +468,21 @@ impl Classroom {
             .bind(&hash).fetch_optional(p).await?
             .map(|r| -> Result<_, sqlx::Error> {
                 Ok((r.try_get::<Option<i64>, _>("staff_id")?, r.try_get::<Option<i64>, _>("student_id")?,
-                    r.try_get::<i64, _>("expires_at")?,
+                    (r.try_get::<i64, _>("expires_at")?, r.try_get::<String, _>("csrf_token")?),
                     r.try_get::<Option<String>, _>("username")?, r.try_get::<Option<String>, _>("display_name")?,
                     r.try_get::<Option<bool>, _>("is_admin")?,
                     r.try_get::<Option<i64>, _>("class_id")?, r.try_get::<Option<String>, _>("name")?))
             }).transpose()?);
-        let Some((staff_id, student_id, expires_at, username, display, admin, class_id, name)) =
-            row
+        let Some((
+            staff_id,
+            student_id,
+            (expires_at, csrf),
+            username,
+            display,
+            admin,
+            class_id,
+            name,
+        )) = row
         else {
             return Err(Error::Unauthenticated("no such session"));
         };
@@ -477,12 +496,14 @@ impl Classroom {
                 display_name: display.unwrap_or_default(),
                 is_admin: admin.unwrap_or(false),
                 token_hash: Some(hash),
+                csrf: Some(csrf),
             })),
             (_, Some(student_id)) => Ok(Caller::Student(StudentSession {
                 student_id,
                 class_id: class_id.unwrap_or_default(),
                 name: name.unwrap_or_default(),
                 token_hash: hash,
+                csrf: Some(csrf),
             })),
             _ => Err(Error::Internal("a session with no owner".into())),
         }
@@ -490,6 +511,13 @@ impl Classroom {
 
     /// Checks the CSRF token sent with a state-changing request against the session's.
     pub async fn check_csrf(&self, caller: &Caller, presented: &str) -> Result<()> {
+        if let Some(known) = caller_csrf(caller) {
+            return if secret::constant_time_eq(known, presented) {
+                Ok(())
+            } else {
+                Err(Error::Forbidden("missing or wrong CSRF token"))
+            };
+        }
         let hash = caller_hash(caller).ok_or(Error::Forbidden("no session"))?;
         let csrf: Option<String> = with_pool!(&self.pool, p => sqlx::query(
             "SELECT csrf_token FROM sessions WHERE token_hash = $1")
@@ -503,6 +531,9 @@ impl Classroom {
     /// The CSRF token of the caller's session, for a page that was loaded after the
     /// session began (the web layer's "who am I").
     pub async fn csrf_of(&self, caller: &Caller) -> Result<String> {
+        if let Some(known) = caller_csrf(caller) {
+            return Ok(known.to_string());
+        }
         let hash = caller_hash(caller).ok_or(Error::Forbidden("no session"))?;
         let csrf: Option<String> = with_pool!(&self.pool, p => sqlx::query(
             "SELECT csrf_token FROM sessions WHERE token_hash = $1")
@@ -571,6 +602,13 @@ impl Classroom {
             .bind(&bucket).bind(now).execute(c).await?.rows_affected());
         tx.commit().await?;
         Ok(())
+    }
+}
+
+fn caller_csrf(caller: &Caller) -> Option<&str> {
+    match caller {
+        Caller::Staff(s) => s.csrf.as_deref(),
+        Caller::Student(s) => s.csrf.as_deref(),
     }
 }
 
