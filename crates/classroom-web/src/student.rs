@@ -28,7 +28,14 @@ fn public_work(view: TeamView) -> Result<Value, Refusal> {
             .or_insert_with(|| json!({"points": 0.0, "attempts": 0, "last": null}));
         if let Value::Object(o) = entry {
             let best = o.get("points").and_then(Value::as_f64).unwrap_or(0.0);
-            o.insert("points".into(), json!(best.max(s.points)));
+            let points = if s.status == "recorded" {
+                // A free-text answer: the team's latest one counts, with its mark (0 until
+                // the instructor marks it), as in the gradebook.
+                s.mark.as_ref().map_or(0.0, |m| m.points)
+            } else {
+                best.max(s.points)
+            };
+            o.insert("points".into(), json!(points));
             let used = o.get("attempts").and_then(Value::as_u64).unwrap_or(0);
             o.insert("attempts".into(), json!(used + u64::from(s.counted)));
             o.insert("last".into(), verdict.clone());

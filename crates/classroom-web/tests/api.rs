@@ -341,6 +341,58 @@ async fn a_term_from_the_setup_link_to_the_gradebook(backend: Backend) {
     );
     assert!(csv.text.lines().count() == 4, "{}", csv.text);
 
+    // A free-text answer, marked by the instructor: the team sees the points and the
+    // comment, its progress counts them; a student cannot mark, nor beyond the points.
+    let text = ada
+        .ok(
+            &format!("/api/my/assignments/{a}/submit"),
+            json!({"question": "eom", "answer": "theta'' = -(g/L) sin(theta)"}),
+        )
+        .await;
+    assert_eq!(text["verdict"]["status"], "recorded", "{text}");
+    let sid = text["id"].as_i64().expect("an id");
+    let queue = prof.read(&format!("/api/assignments/{a}/unmarked")).await;
+    assert_eq!(queue[0]["id"].as_i64(), Some(sid), "{queue}");
+    let by_student = ada
+        .post(
+            &format!("/api/submissions/{sid}/mark"),
+            json!({"points": 1}),
+        )
+        .await;
+    assert_eq!(by_student.status, StatusCode::FORBIDDEN);
+    let too_many = prof
+        .post(
+            &format!("/api/submissions/{sid}/mark"),
+            json!({"points": 5}),
+        )
+        .await;
+    assert_eq!(
+        too_many.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        too_many.text
+    );
+    assert_eq!(too_many.body["field"], "points");
+    prof.ok(
+        &format!("/api/submissions/{sid}/mark"),
+        json!({"points": 1, "comment": "and the small-angle form?"}),
+    )
+    .await;
+    let work = cyd.read(&format!("/api/my/assignments/{a}")).await["work"].clone();
+    assert_eq!(work["progress"]["eom"]["points"], 1.0, "{work}");
+    let marked = work["submissions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"].as_i64() == Some(sid))
+        .expect("the answer")
+        .clone();
+    assert_eq!(marked["mark"]["comment"], "and the small-angle form?");
+    assert_eq!(
+        prof.read(&format!("/api/assignments/{a}/unmarked")).await,
+        json!([])
+    );
+
     // Sign out: the cookie is cleared and the old session is refused.
     let old = ada.clone();
     let out = ada.post("/api/session/logout", json!({})).await;
