@@ -822,19 +822,57 @@ async fn sign_in_and_join_are_rate_limited(backend: Backend) {
         .parse()
         .expect("seconds");
     assert!((1..=600).contains(&wait), "{wait}");
-    for name in ["A", "B", "C"] {
+    // Joining with the right code is no guess: more students than the limit join from
+    // one address (a lecture hall behind one NAT) ...
+    for name in ["A", "B", "C", "D", "E"] {
         student(&server, &code, name).await;
     }
-    let fourth = Browser::new(&server)
-        .post("/api/session/join", json!({"join_code": code, "name": "D"}))
-        .await;
+    // ... while wrong codes are counted: the fourth attempt after three is refused, the
+    // right code too, with the wait. A header a client writes itself changes nothing
+    // unless the server is told it sits behind a proxy.
+    let join = |server: &Server, code: &str, name: &str, from: Option<&str>| {
+        let mut b = Browser::new(server);
+        b.forwarded = from.map(str::to_string);
+        let body = json!({"join_code": code, "name": name});
+        async move { b.post("/api/session/join", body).await }
+    };
+    for i in 0..3 {
+        let got = join(&server, "WRONGCODE", &format!("G{i}"), None).await;
+        assert_eq!(got.status, StatusCode::UNAUTHORIZED, "{}", got.text);
+    }
+    let refused = join(&server, &code, "F", Some("203.0.113.9")).await;
     assert_eq!(
-        fourth.status,
+        refused.status,
         StatusCode::TOO_MANY_REQUESTS,
         "{}",
-        fourth.text
+        refused.text
     );
-    assert!(fourth.headers.contains_key(header::RETRY_AFTER));
+    assert!(refused.headers.contains_key(header::RETRY_AFTER));
+
+    // Behind a proxy, each client's address is the proxy's last X-Forwarded-For entry
+    // (what the client claims comes first): one client's guesses do not lock the class out.
+    let proxied = server_with(backend, options, true).await;
+    let mut prof = instructor(&proxied).await;
+    let (_, code, _) = class_with_assignment(&mut prof, "ME 370").await;
+    for i in 0..3 {
+        let got = join(
+            &proxied,
+            "WRONGCODE",
+            &format!("G{i}"),
+            Some("10.9.9.9, 198.51.100.1"),
+        )
+        .await;
+        assert_eq!(got.status, StatusCode::UNAUTHORIZED, "{}", got.text);
+    }
+    let guesser = join(&proxied, &code, "A", Some("10.9.9.9, 198.51.100.1")).await;
+    assert_eq!(
+        guesser.status,
+        StatusCode::TOO_MANY_REQUESTS,
+        "{}",
+        guesser.text
+    );
+    let other = join(&proxied, &code, "A", Some("198.51.100.1, 198.51.100.2")).await;
+    assert_eq!(other.status, StatusCode::OK, "{}", other.text);
 }
 
 async fn refusals_name_the_field(backend: Backend) {

@@ -14,6 +14,11 @@ use crate::{Classroom, MAX_NAME, MAX_STUDENT_NUMBER, check_text, now_ms};
 use serde::Serialize;
 use sqlx::Row;
 
+/// An address may make this many times [`Options::rate_max`](crate::Options) students
+/// (joins with a right code) per window, where it may make `rate_max` wrong guesses:
+/// 1000 per 10 minutes by default, a lecture hall behind one NAT.
+pub const JOINS_PER_GUESS: u32 = 50;
+
 /// Passwords: at least this many bytes.
 pub const MIN_PASSWORD: usize = 10;
 /// Passwords: at most this many bytes (argon2 takes any length; this bounds the work).
@@ -348,8 +353,33 @@ impl Classroom {
         name: &str,
         student_number: Option<&str>,
     ) -> Result<Joined> {
-        self.throttle(&format!("join:{client}")).await?;
-        self.join_unthrottled(join_code, name, student_number).await
+        // Students made from one address: many, since a lecture hall behind one NAT
+        // joins at once, but not without end.
+        self.throttle_max(
+            &format!("joined:{client}"),
+            self.options.rate_max.saturating_mul(JOINS_PER_GUESS),
+        )
+        .await?;
+        let guesses = format!("join:{client}");
+        self.throttle(&guesses).await?;
+        let joined = self.join_unthrottled(join_code, name, student_number).await;
+        self.refund_unless_guess(&guesses, &joined).await?;
+        joined
+    }
+
+    /// A join or rejoin counts against its address's guesses only when it was one: a
+    /// wrong code. Counted before the attempt (so that guesses sent in parallel are all
+    /// counted) and given back after any other outcome.
+    async fn refund_unless_guess<T>(&self, bucket: &str, outcome: &Result<T>) -> Result<()> {
+        if matches!(outcome, Err(Error::Unauthenticated(_))) {
+            return Ok(());
+        }
+        let bucket = truncate(bucket, 200);
+        with_pool!(&self.pool, p => sqlx::query(
+            "DELETE FROM rate_attempts WHERE id =
+                 (SELECT id FROM rate_attempts WHERE bucket = $1 ORDER BY id DESC LIMIT 1)")
+            .bind(&bucket).execute(p).await?.rows_affected());
+        Ok(())
     }
 
     /// [`Classroom::join`] without the rate limit: the crate's own students (the demo
@@ -419,7 +449,19 @@ impl Classroom {
         name: &str,
         rejoin_code: &str,
     ) -> Result<(StudentSession, Session)> {
-        self.throttle(&format!("join:{client}")).await?;
+        let guesses = format!("join:{client}");
+        self.throttle(&guesses).await?;
+        let signed_in = self.rejoin_counted(join_code, name, rejoin_code).await;
+        self.refund_unless_guess(&guesses, &signed_in).await?;
+        signed_in
+    }
+
+    async fn rejoin_counted(
+        &self,
+        join_code: &str,
+        name: &str,
+        rejoin_code: &str,
+    ) -> Result<(StudentSession, Session)> {
         let name = check_text("name", name, MAX_NAME)?;
         let class_id = self.class_by_code(join_code).await?;
         // Per student too, so guesses of one student's code from many addresses add up.
@@ -581,6 +623,11 @@ impl Classroom {
     /// [`Options::rate_window`](crate::Options). Stored in the database, so every
     /// replica sees the same counts; a refused attempt is not counted.
     pub async fn throttle(&self, bucket: &str) -> Result<()> {
+        self.throttle_max(bucket, self.options.rate_max).await
+    }
+
+    /// [`Classroom::throttle`] with its own most attempts per window.
+    async fn throttle_max(&self, bucket: &str, max: u32) -> Result<()> {
         let bucket = truncate(bucket, 200);
         let now = now_ms();
         let window = self.options.rate_window.as_millis() as i64;
@@ -590,9 +637,9 @@ impl Classroom {
             "SELECT at FROM rate_attempts WHERE bucket = $1 AND at > $2 ORDER BY at")
             .bind(&bucket).bind(since).fetch_all(c).await?
             .iter().map(|r| r.try_get("at")).collect::<Result<_, _>>()?);
-        if rows.len() >= self.options.rate_max as usize {
+        if rows.len() >= max as usize {
             // The oldest attempt in the window leaves it first.
-            let oldest = rows[rows.len() - self.options.rate_max as usize];
+            let oldest = rows[rows.len() - max as usize];
             let retry_ms = (oldest + window - now).max(1);
             return Err(Error::RateLimited {
                 retry_after_s: (retry_ms as u64).div_ceil(1000),

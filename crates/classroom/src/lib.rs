@@ -102,8 +102,8 @@ pub mod secret;
 mod work;
 
 pub use auth::{
-    Caller, Joined, MAX_PASSWORD, MIN_PASSWORD, Operator, Session, Staff, StaffAccount,
-    StudentSession,
+    Caller, JOINS_PER_GUESS, Joined, MAX_PASSWORD, MIN_PASSWORD, Operator, Session, Staff,
+    StaffAccount, StudentSession,
 };
 pub use class::{
     Assignment, AttemptsPolicy, CatalogEntry, Class, ClassRole, MAX_ROSTER_BYTES, MAX_ROSTER_ROWS,

@@ -495,9 +495,10 @@ fn two_replicas_on_one_postgres_share_sessions_and_work() {
     assert_eq!(me.ok("GET /api/session on A")["signed_in"], json!(false));
 }
 
-/// The limit the other tests join around: 20 joins per client address per 10 minutes
-/// (`dynlab_classroom::Options::rate_max`, `rate_window`), then a 429 with Retry-After,
-/// while a student on another address still joins.
+/// The join limit per client address: 20 wrong codes per 10 minutes
+/// (`dynlab_classroom::Options::rate_max`, `rate_window`), then a 429 with Retry-After
+/// even for the right code, while a student on another address still joins; joins with
+/// the right code are not guesses (a lecture hall behind one NAT joins at once).
 #[test]
 fn joins_are_limited_per_client_address() {
     let db = fresh(Backend::Sqlite);
@@ -513,17 +514,27 @@ fn joins_are_limited_per_client_address() {
         .expect("join")
     };
     let mut shared = Conn::from(server.addr, phone(0));
-    for i in 0..20 {
+    for i in 0..25 {
         let joined = join(&mut shared, &format!("Student {i}"));
         assert_eq!(joined.status, 200, "join {i}: {}", joined.body);
     }
-    let refused = join(&mut shared, "Student 20");
+    for i in 0..20 {
+        let guess = shared
+            .post(
+                "/api/session/join",
+                None,
+                &json!({"join_code": "WRONGCODE", "name": format!("Guess {i}")}),
+            )
+            .expect("join");
+        assert_eq!(guess.status, 401, "guess {i}: {}", guess.body);
+    }
+    let refused = join(&mut shared, "Student 25");
     assert_eq!(refused.status, 429, "{}", refused.body);
     let retry: u64 = refused
         .header("retry-after")
         .and_then(|s| s.parse().ok())
         .expect("a Retry-After in seconds");
     assert!((1..=600).contains(&retry), "{retry}");
-    let elsewhere = join(&mut Conn::from(server.addr, phone(1)), "Student 20");
+    let elsewhere = join(&mut Conn::from(server.addr, phone(1)), "Student 25");
     assert_eq!(elsewhere.status, 200, "{}", elsewhere.body);
 }
