@@ -168,6 +168,8 @@
   // ---- the source of the activity page's parameters ---------------------------------------
 
   const sheetParams = () => new URLSearchParams((state.sheet && state.sheet.params) || {});
+  /** The model file of a worksheet on a model (null for one of dynlab's activities). */
+  const modelText = () => (state.sheet && state.sheet.model) || null;
 
   window.dynSource = {
     name: () => state.activity,
@@ -183,10 +185,18 @@
       await loadSheet();
       if (!state.sheet) throw state.loadError;
       state.activity = state.sheet.activity;
+      // A worksheet on a model file: the page is the model's (the model API runs it).
+      if (modelText()) {
+        return dyn.fetchJson('/api/models/detail', {
+          method: 'POST',
+          headers: { 'Content-Type': 'application/json' },
+          body: JSON.stringify({ model: modelText() }),
+        });
+      }
       return dyn.fetchJson(`/api/activities/${enc(state.activity)}`);
     },
-    url: (kind) => `/api/activities/${enc(state.activity)}/${kind}`,
-    body: (b) => b,
+    url: (kind) => (modelText() ? `/api/models/${kind}` : `/api/activities/${enc(state.activity)}/${kind}`),
+    body: (b) => (modelText() ? { model: modelText(), ...b } : b),
     // The URL keeps what the backend keeps and what the student changed from the team's
     // numbers; each field of the team's numbers says whether it still holds them.
     syncUrl(qs) {
@@ -199,7 +209,7 @@
     },
     onDetail(detail) {
       const crumb = $('#crumb-activity');
-      if (crumb) crumb.href = `/activities/${enc(state.activity)}`;
+      if (crumb) crumb.href = modelText() ? '/models' : `/activities/${enc(state.activity)}`;
       document.title = `Worksheet: ${detail.title} — dynlab`;
       if (backend.onDetail) backend.onDetail(detail);
     },

@@ -271,6 +271,8 @@ pub fn sheet_json(ws: &Worksheet, seed: u64) -> Result<Value, ApiError> {
         "questions": questions,
         "points": ws.questions.iter().map(|q| q.points).sum::<f64>(),
         "lock": ws.lock,
+        // A worksheet on a model file: the page runs the model (POST /api/models/run).
+        "model": ws.activity.model_text(),
     }))
 }
 
