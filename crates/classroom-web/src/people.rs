@@ -4,6 +4,7 @@
 use crate::ClassState;
 use crate::error::Refusal;
 use crate::session::{AsAnyone, Client, cleared_cookie, session_cookie, with_cookie};
+use crate::staff::private;
 use axum::Json;
 use axum::extract::State;
 use axum::extract::rejection::JsonRejection;
@@ -15,27 +16,15 @@ use serde_json::{Value, json};
 /// `GET /api/session`: who is signed in, with the CSRF token the pages send back.
 /// Without a session (or with an expired one) `{"signed_in": false}`.
 pub async fn me(State(state): State<ClassState>, headers: axum::http::HeaderMap) -> Response {
-    let token = axum_extra::extract::cookie::CookieJar::from_headers(&headers)
-        .get(crate::session::COOKIE)
-        .map(|c| c.value().to_string());
-    let caller = match token {
+    let caller = match crate::session::token(&headers) {
         Some(t) => state.classroom.authenticate(&t).await.ok(),
         None => None,
     };
     let Some(caller) = caller else {
-        return with_no_store(json!({"signed_in": false}));
+        return private(json!({"signed_in": false}));
     };
     let csrf = state.classroom.csrf_of(&caller).await.unwrap_or_default();
-    with_no_store(caller_json(&caller, &csrf))
-}
-
-fn with_no_store(v: Value) -> Response {
-    let mut r = axum::response::IntoResponse::into_response(Json(v));
-    r.headers_mut().insert(
-        axum::http::header::CACHE_CONTROL,
-        axum::http::HeaderValue::from_static("no-store"),
-    );
-    r
+    private(caller_json(&caller, &csrf))
 }
 
 fn caller_json(caller: &Caller, csrf: &str) -> Value {

@@ -38,16 +38,16 @@ pub struct AsStudent(pub StudentSession);
 /// Anyone signed in.
 pub struct AsAnyone(pub Caller);
 
-/// The session token from the request's cookie, if any.
-fn token(parts: &Parts) -> Option<String> {
-    CookieJar::from_headers(&parts.headers)
+/// The session token from a request's cookie, if any.
+pub(crate) fn token(headers: &axum::http::HeaderMap) -> Option<String> {
+    CookieJar::from_headers(headers)
         .get(COOKIE)
         .map(|c| c.value().to_string())
 }
 
 /// The caller of a request, with the CSRF token checked unless the method is safe.
 async fn caller(parts: &Parts, state: &ClassState) -> Result<Caller, Response> {
-    let Some(token) = token(parts) else {
+    let Some(token) = token(&parts.headers) else {
         return Err(refusal(
             StatusCode::UNAUTHORIZED,
             "sign in first (no session)",
