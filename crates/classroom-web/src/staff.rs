@@ -197,6 +197,7 @@ pub async fn create_assignment(
         closes_at: b.closes_at,
         team_size: b.team_size,
         attempts: b.attempts,
+        roles: None,
     };
     Ok(private(
         state.classroom.create_assignment(&staff, id, &new).await?,

@@ -69,6 +69,7 @@ async fn a_model_assignment_runs_the_model_with_the_teams_numbers() {
                 closes_at: now + 3_600_000,
                 team_size: 4,
                 attempts: Default::default(),
+                roles: None,
             },
         )
         .await

@@ -359,6 +359,7 @@ async fn student_pages_in_headless_chromium() {
                 closes_at: now + 2 * hour,
                 team_size: 3,
                 attempts: Default::default(),
+                roles: None,
             },
         )
         .await
@@ -375,6 +376,7 @@ async fn student_pages_in_headless_chromium() {
                 closes_at: now - hour,
                 team_size: 3,
                 attempts: Default::default(),
+                roles: None,
             },
         )
         .await

@@ -69,6 +69,7 @@ async fn main() {
                 closes_at: now_ms() + 3_600_000,
                 team_size: 4,
                 attempts: AttemptsPolicy::Worksheet,
+                roles: None,
             },
         )
         .await

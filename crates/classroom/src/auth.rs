@@ -659,7 +659,7 @@ fn caller_csrf(caller: &Caller) -> Option<&str> {
     }
 }
 
-fn caller_hash(caller: &Caller) -> Option<&str> {
+pub(crate) fn caller_hash(caller: &Caller) -> Option<&str> {
     match caller {
         Caller::Staff(s) => s.token_hash.as_deref(),
         Caller::Student(s) => Some(&s.token_hash),

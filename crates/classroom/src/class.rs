@@ -14,6 +14,7 @@
 
 use crate::db::{with_pool, with_tx};
 use crate::error::{Error, Result, conflict, invalid, is_unique_violation};
+use crate::roles::Roles;
 use crate::secret::{self, JOIN_CODE_LEN, TEAM_CODE_LEN};
 use crate::{Classroom, MAX_NAME, MAX_STUDENT_NUMBER, Staff, StudentSession, check_text, now_ms};
 use dynlab_worksheet::Worksheet;
@@ -132,6 +133,9 @@ pub struct NewAssignment {
     /// Attempts per question.
     #[serde(default)]
     pub attempts: AttemptsPolicy,
+    /// The team's roles (none: every member hands in answers).
+    #[serde(default)]
+    pub roles: Option<Roles>,
 }
 
 /// An assignment.
@@ -156,6 +160,8 @@ pub struct Assignment {
     pub team_size: u32,
     /// Attempts per question.
     pub attempts: AttemptsPolicy,
+    /// The team's roles (none: every member hands in answers).
+    pub roles: Option<Roles>,
 }
 
 impl Assignment {
@@ -266,11 +272,12 @@ macro_rules! assignment_from {
             closes_at: $r.try_get("closes_at")?,
             team_size: $r.try_get::<i64, _>("team_size")?.clamp(1, 20) as u32,
             attempts: AttemptsPolicy::from_column($r.try_get("max_attempts")?),
+            roles: Roles::from_column($r.try_get("roles")?)?,
         }
     };
 }
 
-const ASSIGNMENT_COLUMNS: &str = "a.id, a.class_id, a.title, a.worksheet_id, a.worksheet_toml, a.opens_at, a.closes_at, a.team_size, a.max_attempts";
+const ASSIGNMENT_COLUMNS: &str = "a.id, a.class_id, a.title, a.worksheet_id, a.worksheet_toml, a.opens_at, a.closes_at, a.team_size, a.max_attempts, a.roles";
 
 impl Classroom {
     /// The caller's role in class `class_id`; NotFound when they do not teach it.
@@ -458,6 +465,9 @@ impl Classroom {
                 format!("1 to {}, got {n}", dynlab_worksheet::MAX_ATTEMPTS),
             ));
         }
+        if let Some(r) = &new.roles {
+            r.check()?;
+        }
         let toml = new.worksheet_toml.clone();
         let ws = tokio::task::spawn_blocking(move || Worksheet::load(&toml))
             .await
@@ -469,11 +479,11 @@ impl Classroom {
         };
         let id: i64 = with_pool!(&self.pool, p => sqlx::query(
             "INSERT INTO assignments (class_id, title, worksheet_id, worksheet_toml, opens_at,
-                 closes_at, team_size, max_attempts, created_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING id")
+                 closes_at, team_size, max_attempts, created_at, roles)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING id")
             .bind(class_id).bind(&title).bind(&ws.id).bind(&new.worksheet_toml)
             .bind(new.opens_at).bind(new.closes_at).bind(i64::from(new.team_size))
-            .bind(new.attempts.to_column()).bind(now_ms())
+            .bind(new.attempts.to_column()).bind(now_ms()).bind(Roles::to_column(new.roles.as_ref()))
             .fetch_one(p).await?.try_get("id")?);
         Ok(Assignment {
             id,
@@ -485,6 +495,7 @@ impl Classroom {
             closes_at: new.closes_at,
             team_size: new.team_size,
             attempts: new.attempts,
+            roles: new.roles.clone(),
         })
     }
 
@@ -718,6 +729,25 @@ impl Classroom {
             "SELECT team_id FROM team_members WHERE assignment_id = $1 AND student_id = $2")
             .bind(assignment_id).bind(student_id).fetch_optional(p).await?
             .map(|r| r.try_get("team_id")).transpose()?))
+    }
+
+    /// A team of an assignment of a class the staff member teaches, with its assignment
+    /// (another class's team is NotFound).
+    pub(crate) async fn team_for_staff(
+        &self,
+        staff: &Staff,
+        team_id: i64,
+    ) -> Result<(Assignment, Team)> {
+        let assignment_id: Option<i64> = with_pool!(&self.pool, p => sqlx::query(
+            "SELECT assignment_id FROM teams WHERE id = $1")
+            .bind(team_id).fetch_optional(p).await?
+            .map(|r| r.try_get("assignment_id")).transpose()?);
+        let assignment_id = assignment_id.ok_or(Error::NotFound { what: "team" })?;
+        let a = self
+            .assignment_for_staff(staff, assignment_id)
+            .await
+            .map_err(|_| Error::NotFound { what: "team" })?;
+        Ok((a, self.team_by_id(team_id).await?))
     }
 
     pub(crate) async fn team_by_id(&self, id: i64) -> Result<Team> {

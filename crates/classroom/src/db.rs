@@ -63,6 +63,11 @@ pub const SQLITE_MIGRATIONS: &[(i64, &str, &str)] = &[
         "marks",
         include_str!("../migrations/sqlite/0002_marks.sql"),
     ),
+    (
+        3,
+        "rooms",
+        include_str!("../migrations/sqlite/0003_rooms.sql"),
+    ),
 ];
 /// The schema, PostgreSQL dialect (embedded in the binary).
 pub const POSTGRES_MIGRATIONS: &[(i64, &str, &str)] = &[
@@ -75,6 +80,11 @@ pub const POSTGRES_MIGRATIONS: &[(i64, &str, &str)] = &[
         2,
         "marks",
         include_str!("../migrations/postgres/0002_marks.sql"),
+    ),
+    (
+        3,
+        "rooms",
+        include_str!("../migrations/postgres/0003_rooms.sql"),
     ),
 ];
 
@@ -145,6 +155,19 @@ impl Pool {
             // another writer committed in between (a deferred BEGIN would).
             Pool::Sqlite(p) => Tx::Sqlite(p.begin_with("BEGIN IMMEDIATE").await?),
             Pool::Postgres(p) => Tx::Postgres(p.begin().await?),
+        })
+    }
+
+    /// A read-only transaction that sees one state of the database throughout (SQLite:
+    /// a deferred transaction, a WAL snapshot from its first read; PostgreSQL:
+    /// REPEATABLE READ).
+    pub(crate) async fn begin_read(&self) -> Result<Tx, sqlx::Error> {
+        Ok(match self {
+            Pool::Sqlite(p) => Tx::Sqlite(p.begin().await?),
+            Pool::Postgres(p) => Tx::Postgres(
+                p.begin_with("BEGIN ISOLATION LEVEL REPEATABLE READ, READ ONLY")
+                    .await?,
+            ),
         })
     }
 

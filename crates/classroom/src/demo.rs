@@ -152,6 +152,7 @@ impl Classroom {
                 closes_at: now + OPEN_MS,
                 team_size: 4,
                 attempts: AttemptsPolicy::Worksheet,
+                roles: None,
             };
             assignments.push(self.create_assignment(staff, class.id, &new).await?);
         }

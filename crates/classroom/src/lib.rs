@@ -78,6 +78,7 @@
 //!     closes_at: now_ms() + 3_600_000,
 //!     team_size: 4,
 //!     attempts: AttemptsPolicy::Worksheet,
+//!     roles: None,
 //! }).await?;
 //! // A student joins with the class's code, makes a team, and hands in an answer.
 //! let ada = c.join("192.0.2.7", &class.join_code, "Ada", None).await?.student;
@@ -98,6 +99,8 @@ mod demo;
 mod error;
 mod export;
 mod mark;
+mod roles;
+mod room;
 pub mod secret;
 mod work;
 
@@ -117,6 +120,12 @@ pub use export::{
     MemberRow, StaffRow, StudentRow, SubmissionRow, TeamRow,
 };
 pub use mark::{MAX_COMMENT, Mark};
+pub use roles::{MAX_ROLE_NAME, MAX_ROLES, MemberRoles, POGIL_ROLES, Roles, SmallTeam, TeamRoles};
+pub use room::{
+    Action, CHANNEL, Change, Draft, Hand, MAX_NOTE, MAX_NOTES, MAX_OVERLAYS, MAX_QUERY, Note,
+    PRESENCE_TIMEOUT_MS, Participation, Presence, Room, RoomEvent, RoomEvents, RoomSnapshot, View,
+    Who,
+};
 pub use work::{
     Gradebook, QuestionGrade, QuestionStats, StudentGrade, Submission, Submitted, TeamGrade,
     TeamView, WrongAnswer,
@@ -192,6 +201,8 @@ pub struct Classroom {
     /// the activity (milliseconds to a second), so it is computed once per team.
     worksheets: Arc<Mutex<HashMap<i64, Arc<Worksheet>>>>,
     keys: Arc<KeyCache>,
+    /// The rooms' events in this process (the room module).
+    pub(crate) hub: Arc<room::Hub>,
 }
 
 impl std::fmt::Debug for Classroom {
@@ -224,12 +235,15 @@ impl Classroom {
             }
             Target::Postgres(url) => db::open_postgres(url, options.max_connections).await?,
         };
+        let hub = Arc::new(room::Hub::new(pool.kind()));
+        room::listen(&hub, &pool).await?;
         let mut classroom = Classroom {
             pool,
             options,
             setup_token: None,
             worksheets: Arc::default(),
             keys: Arc::default(),
+            hub,
         };
         classroom.setup_token = classroom.make_setup_token().await?;
         Ok(classroom)
@@ -253,8 +267,10 @@ impl Classroom {
         self.setup_token.as_deref()
     }
 
-    /// Closes the pool (waits for connections to be returned).
+    /// Stops the rooms' listener and closes the pool (waits for connections to be
+    /// returned).
     pub async fn close(&self) {
+        self.hub.stop();
         self.pool.close().await
     }
 

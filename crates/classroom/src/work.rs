@@ -19,6 +19,7 @@
 use crate::db::{with_pool, with_tx};
 use crate::error::{Error, Result, conflict, invalid};
 use crate::mark::{Mark, latest_text_answers};
+use crate::room::{Change, RoomOf, Who};
 use crate::{Assignment, Classroom, Staff, StudentSession, Team, now_ms};
 use dynlab_worksheet::{History, MAX_ANSWER_BYTES, QuestionKind, Verdict, check_answer};
 use serde::Serialize;
@@ -266,10 +267,21 @@ impl Classroom {
             .team_of(a.id, student.student_id())
             .await?
             .ok_or_else(|| conflict("team", "join or create a team first"))?;
-        let seed: i64 = with_pool!(&self.pool, p => sqlx::query("SELECT seed FROM teams WHERE id = $1")
-            .bind(team_id).fetch_one(p).await?.try_get("seed")?);
-        let key = self.key_of(&a, seed).await?;
+        let team = self.team_by_id(team_id).await?;
+        // Only the roles that hand in answers (the recorder, by default) may.
+        let roles = self.roles_of(&a, &team).await?;
+        if !roles.may_submit(student.student_id()) {
+            return Err(conflict(
+                "role",
+                format!(
+                    "only {} hands in the team's answers: share yours as a draft",
+                    roles.submitters()
+                ),
+            ));
+        }
+        let key = self.key_of(&a, team.seed).await?;
 
+        let _order = self.hub.order().await;
         let mut tx = self.pool.begin().await?;
         // First a write: the team's lock (see the module comment).
         with_tx!(&mut tx, c => sqlx::query("UPDATE teams SET last_submit_at = $1 WHERE id = $2")
@@ -304,7 +316,20 @@ impl Classroom {
             .bind(&status).bind(verdict.counted).bind(verdict.points).bind(verdict.value_si)
             .bind(&diagnosis).bind(&json).bind(now)
             .fetch_one(c).await?.try_get("id")?);
+        // The room hears of it (the verdict itself is read back through the team's work).
+        let event = self
+            .bump(
+                &mut tx,
+                &RoomOf::of_team(&a, team_id),
+                Some(Who::student(student)),
+                Change::Submitted {
+                    question: question.to_string(),
+                    status: status.clone(),
+                },
+            )
+            .await?;
         tx.commit().await?;
+        self.hub.published(event);
         Ok(Submitted { id, verdict })
     }
 

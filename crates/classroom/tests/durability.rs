@@ -61,6 +61,7 @@ async fn parent(b: Backend) -> (usize, usize) {
                 closes_at: now_ms() + 3_600_000,
                 team_size: 4,
                 attempts: AttemptsPolicy::Worksheet,
+                roles: None,
             },
         )
         .await

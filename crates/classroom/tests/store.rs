@@ -2,6 +2,7 @@
 //! twice, on SQLite and on PostgreSQL (the `both!` macro), except the cross-backend
 //! export round trip.
 
+#[macro_use]
 mod common;
 
 use common::{Backend, TestDb, WORKSHEET, fresh};
@@ -11,21 +12,6 @@ use dynlab_classroom::{
 };
 use dynlab_worksheet::{History, KeyAnswer, Worksheet, check_answer};
 use std::time::Duration;
-
-macro_rules! both {
-    ($($name:ident),* $(,)?) => {$(
-        mod $name {
-            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-            async fn sqlite() {
-                super::$name(super::Backend::Sqlite).await
-            }
-            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-            async fn postgres() {
-                super::$name(super::Backend::Postgres).await
-            }
-        }
-    )*};
-}
 
 both!(
     schema_matches_its_description,
@@ -70,6 +56,7 @@ fn open_assignment(team_size: u32) -> NewAssignment {
         closes_at: now_ms() + 3_600_000,
         team_size,
         attempts: AttemptsPolicy::Worksheet,
+        roles: None,
     }
 }
 
@@ -765,6 +752,7 @@ async fn submissions_are_judged_by_check_answer(b: Backend) {
             w.class.id,
             &NewAssignment {
                 attempts: AttemptsPolicy::Limit(1),
+                roles: None,
                 ..open_assignment(3)
             },
         )

@@ -69,6 +69,7 @@ async fn make_class(target: &Target) -> i64 {
                 closes_at: now_ms() + 3_600_000,
                 team_size: 3,
                 attempts: AttemptsPolicy::Worksheet,
+                roles: None,
             },
         )
         .await

@@ -8,12 +8,29 @@
 //! binary exits. Each test gets its own database `t_<random>`. Without PostgreSQL's
 //! programs the PostgreSQL tests fail, saying what to install: they never skip.
 
-#![allow(dead_code)]
+#![allow(dead_code, unused_macros)]
 
 use dynlab_classroom::{Classroom, Options, Target};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
+
+/// `both!(f, g)`: each `async fn f(Backend)` run as two tests, on SQLite and on
+/// PostgreSQL.
+macro_rules! both {
+    ($($name:ident),* $(,)?) => {$(
+        mod $name {
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn sqlite() {
+                super::$name(super::Backend::Sqlite).await
+            }
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn postgres() {
+                super::$name(super::Backend::Postgres).await
+            }
+        }
+    )*};
+}
 
 /// The two backends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
