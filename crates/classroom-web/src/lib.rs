@@ -25,6 +25,7 @@
 pub mod error;
 pub mod pages;
 pub mod people;
+pub mod room;
 pub mod session;
 pub mod staff;
 pub mod student;
@@ -132,6 +133,8 @@ pub fn routes(state: ClassState) -> Router {
         .route("/api/submissions/{id}/mark", post(staff::mark))
         .route("/api/students/{id}/sign-out", post(staff::sign_out_student))
         .route("/api/teams/{id}/work", get(student::team_work))
+        .route("/api/teams/{id}/room", get(room::room))
+        .route("/api/teams/{id}/roles", put(staff::set_roles))
         .route("/api/my/assignments", get(student::assignments))
         .route("/api/my/assignments/{id}", get(student::assignment))
         .route("/api/my/assignments/{id}/team", post(student::team))

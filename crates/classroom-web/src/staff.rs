@@ -11,7 +11,7 @@ use axum::extract::rejection::JsonRejection;
 use axum::extract::{Query, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
-use dynlab_classroom::{AttemptsPolicy, ClassRole, NewAssignment};
+use dynlab_classroom::{AttemptsPolicy, ClassRole, NewAssignment, Roles};
 use serde::Deserialize;
 use serde_json::{Value, json};
 
@@ -156,6 +156,13 @@ pub struct NewAssignmentBody {
     team_size: u32,
     #[serde(default)]
     attempts: AttemptsPolicy,
+    /// Absent: the POGIL roles (only the recorder hands in); `null`: no roles.
+    #[serde(default = "pogil")]
+    roles: Option<Roles>,
+}
+
+fn pogil() -> Option<Roles> {
+    Some(Roles::pogil())
 }
 
 /// `POST /api/classes/{id}/assignments` (instructors only).
@@ -197,7 +204,7 @@ pub async fn create_assignment(
         closes_at: b.closes_at,
         team_size: b.team_size,
         attempts: b.attempts,
-        roles: None,
+        roles: b.roles,
     };
     Ok(private(
         state.classroom.create_assignment(&staff, id, &new).await?,
@@ -438,4 +445,24 @@ pub async fn unmarked(
     Id(id): Id,
 ) -> Result<Response, Refusal> {
     Ok(private(state.classroom.unmarked(&staff, id).await?))
+}
+
+/// The body of `PUT /api/teams/{id}/roles`: each member's roles, by student id.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RolesBody {
+    roles: std::collections::BTreeMap<i64, Vec<String>>,
+}
+
+/// `PUT /api/teams/{id}/roles`: the staff give a team's members their roles.
+pub async fn set_roles(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(team_id): Id,
+    body: Result<Json<RolesBody>, JsonRejection>,
+) -> Result<Response, Refusal> {
+    let Json(b) = body?;
+    Ok(private(
+        state.classroom.set_roles(&staff, team_id, &b.roles).await?,
+    ))
 }
