@@ -221,6 +221,9 @@
       if (!Number.isInteger(n) || n < 1) bad('na-limit', 'Attempts: a whole number, at least 1.');
       body.attempts = { limit: n };
     }
+    // Roles rotate from one assignment to the next (the server's rule).
+    if ($('na-roles-none').checked) body.roles = null;
+    else if ($('na-roles-open').checked) body.roles = { names: ['manager', 'recorder', 'skeptic', 'spokesperson'], submit: [] };
     return body;
   }
 

@@ -7,7 +7,12 @@
 // from GET /api/my/assignments/{id}, each answer to POST …/submit (the verdict comes back
 // once it is stored). The server holds the history, so there is no seed in the URL, no
 // "new numbers" and nothing kept in this browser; the team's work is asked for again
-// every 10 s (and after each answer) so that teammates' answers appear.
+// every 10 s (and after each answer, and at once when the room says a teammate handed
+// one in).
+//
+// The page is the team's room (room.js): parameters, drafts, notes, who is here and the
+// roles are shared live over a WebSocket; this script starts it and forwards the
+// worksheet page's hooks to it.
 'use strict';
 
 (function () {
@@ -16,10 +21,14 @@
   const path = `/api/my/assignments/${encodeURIComponent(id)}`;
   /** How often the team's work is asked for again, ms. */
   const POLL_MS = 10000;
+  /** …and while the team room is live (it pushes teammates' answers). */
+  const LIVE_POLL_MS = 60000;
+  let lastRefresh = 0;
 
   let me = null; // GET /api/session
   let page = null; // the last GET of the assignment: {assignment, open, team, sheet, work}
   let watcher = null;
+  let room = null; // window.dynRoom's, once the student has a team
   let ready; // resolves the first load once the student has a team
   const first = new Promise((resolve, reject) => { ready = { resolve, reject }; });
   first.catch(() => {}); // load() reports it; this only keeps the rejection handled
@@ -150,6 +159,7 @@
       return;
     }
     refreshing = true;
+    lastRefresh = Date.now();
     try {
       const p = await dynClass.api('GET', path);
       // Moved to another team (or out of it) by the staff: another variant, a new page.
@@ -178,7 +188,19 @@
     }
   }
 
+  function enterRoom() {
+    if (room || !page || !page.team || !window.dynRoom) return;
+    room = window.dynRoom.start(page.team.id, me, {
+      submitted: () => refresh(),
+      closed: () => location.reload(),
+    });
+  }
+  first.then(enterRoom, () => {});
+
   window.dynWorksheetBackend = {
+    onParams: (qs) => { if (room) room.params(qs); },
+    onDraft: (q, text) => { if (room) room.draft(q, text); },
+    onFocus: (q) => { if (room) room.focus(q); },
     activity: null, // the sheet's
     readOnly: null,
     notes: {
@@ -202,7 +224,13 @@
     },
     watch(f) {
       watcher = f;
-      setInterval(() => { if (!document.hidden) refresh(); }, POLL_MS);
+      // While the room is live it says when a teammate hands in an answer: the work is
+      // then asked for once a minute only (for the staff's marks).
+      setInterval(() => {
+        if (document.hidden) return;
+        if (document.body.dataset.room === 'live' && Date.now() - lastRefresh < LIVE_POLL_MS) return;
+        refresh();
+      }, POLL_MS);
       document.addEventListener('visibilitychange', () => { if (!document.hidden) refresh(); });
     },
     onDetail(detail) {

@@ -225,7 +225,7 @@ fn set_up(addr: SocketAddr, token: &str) -> (Session, String, i64) {
             &format!("/api/classes/{}/assignments", class["id"]),
             Some(&staff),
             &json!({"worksheet_toml": WORKSHEET, "opens_at": now - 1000,
-                    "closes_at": now + 3_600_000, "team_size": 4}),
+                    "closes_at": now + 3_600_000, "team_size": 4, "roles": null}),
         )
         .expect("an assignment")
         .ok("POST /api/classes/{id}/assignments");

@@ -38,6 +38,7 @@ both!(
     the_key_is_not_sent_before_the_question_closes,
     sign_in_and_join_are_rate_limited,
     refusals_name_the_field,
+    new_assignments_get_the_pogil_roles,
 );
 
 /// A server over a fresh database, and its setup token.
@@ -185,7 +186,7 @@ async fn class_with_assignment(prof: &mut Browser, name: &str) -> (i64, String, 
         .ok(
             &format!("/api/classes/{id}/assignments"),
             json!({"worksheet": "pendulum-g", "opens_at": now_ms() - 1000,
-                   "closes_at": now_ms() + 3_600_000, "team_size": 4}),
+                   "closes_at": now_ms() + 3_600_000, "team_size": 4, "roles": null}),
         )
         .await;
     (
@@ -965,4 +966,29 @@ async fn refusals_name_the_field(backend: Backend) {
         .await
         .unwrap();
     assert_eq!(got.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
+}
+
+/// An assignment made without saying has the POGIL roles (only the recorder hands in);
+/// `"roles": null` has none; a role that hands in must be one of the roles.
+async fn new_assignments_get_the_pogil_roles(b: Backend) {
+    let server = server(b, Options::default()).await;
+    let mut prof = instructor(&server).await;
+    let class = prof.ok("/api/classes", json!({"name": "Roles"})).await;
+    let path = format!("/api/classes/{}/assignments", class["id"]);
+    let base = json!({"worksheet": "pendulum-g", "opens_at": now_ms() - 1000,
+                      "closes_at": now_ms() + 3_600_000, "team_size": 4});
+    let a = prof.ok(&path, base.clone()).await;
+    assert_eq!(
+        a["roles"],
+        json!({"names": ["manager", "recorder", "skeptic", "spokesperson"],
+               "submit": ["recorder"], "small_team": "double"})
+    );
+    let mut none = base.clone();
+    none["roles"] = Value::Null;
+    assert_eq!(prof.ok(&path, none).await["roles"], Value::Null);
+    let mut bad = base;
+    bad["roles"] = json!({"names": ["manager"], "submit": ["recorder"]});
+    let a = prof.post(&path, bad).await;
+    assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(a.body["field"], "roles.submit");
 }

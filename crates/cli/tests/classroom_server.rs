@@ -150,7 +150,7 @@ fn set_up_class(conn: &mut Conn, token: &str) -> Class {
             &format!("/api/classes/{}/assignments", class["id"]),
             Some(&staff),
             &json!({"worksheet": "pendulum-g", "opens_at": now - 60_000,
-                    "closes_at": now + 3_600_000, "team_size": 4}),
+                    "closes_at": now + 3_600_000, "team_size": 4, "roles": null}),
         )
         .expect("an assignment")
         .ok("POST /api/classes/{id}/assignments");

@@ -2,6 +2,9 @@
 // (debounced, stale requests aborted), results, charts, the animation, overlays,
 // downloads, and a URL that reproduces the run.
 //
+// `window.dynPage.apply(query)` sets the form to a query's values and runs (a team
+// room shares a teammate's parameters that way).
+//
 // What it runs comes from a source: an activity of the API by default, or whatever a
 // page script set as `window.dynSource` before this one ran (the model editor: a model
 // typed in the page). The page can rebuild itself for a new source description through
@@ -571,6 +574,22 @@
     await run();
   }
 
-  window.dynPage = { reload };
+  /** Sets the form to the values of a query (a teammate's parameters, shared by a team
+   * room: every field not in it back to its start) and runs. */
+  function apply(qs) {
+    if (!state.detail) return;
+    const q = new URLSearchParams(qs);
+    for (const el of document.querySelectorAll('#params input[type=text], #params select, #numerics input, #numerics select')) {
+      if (el.dataset.initial !== undefined) el.value = el.dataset.initial;
+    }
+    for (const [k, v] of q) {
+      const el = document.getElementById('in-' + k);
+      if (el) el.value = v;
+    }
+    showNumerics();
+    schedule(0);
+  }
+
+  window.dynPage = { reload, apply };
   start();
 })();

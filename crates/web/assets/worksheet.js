@@ -25,6 +25,14 @@
 //   onDetail(d)     optional: after the activity's description is shown
 //   onError(e)      optional: true when it showed a failure to load itself
 //   notes           optional: {reset, given, written}: words of the page's buttons
+//   onParams(qs)    optional: the form's whole query after each run (a team room shares it)
+//   onDraft(q, t)   optional: the student typed or picked `t` as the answer to q
+//   onFocus(q)      optional: the student moved into question q
+//
+// The page offers `window.dynSheet` to a backend that shares the sheet live:
+// setDraft(q, text) puts a teammate's draft in the answer box unless the student has
+// typed there (true when it did), and the event `dyn:sheet` on document says the
+// questions are on the page.
 //
 // Self-study keeps progress in this browser (localStorage, one entry per worksheet and
 // seed): the texts typed per question, oldest first, which is the engine's History. Each
@@ -200,6 +208,7 @@
     // The URL keeps what the backend keeps and what the student changed from the team's
     // numbers; each field of the team's numbers says whether it still holds them.
     syncUrl(qs) {
+      if (backend.onParams) backend.onParams(qs);
       const mine = sheetParams();
       const out = backend.keepInUrl();
       for (const [k, v] of new URLSearchParams(qs)) if (mine.get(k) !== v) out.set(k, v);
@@ -312,7 +321,18 @@
     list.textContent = '';
     s.questions.forEach((q) => list.append(questionItem(q)));
     showScore();
+    document.dispatchEvent(new CustomEvent('dyn:sheet'));
   }
+
+  window.dynSheet = {
+    setDraft(id, text) {
+      const q = state.sheet && question(id);
+      if (!q || state.busy[q.id] || !mayFill(q)) return false;
+      setAnswerText(q, text);
+      state.filled[q.id] = text;
+      return true;
+    },
+  };
 
   function questionItem(q) {
     const inputId = `ans-${q.id}`;
@@ -349,11 +369,18 @@
       text: q.type === 'text' ? 'Save' : 'Check',
       onclick: () => check(q),
     });
-    return dyn.el('li', { class: 'question', id: `q-${q.id}`, 'data-question': q.id },
+    const item = dyn.el('li', { class: 'question', id: `q-${q.id}`, 'data-question': q.id },
       dyn.el('p', { class: 'q-text' }, q.text, ' ', dyn.el('span', { class: 'note', text: `(${meta})` })),
       dyn.el('div', { class: 'answer-line' }, field, button),
       dyn.el('p', { class: 'verdict', id: `verdict-${q.id}`, role: 'status', 'aria-live': 'polite' }),
       dyn.el('p', { class: 'key', id: `key-${q.id}`, hidden: true }));
+    if (backend.onDraft) {
+      const typed = () => backend.onDraft(q.id, answerText(q));
+      field.addEventListener('input', typed);
+      field.addEventListener('change', typed);
+    }
+    if (backend.onFocus) item.addEventListener('focusin', () => backend.onFocus(q.id));
+    return item;
   }
 
   function answerText(q) {
