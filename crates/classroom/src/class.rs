@@ -750,6 +750,12 @@ impl Classroom {
         Ok((a, self.team_by_id(team_id).await?))
     }
 
+    /// Every team of an assignment (the caller checked who may see them).
+    pub(crate) async fn teams_of_assignment(&self, assignment_id: i64) -> Result<Vec<Team>> {
+        self.teams_where("t.assignment_id = $1", assignment_id)
+            .await
+    }
+
     pub(crate) async fn team_by_id(&self, id: i64) -> Result<Team> {
         let mut teams = self.teams_where("t.id = $1", id).await?;
         teams.pop().ok_or(Error::NotFound { what: "team" })

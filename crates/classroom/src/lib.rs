@@ -98,6 +98,7 @@ mod db;
 mod demo;
 mod error;
 mod export;
+mod live;
 mod mark;
 mod roles;
 mod room;
@@ -119,12 +120,16 @@ pub use export::{
     AssignmentRow, ClassExport, ClassRow, ClassSummary, EXPORT_FORMAT, EXPORT_VERSION, MarkRow,
     MemberRow, StaffRow, StudentRow, SubmissionRow, TeamRow,
 };
+pub use live::{
+    AssignmentEvents, LiveTeam, LiveView, MemberWork, QuestionState, STUCK_AFTER_MS,
+    STUCK_AFTER_WRONG, State,
+};
 pub use mark::{MAX_COMMENT, Mark};
 pub use roles::{MAX_ROLE_NAME, MAX_ROLES, MemberRoles, POGIL_ROLES, Roles, SmallTeam, TeamRoles};
 pub use room::{
-    Action, CHANNEL, Change, Draft, Hand, MAX_NOTE, MAX_NOTES, MAX_OVERLAYS, MAX_QUERY, Note,
-    PRESENCE_TIMEOUT_MS, Participation, Presence, Room, RoomEvent, RoomEvents, RoomSnapshot, View,
-    Who,
+    Action, CHANNEL, Change, Draft, Hand, MAX_MESSAGE, MAX_MESSAGES, MAX_NOTE, MAX_NOTES,
+    MAX_OVERLAYS, MAX_QUERY, Message, Note, PRESENCE_TIMEOUT_MS, Participation, Presence, Room,
+    RoomEvent, RoomEvents, RoomSnapshot, View, Who,
 };
 pub use work::{
     Gradebook, QuestionGrade, QuestionStats, StudentGrade, Submission, Submitted, TeamGrade,

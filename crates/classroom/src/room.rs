@@ -66,6 +66,7 @@ macro_rules! who_of {
         }
     }};
 }
+pub(crate) use who_of;
 
 /// The PostgreSQL channel the rooms' events travel on.
 pub const CHANNEL: &str = "dynlab_rooms";
@@ -79,6 +80,10 @@ pub const MAX_NOTE: usize = 500;
 pub const MAX_NOTES: i64 = 2000;
 /// The most hands a team may raise in one assignment.
 pub const MAX_HANDS: i64 = 500;
+/// The longest staff message, in characters.
+pub const MAX_MESSAGE: usize = 1000;
+/// The most messages the staff may send in one assignment.
+pub const MAX_MESSAGES: i64 = 2000;
 /// A connection not heard from for this long is no longer shown as present (its
 /// client sends a heartbeat every 20 s).
 pub const PRESENCE_TIMEOUT_MS: i64 = 60_000;
@@ -183,6 +188,21 @@ pub struct Hand {
     pub lowered_at: Option<i64>,
 }
 
+/// A message of the staff: to one team, or to every team of the assignment.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Message {
+    /// Its id.
+    pub id: i64,
+    /// The team it went to (none: every team).
+    pub team_id: Option<i64>,
+    /// Who sent it.
+    pub by: Who,
+    /// The text.
+    pub text: String,
+    /// When, Unix ms.
+    pub at: i64,
+}
+
 /// How much each member did in the room (submissions are in the gradebook).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Participation {
@@ -255,6 +275,11 @@ pub enum Change {
         /// The hand.
         hand: Hand,
     },
+    /// A message of the staff.
+    Message {
+        /// The message.
+        message: Message,
+    },
     /// Events may have been lost (the listener reconnected): take a snapshot.
     Resync,
 }
@@ -302,6 +327,8 @@ pub struct RoomSnapshot {
     pub hands: Vec<Hand>,
     /// What each member did.
     pub participation: Vec<Participation>,
+    /// The staff's messages to this team and to everyone.
+    pub messages: Vec<Message>,
 }
 
 /// What a member (or a watching staff member) asks of a room.
@@ -463,7 +490,7 @@ impl Hub {
         }
     }
 
-    fn subscribe(&self, assignment_id: i64) -> broadcast::Receiver<Arc<RoomEvent>> {
+    pub(crate) fn subscribe(&self, assignment_id: i64) -> broadcast::Receiver<Arc<RoomEvent>> {
         let mut map = crate::lock(&self.channels);
         map.retain(|_, tx| tx.receiver_count() > 0);
         map.entry(assignment_id)
@@ -550,7 +577,12 @@ pub(crate) async fn listen(hub: &Arc<Hub>, pool: &Pool) -> Result<()> {
 
 /// A note's or draft's text: trimmed of outer space, non-empty (notes), at most `max`
 /// characters, no control characters but line breaks.
-fn check_body(field: &str, text: &str, max_chars: usize, empty_ok: bool) -> Result<String> {
+pub(crate) fn check_body(
+    field: &str,
+    text: &str,
+    max_chars: usize,
+    empty_ok: bool,
+) -> Result<String> {
     let t = text.trim();
     if t.is_empty() && !empty_ok {
         return Err(invalid(field, "must not be empty"));
@@ -870,7 +902,7 @@ impl Classroom {
                         id
                     }
                 };
-                let hand = self.hand(&mut tx, id).await?;
+                let hand = self.hand_in(&mut tx, id).await?;
                 Change::Hand { hand }
             }
         };
@@ -985,7 +1017,7 @@ impl Classroom {
         Ok(())
     }
 
-    async fn hand(&self, tx: &mut Tx, id: i64) -> Result<Hand> {
+    pub(crate) async fn hand_in(&self, tx: &mut Tx, id: i64) -> Result<Hand> {
         with_tx!(tx, c => {
             let r = sqlx::query(
                 "SELECT h.id, h.student_id, s.name, h.question, h.raised_at, h.lowered_at
@@ -1099,7 +1131,11 @@ impl Classroom {
                 }
             })
             .collect();
+        let messages = self
+            .messages_of(room.of.assignment_id, Some(team_id))
+            .await?;
         Ok(RoomSnapshot {
+            messages,
             team_id,
             assignment_id: room.of.assignment_id,
             version,

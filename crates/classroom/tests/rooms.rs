@@ -22,6 +22,7 @@ both!(
     members_who_leave_the_team_are_shut_out,
     roles_decide_who_hands_in,
     concurrent_changes_keep_one_order,
+    the_live_view_shows_every_team,
 );
 
 mod two_replicas_share_a_room {
@@ -98,6 +99,20 @@ async fn next(events: &mut RoomEvents) -> std::sync::Arc<dynlab_classroom::RoomE
         .await
         .expect("an event within 5 s")
         .expect("the channel open")
+}
+
+/// The first event that `pred` accepts (the ones before it skipped).
+async fn until(
+    events: &mut RoomEvents,
+    pred: impl Fn(&Change) -> bool,
+) -> std::sync::Arc<dynlab_classroom::RoomEvent> {
+    for _ in 0..50 {
+        let e = next(events).await;
+        if pred(&e.change) {
+            return e;
+        }
+    }
+    panic!("no such event among the next 50");
 }
 
 /// No event of this room within 300 ms.
@@ -585,4 +600,115 @@ async fn two_replicas_share_a_room(b: Backend) {
     replica.submit(&ben, w.a.id, "T", "4.2 s").await.unwrap();
     let e = next(&mut ada_events).await;
     assert!(matches!(&e.change, Change::Submitted { question, .. } if question == "T"));
+}
+
+/// The right answer to `q` for a team's seed, as text with its unit (the library's key).
+fn right_answer(seed: i64, q: &str) -> String {
+    let ws = dynlab_worksheet::Worksheet::load(WORKSHEET).unwrap();
+    match &ws.key(seed as u64).unwrap().answer(q).unwrap().answer {
+        dynlab_worksheet::KeyAnswer::Numeric { text, .. } => text.clone(),
+        other => panic!("not numeric: {other:?}"),
+    }
+}
+
+async fn the_live_view_shows_every_team(b: Backend) {
+    let db = fresh(b);
+    let w = world_with(&db, None).await;
+    let (ada, ben, cy, team, cy_team) = teams(&w).await;
+    let (ada_room, _, mut ada_events) = w.c.enter_room(&me(&ada), team).await.unwrap();
+    let (cy_room, _, mut cy_events) = w.c.enter_room(&me(&cy), cy_team).await.unwrap();
+    w.c.act(
+        &ada_room,
+        Action::Draft {
+            question: "T2".into(),
+            text: "9 s".into(),
+        },
+    )
+    .await
+    .unwrap();
+    // Ben: two wrong answers to T (stuck); Cy: T right at once.
+    w.c.submit(&ben, w.a.id, "T", "1 s").await.unwrap();
+    w.c.submit(&ben, w.a.id, "T", "2 s").await.unwrap();
+    let cy_seed = w.c.my_team(&cy, w.a.id).await.unwrap().unwrap().seed;
+    let right = right_answer(cy_seed, "T");
+    assert!(
+        w.c.submit(&cy, w.a.id, "T", &right)
+            .await
+            .unwrap()
+            .verdict
+            .counted
+    );
+    w.c.act(
+        &cy_room,
+        Action::Hand {
+            question: Some("T2".into()),
+            raised: true,
+        },
+    )
+    .await
+    .unwrap();
+
+    let (view, mut events) = w.c.live_view(&w.staff, w.a.id).await.unwrap();
+    assert_eq!(view.questions, ["T", "T2", "why"]);
+    let by_name = |n: &str| view.teams.iter().find(|t| t.name == n).unwrap().clone();
+    let ours = by_name("Pendulums");
+    let theirs = by_name("Springs");
+    let state = |t: &dynlab_classroom::LiveTeam, q: &str| t.questions[q].state;
+    use dynlab_classroom::State;
+    assert_eq!(state(&ours, "T"), State::Stuck);
+    assert_eq!(ours.questions["T"].wrong, 2);
+    assert_eq!(state(&ours, "T2"), State::Working);
+    assert_eq!(state(&ours, "why"), State::NotStarted);
+    assert_eq!(state(&theirs, "T"), State::Correct);
+    assert_eq!(theirs.hands.len(), 1);
+    assert!(ours.hands.is_empty());
+    assert_eq!(ours.present.len(), 1);
+    let work: Vec<_> = ours
+        .work
+        .iter()
+        .map(|m| (m.name.as_str(), m.drafts, m.submissions))
+        .collect();
+    assert_eq!(work, [("Ada", 1, 0), ("Ben", 0, 2)]);
+
+    // The instructor answers Cy's hand: Cy's room hears it, the live view too.
+    let lowered = w.c.lower_hand(&w.staff, cy_team).await.unwrap().unwrap();
+    assert!(lowered.lowered_at.is_some());
+    until(
+        &mut cy_events,
+        |c| matches!(c, Change::Hand { hand } if hand.lowered_at.is_some()),
+    )
+    .await;
+    let e = events.recv().await.unwrap();
+    assert_eq!(e.team_id, cy_team);
+    assert!(matches!(&e.change, Change::Hand { .. }));
+    // A message to everyone reaches both rooms; one to Cy's team only his.
+    w.c.send_message(&w.staff, w.a.id, None, "Ten minutes left")
+        .await
+        .unwrap();
+    for ev in [&mut ada_events, &mut cy_events] {
+        until(
+            ev,
+            |c| matches!(c, Change::Message { message } if message.text == "Ten minutes left"),
+        )
+        .await;
+    }
+    w.c.send_message(&w.staff, w.a.id, Some(cy_team), "Check your units in T2")
+        .await
+        .unwrap();
+    let e = next(&mut cy_events).await;
+    assert!(matches!(&e.change, Change::Message { message } if message.team_id == Some(cy_team)));
+    quiet(&mut ada_events).await;
+    // What each room keeps: Ada's room has the message to everyone, not Cy's hint.
+    let (_, snap, _) = w.c.enter_room(&me(&ben), team).await.unwrap();
+    let texts: Vec<_> = snap.messages.iter().map(|m| m.text.as_str()).collect();
+    assert_eq!(texts, ["Ten minutes left"]);
+    // Staff of no class of theirs: not found; a team of another assignment: not found.
+    assert!(matches!(
+        w.c.send_message(&w.staff, w.a.id, Some(987_654), "x").await,
+        Err(Error::NotFound { .. })
+    ));
+    assert!(matches!(
+        w.c.send_message(&w.staff, w.a.id, None, "   ").await,
+        Err(Error::Invalid { .. })
+    ));
 }
