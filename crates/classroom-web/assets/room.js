@@ -8,8 +8,9 @@
 //
 // What comes from the room: the parameters (the form follows and runs), each draft
 // (into the answer box unless the student typed there), the note thread under each
-// question, who is here and on which question, the roles, raised hands, and a
-// teammate's submission (the page asks for the team's work again at once).
+// question, who is here and on which question, the roles, raised hands, the staff's
+// messages, and a teammate's submission (the page asks for the team's work again at
+// once).
 //
 // Drafts are kept in this browser until the server acknowledged them (localStorage,
 // per team), so a draft typed while the connection is down is sent when it is back,
@@ -33,6 +34,7 @@ window.dynRoom = (function () {
       present: [],
       roles: null,
       hands: [],
+      messages: [], // the staff's, to this team and to everyone
       notes: {}, // question -> [note]
       drafts: {}, // question -> draft
       pending: loadPending(), // question -> text not yet acknowledged
@@ -185,7 +187,19 @@ window.dynRoom = (function () {
       who.textContent = d.text ? `Draft by ${nameOf(d.by)}: “${d.text}”` : '';
     }
 
+    function showMessages() {
+      const box = $('#room-messages');
+      if (!box) return;
+      box.textContent = '';
+      box.hidden = !st.messages.length;
+      for (const m of st.messages.slice(-3)) {
+        box.append(dyn.el('p', { class: 'room-message' },
+          dyn.el('strong', { text: `${m.by.name}${m.team_id === null ? ' (to every team)' : ''}: ` }), m.text));
+      }
+    }
+
     function showAll() {
+      showMessages();
       showPresence();
       showRoles();
       if (!document.getElementById('questions')) return;
@@ -202,6 +216,7 @@ window.dynRoom = (function () {
       st.present = s.present;
       st.roles = s.roles;
       st.hands = s.hands;
+      st.messages = s.messages;
       st.notes = {};
       for (const n of s.notes) (st.notes[n.question] = st.notes[n.question] || []).push(n);
       st.drafts = {};
@@ -263,6 +278,10 @@ window.dynRoom = (function () {
           break;
         case 'submitted':
           if (on.submitted) on.submitted(e);
+          break;
+        case 'message':
+          st.messages = st.messages.filter((m) => m.id !== e.message.id).concat([e.message]);
+          showMessages();
           break;
         default:
           break;

@@ -27,6 +27,7 @@
     sheet: null, // the lab's description of the worksheet (question texts, units), or null
     activity: null, // the worksheet's activity, when it is in the catalogue
   };
+  $('live-link').href = `/class/assignments/${assignmentId}/live`;
 
   function status(text, kind) {
     const s = $('status');

@@ -88,6 +88,7 @@ macro_rules! page_with_id {
 page_with_id!(
     staff_class => "staff-class.html",
     staff_assignment => "staff-assignment.html",
+    staff_live => "staff-live.html",
     student_assignment => "student-assignment.html",
 );
 

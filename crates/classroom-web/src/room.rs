@@ -24,12 +24,15 @@
 
 use crate::ClassState;
 use crate::error::from_classroom;
+use crate::session::AsStaff;
 use crate::session::{AsAnyone, Id};
 use axum::extract::State;
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::Response;
-use dynlab_classroom::{Action, Change, Classroom, Error, Room, RoomEvents, RoomSnapshot};
+use dynlab_classroom::{
+    Action, AssignmentEvents, Change, Classroom, Error, Room, RoomEvents, RoomSnapshot, Staff,
+};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
@@ -282,4 +285,96 @@ fn closing(e: &Error) -> Message {
         code: 4401,
         reason: Utf8Bytes::from(reason),
     }))
+}
+
+/// `GET /api/assignments/{id}/live`: the staff's live view of every team of an
+/// assignment, over a WebSocket. The server sends `{"type": "live", …}` (the whole view,
+/// `dynlab_classroom::LiveView`) first and again when events were lost, then `{"type":
+/// "event", …}` for every change of every room of the assignment. The client listens,
+/// and may ask for the whole view again (`{"type": "refresh"}`, after a submission:
+/// a question's state is computed here); the staff act through the REST routes
+/// (hands, messages, roles).
+pub async fn live(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(assignment_id): Id,
+    headers: HeaderMap,
+    upgrade: WebSocketUpgrade,
+) -> Response {
+    if let Err(refused) = same_origin(&headers) {
+        return refused;
+    }
+    let (view, events) = match state.classroom.live_view(&staff, assignment_id).await {
+        Ok(v) => v,
+        Err(e) => return from_classroom(&e),
+    };
+    let classroom = state.classroom.clone();
+    upgrade
+        .max_message_size(MAX_MESSAGE)
+        .max_frame_size(MAX_MESSAGE)
+        .on_upgrade(move |socket| async move {
+            watch(&classroom, &staff, assignment_id, view, events, socket).await;
+        })
+}
+
+fn live_message(view: &dynlab_classroom::LiveView) -> Message {
+    let mut v = serde_json::to_value(view).unwrap_or_default();
+    v["type"] = json!("live");
+    text(v)
+}
+
+async fn watch(
+    classroom: &Classroom,
+    staff: &Staff,
+    assignment_id: i64,
+    view: dynlab_classroom::LiveView,
+    mut events: AssignmentEvents,
+    mut socket: WebSocket,
+) {
+    if socket.send(live_message(&view)).await.is_err() {
+        return;
+    }
+    let mut ping = tokio::time::interval(PING_EVERY);
+    ping.tick().await;
+    loop {
+        let out = tokio::select! {
+            incoming = socket.recv() => match incoming {
+                Some(Ok(Message::Close(_))) | None | Some(Err(_)) => return,
+                // `{"type": "refresh"}` asks for the whole view again (after a
+                // submission, say: a question's state is the server's to compute);
+                // anything else is a heartbeat.
+                Some(Ok(Message::Text(t))) if t.as_str().contains("\"refresh\"") => {
+                    match classroom.live_view(staff, assignment_id).await {
+                        Ok((v, fresh)) => {
+                            events = fresh;
+                            live_message(&v)
+                        }
+                        Err(_) => return,
+                    }
+                }
+                Some(Ok(_)) => continue,
+            },
+            event = events.recv() => {
+                let Some(event) = event else { return };
+                if matches!(event.change, Change::Resync) {
+                    // Lost events: the whole view again (and the staff still teach it).
+                    match classroom.live_view(staff, assignment_id).await {
+                        Ok((v, fresh)) => {
+                            events = fresh;
+                            live_message(&v)
+                        }
+                        Err(_) => return,
+                    }
+                } else {
+                    let mut v = serde_json::to_value(&*event).unwrap_or_default();
+                    v["type"] = json!("event");
+                    text(v)
+                }
+            }
+            _ = ping.tick() => Message::Ping(Default::default()),
+        };
+        if socket.send(out).await.is_err() {
+            return;
+        }
+    }
 }

@@ -466,3 +466,39 @@ pub async fn set_roles(
         state.classroom.set_roles(&staff, team_id, &b.roles).await?,
     ))
 }
+
+/// `POST /api/teams/{id}/hand/lower`: the staff answered a team's raised hand.
+pub async fn lower_hand(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(team_id): Id,
+) -> Result<Response, Refusal> {
+    let hand = state.classroom.lower_hand(&staff, team_id).await?;
+    Ok(private(json!({ "hand": hand })))
+}
+
+/// The body of `POST /api/assignments/{id}/messages`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MessageBody {
+    /// One team's id; absent or null: every team of the assignment.
+    #[serde(default)]
+    team_id: Option<i64>,
+    text: String,
+}
+
+/// `POST /api/assignments/{id}/messages`: a message (a hint) to one team or all.
+pub async fn send_message(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(assignment_id): Id,
+    body: Result<Json<MessageBody>, JsonRejection>,
+) -> Result<Response, Refusal> {
+    let Json(b) = body?;
+    Ok(private(
+        state
+            .classroom
+            .send_message(&staff, assignment_id, b.team_id, &b.text)
+            .await?,
+    ))
+}

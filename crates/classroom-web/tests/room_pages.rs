@@ -4,8 +4,10 @@
 //! whose connection is cut (a proxy in front of their browser drops every connection)
 //! types a draft, comes back, and the others get it; only the recorder may hand in, and
 //! the recorder's answer appears on the others' pages at once (the periodic refresh is
-//! once a minute while the room is live); a note reaches the thread; and a member of
-//! another team sees none of it. Screenshots at desktop and phone widths land in
+//! once a minute while the room is live); a note reaches the thread; the instructor's
+//! live view follows the team's questions (working, then correct), gets a raised hand,
+//! answers it and sends a hint that the team reads; and a member of another team sees
+//! none of it. Screenshots at desktop and phone widths land in
 //! `target/screenshots/`.
 
 #[path = "../../web/tests/common/mod.rs"]
@@ -65,13 +67,17 @@ async fn cuttable(upstream: String) -> Cuttable {
 
 /// Signs the browser in with a session token (the cookie the join would set) and
 /// opens the assignment's page; waits for the sheet, the run and the live room.
-async fn open_as(driver: &WebDriver, base: &str, token: &str, assignment: i64) {
+async fn sign_in(driver: &WebDriver, base: &str, token: &str) {
     driver.goto(format!("{base}/class")).await.unwrap();
     driver.delete_all_cookies().await.unwrap();
     let mut c = thirtyfour::Cookie::new("dynlab_session", token.to_string());
     c.path = Some("/".into());
     c.http_only = Some(true);
     driver.add_cookie(c).await.unwrap();
+}
+
+async fn open_as(driver: &WebDriver, base: &str, token: &str, assignment: i64) {
+    sign_in(driver, base, token).await;
     driver
         .goto(format!("{base}/class/a/{assignment}"))
         .await
@@ -190,6 +196,27 @@ async fn three_members_share_one_room() {
     let (_g1, ada) = start_driver().await;
     let (_g2, ben) = start_driver().await;
     let (_g3, cyd) = start_driver().await;
+    let (_g4, prof) = start_driver().await;
+    // The instructor's live view, open before the team arrives.
+    let (_, staff_session) = classroom
+        .login("10.1.0.9", "gray", "a long password")
+        .await
+        .unwrap();
+    sign_in(&prof, &base, &staff_session.token).await;
+    prof.goto(format!("{base}/class/assignments/{}/live", a.id))
+        .await
+        .unwrap();
+    wait_for(
+        &prof,
+        "document.body.dataset.live === 'live' && document.querySelectorAll('#grid tbody tr').length === 2",
+        "the live view with both teams",
+    )
+    .await;
+    let cell = |q: &str| {
+        format!(
+            "(document.querySelector(`#grid tr[data-team='Pendulums'] td[data-q='{q}']`) || {{}}).dataset?.state"
+        )
+    };
     open_as(&ada, &base, &joined[0].session.token, a.id).await;
     open_as(&ben, &base, &joined[1].session.token, a.id).await;
     open_as(&cyd, &cyd_base, &joined[2].session.token, a.id).await;
@@ -244,6 +271,18 @@ async fn three_members_share_one_room() {
         )
         .await;
     }
+    within(
+        &prof,
+        5.0,
+        &format!("{} === 'working'", cell("period_small")),
+        "the live view: Pendulums working on period_small",
+    )
+    .await;
+    assert!(
+        text_of(&prof, "grid")
+            .await
+            .contains("Ada — manager, spokesperson")
+    );
 
     // ---- Cyd's network goes; she types; it comes back; the others get her draft ----------
     proxy.cut.store(true, Ordering::SeqCst);
@@ -346,6 +385,56 @@ async fn three_members_share_one_room() {
         )
         .await;
     }
+    within(
+        &prof,
+        5.0,
+        &format!("{} === 'correct'", cell("period_small")),
+        "the live view: period_small correct",
+    )
+    .await;
+
+    // ---- a raised hand reaches the instructor, who answers it and sends a hint ------------
+    click(&ada, "room-hand").await;
+    within(
+        &prof,
+        5.0,
+        "document.querySelector(\"#hands li[data-team='Pendulums']\")",
+        "Ada's hand in the queue",
+    )
+    .await;
+    within(
+        &ben,
+        5.0,
+        "document.getElementById('room-hand-note').textContent.includes('Hand raised by Ada')",
+        "the team sees its hand up",
+    )
+    .await;
+    full_screenshot(&prof, "room-live-view").await;
+    click(&prof, &format!("answer-hand-{}", team.id)).await;
+    within(
+        &ada,
+        5.0,
+        "document.getElementById('room-hand-note').textContent === ''",
+        "the hand lowered",
+    )
+    .await;
+    let hint_box = format!("msg-{}", team.id);
+    set_field(&prof, &hint_box, "Look at θ0 in radians").await;
+    js(
+        &prof,
+        "document.getElementById(arguments[0]).form.requestSubmit();",
+        vec![json!(hint_box)],
+    )
+    .await;
+    for d in [&ada, &ben, &cyd] {
+        within(
+            d,
+            5.0,
+            "document.getElementById('room-messages').textContent.includes('Prof. Gray: Look at θ0 in radians')",
+            "the instructor's hint",
+        )
+        .await;
+    }
 
     // ---- a note reaches the thread ----------------------------------------------------------
     js(
@@ -373,7 +462,7 @@ async fn three_members_share_one_room() {
     open_as(&cyd, &base, &joined[3].session.token, a.id).await;
     let seen = js(
         &cyd,
-        "return [document.getElementById('team-name').textContent, document.getElementById('room-line').textContent, document.getElementById('ans-period_small').value, document.body.innerText.includes('4.71 s'), document.body.innerText.includes('4π²L')];",
+        "return [document.getElementById('team-name').textContent, document.getElementById('room-line').textContent, document.getElementById('ans-period_small').value, document.body.innerText.includes('4.71 s'), document.body.innerText.includes('4π²L'), document.body.innerText.includes('Look at θ0')];",
         vec![],
     )
     .await;

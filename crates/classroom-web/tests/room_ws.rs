@@ -27,6 +27,7 @@ both!(
     size_and_rate_are_bounded,
     a_member_moved_out_is_closed,
     a_submission_is_heard_and_a_reconnect_gets_it_all,
+    the_live_view_is_the_staffs,
 );
 
 mod two_servers_share_a_room {
@@ -115,9 +116,16 @@ async fn open(
     token: &str,
     origin: Option<&str>,
 ) -> Result<Socket, tungstenite::Error> {
-    let mut req = format!("ws://{base}/api/teams/{team}/room")
-        .into_client_request()
-        .unwrap();
+    open_path(base, &format!("/api/teams/{team}/room"), token, origin).await
+}
+
+async fn open_path(
+    base: &str,
+    path: &str,
+    token: &str,
+    origin: Option<&str>,
+) -> Result<Socket, tungstenite::Error> {
+    let mut req = format!("ws://{base}{path}").into_client_request().unwrap();
     req.headers_mut()
         .insert("cookie", format!("dynlab_session={token}").parse().unwrap());
     if let Some(o) = origin {
@@ -401,4 +409,68 @@ async fn two_servers_share_a_room(b: Backend) {
     send(&mut a, json!({"type": "params", "query": "L=4.1"})).await;
     let e = recv_kind(&mut bs, "params").await;
     assert_eq!(e["query"], "L=4.1");
+}
+
+async fn the_live_view_is_the_staffs(b: Backend) {
+    let w = world(b).await;
+    let ([ada, ben, _], team, _) = teams(&w).await;
+    let path = format!("/api/assignments/{}/live", w.a.id);
+    // A student: refused (403); another site's page: refused; no session: 401.
+    assert_eq!(
+        status_of(open_path(&w.base, &path, &ada.1, None).await),
+        403
+    );
+    assert_eq!(
+        status_of(open_path(&w.base, &path, "nope", None).await),
+        401
+    );
+    let (_, session) =
+        w.c.login("10.0.0.3", "prof", "a long password")
+            .await
+            .unwrap();
+    assert_eq!(
+        status_of(open_path(&w.base, &path, &session.token, Some("http://evil.example")).await),
+        403
+    );
+    // Staff of another class: the assignment is not found.
+    w.c.create_staff(&w.staff, "ta2", "T. A.", "another long password", false)
+        .await
+        .unwrap();
+    let (_, other) =
+        w.c.login("10.0.0.4", "ta2", "another long password")
+            .await
+            .unwrap();
+    assert_eq!(
+        status_of(open_path(&w.base, &path, &other.token, None).await),
+        404
+    );
+
+    let mut live = open_path(&w.base, &path, &session.token, None)
+        .await
+        .unwrap();
+    let view = recv(&mut live).await;
+    assert_eq!(view["type"], "live");
+    assert_eq!(view["teams"].as_array().unwrap().len(), 2);
+    // A member's change in any room arrives; a refresh asked for comes whole.
+    let mut a = open(&w.base, team, &ada.1, None).await.unwrap();
+    recv(&mut a).await;
+    send(
+        &mut a,
+        json!({"type": "draft", "question": "T", "text": "4.5 s"}),
+    )
+    .await;
+    let e = recv_kind(&mut live, "draft").await;
+    assert_eq!(e["team_id"], team);
+    w.c.submit(&ben.0, w.a.id, "T", "1 s").await.unwrap();
+    recv_kind(&mut live, "submitted").await;
+    send(&mut live, json!({"type": "refresh"})).await;
+    let view = recv_kind(&mut live, "live").await;
+    let ours = view["teams"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["team_id"] == team)
+        .unwrap();
+    assert_eq!(ours["questions"]["T"]["state"], "working");
+    assert_eq!(ours["questions"]["T"]["wrong"], 1);
 }
