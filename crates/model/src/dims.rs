@@ -90,6 +90,11 @@ impl<'m> Checker<'m> {
                 other => other,
             },
             Some(Sym::Output(i)) => self.output(i),
+            // λₖ gₖ is an energy: λ is the generalized force per unit of ∂g/∂q.
+            Some(Sym::Multiplier(k)) => match self.constraint(k) {
+                Dim::Known(d) => Dim::Known(Dimension::ENERGY / d),
+                _ => Dim::Unknown,
+            },
             // An acceleration in an implicit equation.
             None if name.ends_with("''") => {
                 let q = name.trim_end_matches('\'');
@@ -103,6 +108,20 @@ impl<'m> Checker<'m> {
             }
             None => Dim::Free, // pi
         }
+    }
+
+    /// The dimension of constraint k's g (unknown when it disagrees with itself: that
+    /// is refused where the constraints are checked).
+    fn constraint(&mut self, k: usize) -> Dim {
+        let Some(c) = self
+            .model
+            .lagrange
+            .as_ref()
+            .and_then(|l| l.constraints.get(k))
+        else {
+            return Dim::Unknown;
+        };
+        self.infer(&c.g.expr).unwrap_or(Dim::Unknown)
     }
 
     /// An output's dimension: its unit's, or its expression's.
@@ -307,6 +326,21 @@ pub fn check(model: &Model) -> Result<(), ModelError> {
             let (d, why) = energy("the potential energy V");
             places.push((v, d, "V".into(), why));
         }
+        if let Some(d) = &lag.dissipation {
+            let why = "Rayleigh's dissipation function D, a power (energy per time),".to_string();
+            places.push((d, Dimension::POWER, "lagrangian.D".into(), why));
+        }
+        for pf in &lag.point_forces {
+            let field = pf.field();
+            for r in &pf.r {
+                let why = format!("the position r of {}", pf.name);
+                places.push((r, Dimension::LENGTH, format!("{field}.r"), why));
+            }
+            for f in &pf.force {
+                let why = format!("the force F of {}", pf.name);
+                places.push((f, Dimension::FORCE, format!("{field}.F"), why));
+            }
+        }
         for (i, q) in lag.forces.iter().enumerate() {
             if let (Some(q), Some(d)) = (q, state_dim(i)) {
                 let name = format!("Q_{}", model.states[i].name);
@@ -344,11 +378,16 @@ pub fn check(model: &Model) -> Result<(), ModelError> {
             return Err(refusal(&mut c, src, &field, &m));
         }
     }
-    // Sums inside events and unit-less outputs must agree with themselves.
-    for (src, field) in model
-        .events
-        .iter()
-        .map(|e| (&e.expr, format!("events.{}", e.name)))
+    // Sums inside constraints, events and unit-less outputs must agree with themselves.
+    let constraints = model.lagrange.iter().flat_map(|l| &l.constraints);
+    for (src, field) in constraints
+        .map(|c| (&c.g, format!("lagrangian.constraints.{}", c.name)))
+        .chain(
+            model
+                .events
+                .iter()
+                .map(|e| (&e.expr, format!("events.{}", e.name))),
+        )
         .chain(
             model
                 .outputs
@@ -399,4 +438,19 @@ fn refusal(c: &mut Checker, src: &Src, field: &str, m: &Mismatch) -> ModelError 
             words(m.expected)
         ),
     )
+}
+
+/// The dimension of constraint k's multiplier (energy per unit of its g), when g's is
+/// known.
+pub(crate) fn multiplier_dimension(model: &Model, k: usize) -> Option<Dimension> {
+    let mut c = Checker {
+        model,
+        outputs: vec![None; model.outputs.len()],
+    };
+    match c.name(&crate::model::multiplier_name(
+        &model.lagrange.as_ref()?.constraints.get(k)?.name,
+    )) {
+        Dim::Known(d) => Some(d),
+        _ => None,
+    }
 }

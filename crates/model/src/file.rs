@@ -59,6 +59,8 @@ pub struct RawModel {
     pub summary: Option<String>,
     pub statement: Option<String>,
     pub t_end: Option<Spanned<NumOrText>>,
+    /// The start time (default 0 s); becomes the parameter t0.
+    pub t0: Option<Spanned<NumOrText>>,
 }
 
 /// A row of `[params]`: `m = "0.25 kg"` or `m = { value = "0.25 kg", meaning = "mass",
@@ -94,6 +96,31 @@ pub struct RawLagrangian {
     /// Generalized forces Q_q not in V (dampers, applied moments), by coordinate.
     #[serde(default)]
     pub forces: IndexMap<Spanned<String>, Spanned<String>>,
+    /// Rayleigh's dissipation function D(q, q̇, t), entering as −∂D/∂q̇.
+    #[serde(rename = "D")]
+    pub dissipation: Option<Spanned<String>>,
+    /// Forces applied at points given by their positions in terms of q and t.
+    #[serde(default)]
+    pub point_forces: Vec<Spanned<RawPointForce>>,
+    /// Holonomic constraints g(q, t) = 0, by the name of their multiplier.
+    #[serde(default)]
+    pub constraints: IndexMap<Spanned<String>, Spanned<String>>,
+    /// The rate (1/s) at which a drift from the constraints is damped (Baumgarte).
+    pub baumgarte: Option<Spanned<NumOrText>>,
+}
+
+/// A row of `[[lagrangian.point_forces]]`: a force `F` applied at the point `r`, both
+/// given by components (`r = ["l*sin(theta)", "-l*cos(theta)"]`, `F = ["P", "0"]`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPointForce {
+    /// A name for messages and the statement (default: its place in the list).
+    pub name: Option<String>,
+    /// The point's position, as expressions of the coordinates and t.
+    pub r: Spanned<Vec<Spanned<String>>>,
+    /// The force's components (may use velocities too).
+    #[serde(rename = "F")]
+    pub force: Spanned<Vec<Spanned<String>>>,
 }
 
 /// A row of `[state]`: `R = "0.75 m"`, `R = "L0 + 0.25"` or `R = { initial = "L0 + 0.25",

@@ -347,8 +347,78 @@ pub struct Lagrange {
     pub hidden: Option<usize>,
     /// The accelerations solved for, `q'' = …`, factored for reading, where M is small
     /// or diagonal enough to invert symbolically (`solved_accelerations`); empty
-    /// otherwise.
+    /// otherwise (and for a constrained model).
     pub solved: Vec<(Expr, Expr)>,
+    /// Rayleigh's dissipation function D as written: Qᵢ gets −∂D/∂q̇ᵢ.
+    pub dissipation: Option<Src>,
+    /// Forces applied at points: Qᵢ gets F·∂r/∂qᵢ from each.
+    pub point_forces: Vec<PointForce>,
+    /// Holonomic constraints gₖ(q, t) = 0, each with its multiplier λₖ.
+    pub constraints: Vec<Constraint>,
+    /// For a constrained model, the system solved at every evaluation for q̈ and λ
+    /// together (see [`Constraint`]): the (n + m)² entries of [M −Jᵀ; J 0], row major,
+    /// and the right side [f; −ḡ̇ − 2α ġ − α² g]. None without constraints.
+    pub augmented: Option<(Vec<Expr>, Vec<Expr>)>,
+    /// Baumgarte's rate α (1/s) with which a drift from the constraints decays.
+    pub baumgarte: f64,
+}
+
+/// A force applied at a point of the mechanism (`[[lagrangian.point_forces]]`): its
+/// generalized force on coordinate qᵢ is the virtual work per δqᵢ, Qᵢ = F·∂r/∂qᵢ.
+#[derive(Debug, Clone)]
+pub struct PointForce {
+    /// Its name in messages (`drag`, or `point_forces[2]`).
+    pub name: String,
+    /// The point's position, one expression per component.
+    pub r: Vec<Src>,
+    /// The force, one expression per component.
+    pub force: Vec<Src>,
+}
+
+impl PointForce {
+    /// The field errors name: `lagrangian.point_forces.drag`, or
+    /// `lagrangian.point_forces[2]` for one without a name.
+    pub fn field(&self) -> String {
+        if self.name.starts_with("point_forces[") {
+            format!("lagrangian.{}", self.name)
+        } else {
+            format!("lagrangian.point_forces.{}", self.name)
+        }
+    }
+}
+
+/// A holonomic constraint g(q, t) = 0 of a `[lagrangian]` model, with its Lagrange
+/// multiplier λ, reported under the constraint's name.
+///
+/// With m constraints the equations of motion are M q̈ = f + Jᵀλ, J = ∂g/∂q (m × n): the
+/// constraint force on coordinate qᵢ is Σₖ λₖ ∂gₖ/∂qᵢ, so λₖ is the force along gₖ's
+/// gradient per unit of that gradient (for g = l − |r| in Cartesian coordinates, a rod's
+/// tension, pulling towards the pivot). Differentiating g twice along the motion,
+/// g̈ = J q̈ + h with h = Σⱼ ∂ġ/∂qⱼ q̇ⱼ + ∂ġ/∂t, makes the index-1 system
+///
+/// ```text
+/// [ M  −Jᵀ ] [ q̈ ]   [ f                     ]
+/// [ J   0  ] [ λ ] = [ −h − 2α ġ − α² g      ]
+/// ```
+///
+/// solved at every evaluation. The last two terms are Baumgarte's stabilisation
+/// (Baumgarte 1972, Comput. Methods Appl. Mech. Eng. 1, 1–16) with β = α: on the exact
+/// solution g = ġ = 0 and they vanish; a numerical drift obeys g̈ + 2αġ + α²g = 0 and
+/// decays like e^{−αt} instead of growing.
+#[derive(Debug, Clone)]
+pub struct Constraint {
+    /// The multiplier's name (the key in `[lagrangian.constraints]`).
+    pub name: String,
+    /// g as written.
+    pub g: Src,
+    /// g with the outputs it uses substituted.
+    pub value: Expr,
+    /// ∂g/∂qⱼ, one per coordinate.
+    pub gradient: Vec<Expr>,
+    /// ∂g/∂t.
+    pub partial_t: Expr,
+    /// ġ = Σⱼ ∂g/∂qⱼ q̇ⱼ + ∂g/∂t.
+    pub rate: Expr,
 }
 
 impl Lagrange {
@@ -390,6 +460,24 @@ pub fn acceleration_name(q: &str) -> String {
     format!("{q}''")
 }
 
+/// The name that stands for a constraint's multiplier inside the model (`λ[N]`: no
+/// typed expression can contain it); the constraint's own name is an output of it.
+pub fn multiplier_name(constraint: &str) -> String {
+    format!("λ[{constraint}]")
+}
+
+/// The constraint whose multiplier `name` stands for ([`multiplier_name`]).
+fn multiplier_of(name: &str) -> Option<&str> {
+    name.strip_prefix("λ[")?.strip_suffix(']')
+}
+
+/// Does `e` (outputs substituted) use a constraint's multiplier?
+pub(crate) fn uses_multiplier(e: &Expr) -> bool {
+    let mut found = false;
+    e.visit_names(&mut |n, _| found |= multiplier_of(n).is_some());
+    found
+}
+
 const RESERVED: &[&str] = &["t", "pi"];
 
 fn is_identifier(name: &str) -> bool {
@@ -413,6 +501,8 @@ pub enum Sym {
     Output(usize),
     /// The acceleration of coordinate i of a Lagrangian model.
     Accel(usize),
+    /// The multiplier of constraint k of a Lagrangian model (its constraint force).
+    Multiplier(usize),
 }
 
 impl fmt::Display for Model {
@@ -453,9 +543,45 @@ impl fmt::Display for Model {
                 writeln!(f, "  Q_{} = {}", s.name, q.text.trim())?;
             }
         }
+        if let Some(d) = &lag.dissipation {
+            writeln!(f, "  D = {}", d.text.trim())?;
+        }
+        let list = |v: &[Src]| {
+            v.iter()
+                .map(|s| s.text.trim())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        for pf in &lag.point_forces {
+            writeln!(
+                f,
+                "  {}: F = ({}) at r = ({})",
+                pf.name,
+                list(&pf.force),
+                list(&pf.r)
+            )?;
+        }
+        for c in &lag.constraints {
+            writeln!(f, "  constraint {}: {} = 0", c.name, c.g.text.trim())?;
+        }
+        let mut with = Vec::new();
+        if lag.dissipation.is_some() {
+            with.push("Q ∋ −∂D/∂q̇");
+        }
+        if !lag.point_forces.is_empty() {
+            with.push("Q ∋ F·∂r/∂q");
+        }
+        if !lag.constraints.is_empty() {
+            with.push("each constraint force λ ∂g/∂q on the right, λ under the constraint's name");
+        }
         writeln!(
             f,
-            "derived by Lagrange's equations, d/dt ∂L/∂q̇ − ∂L/∂q = Q, L = T − V:"
+            "derived by Lagrange's equations, d/dt ∂L/∂q̇ − ∂L/∂q = Q, L = T − V{}:",
+            if with.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", with.join("; "))
+            }
         )?;
         for (lhs, rhs) in &lag.shown {
             writeln!(f, "  {lhs} = {rhs}")?;
@@ -508,9 +634,12 @@ impl Model {
     pub fn accelerations(&self) -> Option<crate::compile::Accelerations<'_>> {
         use crate::compile::Accelerations;
         match (&self.lagrange, &self.coupled) {
-            (Some(lag), _) => Some(Accelerations {
-                mass: &lag.mass,
-                force: &lag.force,
+            (Some(lag), _) => Some(match &lag.augmented {
+                Some((mass, force)) => Accelerations { mass, force },
+                None => Accelerations {
+                    mass: &lag.mass,
+                    force: &lag.force,
+                },
             }),
             (None, Some(c)) => Some(Accelerations {
                 mass: &c.mass,
@@ -1329,6 +1458,35 @@ impl Model {
                 meaning: meaning.unwrap_or_default(),
             });
         }
+        // Each constraint's multiplier is an output under the constraint's name, so that
+        // tables, plots, events and other outputs reach it.
+        let n_user_outputs = outputs.len();
+        if let Some(lag) = &lagrangian {
+            for key in lag.get_ref().constraints.keys() {
+                let name = key.get_ref().trim().to_string();
+                let field = format!("lagrangian.constraints.{name}");
+                let mut taken = taken.clone();
+                taken.extend(outputs.iter().map(|o| o.name.as_str()));
+                check_new_name(&l, &name, key.span(), &field, &taken)?;
+                let inner = multiplier_name(&name);
+                outputs.push(Output {
+                    unit: String::new(),
+                    expr: Src {
+                        expr: Expr {
+                            kind: ExprKind::Var(inner.clone()),
+                            span: Span::default(),
+                        },
+                        text: inner,
+                        origin: key.span().start,
+                        exact: false,
+                    },
+                    meaning: format!(
+                        "constraint force of {name}: the Lagrange multiplier of its constraint"
+                    ),
+                    name,
+                });
+            }
+        }
 
         // States first: of two equally close names, the state is the likelier meant
         // (thetadot rather than the parameter thetadot0).
@@ -1355,7 +1513,7 @@ impl Model {
                 check_names(&l, side, &ie.field, &with_accelerations, "")?;
             }
         }
-        for o in &outputs {
+        for o in &outputs[..n_user_outputs] {
             check_names(&l, &o.expr, &o.name, &all_names, "")?;
         }
         check_cycles(&l, &outputs)?;
@@ -1597,6 +1755,38 @@ impl Model {
             model.lagrange = Some(derive(&l, &model, lag.get_ref(), &known, &output_sizes)?);
         }
         crate::dims::check(&model)?;
+        if let Some(lag) = model.lagrange.clone()
+            && !lag.constraints.is_empty()
+        {
+            // Each multiplier's unit, for the tables: energy per unit of its g.
+            let units: Vec<(String, String)> = (0..lag.constraints.len())
+                .filter_map(|k| {
+                    let d = crate::dims::multiplier_dimension(&model, k)?;
+                    Some((lag.constraints[k].name.clone(), d.si_unit().into_owned()))
+                })
+                .collect();
+            for (name, unit) in units {
+                if let Some(o) = model.outputs.iter_mut().find(|o| o.name == name) {
+                    o.unit = unit;
+                }
+            }
+            // The start state must satisfy the constraints, and the system be solvable
+            // there.
+            let values = model.default_values();
+            if let Err(fault) = model.constraints_hold(&values) {
+                let k = fault.constraint.unwrap_or(0);
+                let c = &lag.constraints[k];
+                let field = match fault.constraint {
+                    Some(_) => format!("lagrangian.constraints.{}", c.name),
+                    None => "lagrangian.constraints".to_string(),
+                };
+                return Err(l.err_at(
+                    c.g.origin..c.g.origin + c.g.text.len(),
+                    &field,
+                    format!("{field}: {}", fault.message),
+                ));
+            }
+        }
         Ok(model)
     }
 
@@ -1638,6 +1828,12 @@ impl Model {
             && let Some(i) = self.states[..n].iter().position(|s| s.name == q)
         {
             return Some(Sym::Accel(i));
+        }
+        if let Some(c) = multiplier_of(name)
+            && let Some(lag) = &self.lagrange
+            && let Some(k) = lag.constraints.iter().position(|x| x.name == c)
+        {
+            return Some(Sym::Multiplier(k));
         }
         if let Some(i) = self.states.iter().position(|s| s.name == name) {
             return Some(Sym::State(i));
@@ -1910,6 +2106,116 @@ fn derive(
         check_names(l, &src, &field, names, "")?;
         forces[i] = Some(src);
     }
+    let dissipation = match &lag.dissipation {
+        Some(d) => {
+            let src = l.expr_value(d.get_ref(), d.span(), "lagrangian.D")?;
+            check_names(l, &src, "lagrangian.D", names, "")?;
+            Some(src)
+        }
+        None => None,
+    };
+    let mut point_forces = Vec::with_capacity(lag.point_forces.len());
+    for (k, pf) in lag.point_forces.iter().enumerate() {
+        let pf = pf.get_ref();
+        let (name, field) = match &pf.name {
+            Some(name) => (name.clone(), format!("lagrangian.point_forces.{name}")),
+            None => {
+                let name = format!("point_forces[{}]", k + 1);
+                let field = format!("lagrangian.{name}");
+                (name, field)
+            }
+        };
+        let (nr, nf) = (pf.r.get_ref().len(), pf.force.get_ref().len());
+        if !(1..=3).contains(&nr) {
+            return Err(l.err_at(
+                pf.r.span(),
+                &format!("{field}.r"),
+                format!(
+                    "{field}.r: the point's position has {nr} components; give 1, 2 or 3 (x, y, z), e.g. r = [\"l*sin(theta)\", \"-l*cos(theta)\"]"
+                ),
+            ));
+        }
+        if nf != nr {
+            return Err(l.err_at(
+                pf.force.span(),
+                &format!("{field}.F"),
+                format!(
+                    "{field}.F has {nf} component{} but r has {nr}: give the force's component along each of r's axes",
+                    if nf == 1 { "" } else { "s" }
+                ),
+            ));
+        }
+        let parse = |list: &Spanned<Vec<Spanned<String>>>, what: &str| {
+            let field = format!("{field}.{what}");
+            list.get_ref()
+                .iter()
+                .map(|c| {
+                    let src = l.expr_value(c.get_ref(), c.span(), &field)?;
+                    check_names(l, &src, &field, names, "")?;
+                    Ok(src)
+                })
+                .collect::<Result<Vec<Src>, ModelError>>()
+        };
+        point_forces.push(PointForce {
+            r: parse(&pf.r, "r")?,
+            force: parse(&pf.force, "F")?,
+            name,
+        });
+        debug_assert_eq!(point_forces[k].field(), field);
+    }
+    let mut constraint_srcs: Vec<(String, String, Src)> = Vec::new();
+    for (key, value) in &lag.constraints {
+        let name = key.get_ref().trim().to_string();
+        let field = format!("lagrangian.constraints.{name}");
+        let src = l.expr_value(value.get_ref(), value.span(), &field)?;
+        check_names(l, &src, &field, names, "")?;
+        constraint_srcs.push((name, field, src));
+    }
+    if constraint_srcs.len() > n {
+        let (_, field, src) = &constraint_srcs[n];
+        return Err(l.err_at(
+            src.origin..src.origin + src.text.len(),
+            field,
+            format!(
+                "lagrangian.constraints: {} constraints on {n} coordinate{}; each constraint removes a degree of freedom, so there can be at most as many as coordinates",
+                constraint_srcs.len(),
+                if n == 1 { "" } else { "s" }
+            ),
+        ));
+    }
+    let baumgarte = match &lag.baumgarte {
+        None => DEFAULT_BAUMGARTE,
+        Some(b) => {
+            let value = match b.get_ref() {
+                NumOrText::Num(v) => Ok(*v),
+                NumOrText::Text(t) => parse_quantity(t, Dimension::FREQUENCY),
+            };
+            match value {
+                Ok(v) if v.is_finite() && v >= 0.0 && !constraint_srcs.is_empty() => v,
+                Ok(_) if constraint_srcs.is_empty() => {
+                    return Err(l.err_at(
+                        b.span(),
+                        "lagrangian.baumgarte",
+                        "lagrangian.baumgarte is the rate at which a drift from the constraints decays, and this model has no [lagrangian.constraints]".into(),
+                    ));
+                }
+                Ok(v) => {
+                    return Err(l.err_at(
+                        b.span(),
+                        "lagrangian.baumgarte",
+                        format!("lagrangian.baumgarte must be a rate of at least 0 1/s, not {v}"),
+                    ));
+                }
+                Err(e) => {
+                    return Err(l.err_at(
+                        b.span(),
+                        "lagrangian.baumgarte",
+                        format!("lagrangian.baumgarte {e}; write a rate such as \"10 1/s\""),
+                    ));
+                }
+            }
+        }
+    };
     // T, V and Q are differentiated with the outputs they use substituted: their sizes
     // are known (from the outputs' sizes) before anything is substituted, since a chain
     // of outputs each using the previous twice doubles at every link.
@@ -1930,7 +2236,38 @@ fn derive(
                 ),
             ));
         }
-        Ok(model.inline(&s.expr))
+        let e = model.inline(&s.expr);
+        if uses_multiplier(&e) {
+            return Err(l.err_at(
+                s.origin..s.origin + s.text.len(),
+                field,
+                format!(
+                    "{field}: {what} uses a constraint force (a multiplier of [lagrangian.constraints]), which is known only once the equations are solved; write it without"
+                ),
+            ));
+        }
+        Ok(e)
+    };
+    // A position or a holonomic constraint depends on the coordinates and t only.
+    let no_velocity = |e: &Expr, s: &Src, what: &str, field: &str| {
+        let mut found = None;
+        e.visit_names(&mut |name, _| {
+            if found.is_none() && vels.contains(&name) {
+                found = Some(name.to_string());
+            }
+        });
+        match found {
+            None => Ok(()),
+            Some(v) => Err(l.err_at(
+                s.origin..s.origin + s.text.len(),
+                field,
+                format!("{field}: {what} may depend on the coordinates and t only, not on the velocity {v}{}", if what == "a constraint" {
+                    " (dynlab takes holonomic constraints g(q, t) = 0; a velocity constraint that integrates, such as rolling without slipping x' = R*phi', is written integrated, x - R*phi)"
+                } else {
+                    ""
+                }),
+            )),
+        }
     };
     let t_expr = inlined(&kinetic, "T", "lagrangian.T")?;
     let v_expr = match &potential {
@@ -1947,6 +2284,33 @@ fn derive(
             )?),
             None => None,
         });
+    }
+    let d_inlined = match &dissipation {
+        Some(d) => Some(inlined(d, "D", "lagrangian.D")?),
+        None => None,
+    };
+    // Each point force: (r, F) inlined, its field.
+    let mut pf_inlined: Vec<(Vec<Expr>, Vec<Expr>, String)> = Vec::new();
+    for pf in &point_forces {
+        let field = pf.field();
+        let (fr, ff) = (format!("{field}.r"), format!("{field}.F"));
+        let mut r = Vec::with_capacity(pf.r.len());
+        for c in &pf.r {
+            let e = inlined(c, "the point's position", &fr)?;
+            no_velocity(&e, c, "the point's position", &fr)?;
+            r.push(e);
+        }
+        let mut f = Vec::with_capacity(pf.force.len());
+        for c in &pf.force {
+            f.push(inlined(c, "the force", &ff)?);
+        }
+        pf_inlined.push((r, f, field));
+    }
+    let mut g_inlined = Vec::with_capacity(constraint_srcs.len());
+    for (_, field, src) in &constraint_srcs {
+        let e = inlined(src, "a constraint", field)?;
+        no_velocity(&e, src, "a constraint", field)?;
+        g_inlined.push(e);
     }
 
     // Every node the derivation makes, copies included, is counted: the derivatives of
@@ -2021,9 +2385,125 @@ fn derive(
         if let Some(q) = &q_inlined[i] {
             f = crate::expr::add(q.clone(), f);
         }
+        // Rayleigh's dissipation: Qᵢ = −∂D/∂q̇ᵢ.
+        if let (Some(d), Some(src)) = (&d_inlined, &dissipation) {
+            let dd = d
+                .derivative_within(vels[i], &mut w)
+                .map_err(|s| stopped(s, "lagrangian.D", src))?;
+            f = crate::expr::sub(f, dd);
+        }
+        // A force at a point: Qᵢ = F·∂r/∂qᵢ (the virtual work per δqᵢ).
+        for ((r, fs, field), pf) in pf_inlined.iter().zip(&point_forces) {
+            for ((rc, fc), src) in r.iter().zip(fs).zip(&pf.r) {
+                let dr = rc
+                    .derivative_within(coords[i], &mut w)
+                    .map_err(|s| stopped(s, &format!("{field}.r"), src))?;
+                if !is_zero_number(&dr) {
+                    w.spend(fc.size())
+                        .map_err(|s| stopped(s, &format!("{field}.F"), src))?;
+                    f = crate::expr::add(f, crate::expr::mul(fc.clone(), dr));
+                }
+            }
+        }
         force.push(f);
     }
-    let display = shown_equations(&mass, &force, &coords).map_err(|e| {
+
+    // Constraints: their gradients J, rates ġ and the right sides of J q̈ = …
+    let velocity = |v: &str| Expr {
+        kind: ExprKind::Var(v.to_string()),
+        span: Span::default(),
+    };
+    let m = constraint_srcs.len();
+    let mut constraints = Vec::with_capacity(m);
+    let mut constraint_rhs = Vec::with_capacity(m);
+    for ((name, field, src), g) in constraint_srcs.into_iter().zip(g_inlined) {
+        let stop = |s: Stop| derivation_stopped(l, s, &field, &src);
+        let mut gradient = Vec::with_capacity(n);
+        for q in &coords {
+            gradient.push(g.derivative_within(q, &mut w).map_err(stop)?);
+        }
+        let mut depends = false;
+        for d in &gradient {
+            match crate::simplify::is_zero_within(d, &mut zero_work) {
+                Ok(true) => {}
+                Ok(false) | Err(Stop::Limit(_)) => depends = true,
+                Err(s @ Stop::Time(_)) => return Err(stop(s)),
+            }
+        }
+        if !depends {
+            return Err(l.err_at(
+                src.origin..src.origin + src.text.len(),
+                &field,
+                format!(
+                    "{field}: the constraint does not depend on any coordinate ({}); a constraint g(q, t) = 0 ties the coordinates together, such as a rod's \"l - sqrt(x^2 + y^2)\"",
+                    coords.join(", ")
+                ),
+            ));
+        }
+        let partial_t = g.derivative_within("t", &mut w).map_err(stop)?;
+        // ġ = Σⱼ ∂g/∂qⱼ q̇ⱼ + ∂g/∂t
+        let mut rate = partial_t.clone();
+        for (d, v) in gradient.iter().zip(&vels) {
+            if !is_zero_number(d) {
+                w.spend(d.size()).map_err(stop)?;
+                rate = crate::expr::add(rate, crate::expr::mul(d.clone(), velocity(v)));
+            }
+        }
+        // g̈ = J q̈ + h, h = Σⱼ ∂ġ/∂qⱼ q̇ⱼ + ∂ġ/∂t
+        let mut h = rate.derivative_within("t", &mut w).map_err(stop)?;
+        for (q, v) in coords.iter().zip(&vels) {
+            let d = rate.derivative_within(q, &mut w).map_err(stop)?;
+            h = crate::expr::add(h, crate::expr::mul(d, velocity(v)));
+        }
+        // J q̈ = −h − 2α ġ − α² g (Baumgarte)
+        w.spend(rate.size() + g.size()).map_err(stop)?;
+        let a = baumgarte;
+        let mut rhs = crate::expr::neg(h);
+        if a > 0.0 {
+            rhs = crate::expr::sub(rhs, crate::expr::mul(Expr::num(2.0 * a), rate.clone()));
+            rhs = crate::expr::sub(rhs, crate::expr::mul(Expr::num(a * a), g.clone()));
+        }
+        constraint_rhs.push(rhs);
+        constraints.push(Constraint {
+            name,
+            g: src,
+            value: g,
+            gradient,
+            partial_t,
+            rate,
+        });
+    }
+    let augmented = (m > 0).then(|| {
+        let size = n + m;
+        let mut a = Vec::with_capacity(size * size);
+        for i in 0..n {
+            a.extend(mass[i * n..(i + 1) * n].iter().cloned());
+            a.extend(
+                constraints
+                    .iter()
+                    .map(|c| crate::expr::neg(c.gradient[i].clone())),
+            );
+        }
+        for c in &constraints {
+            a.extend(c.gradient.iter().cloned());
+            a.extend((0..m).map(|_| Expr::num(0.0)));
+        }
+        let mut b = force.clone();
+        b.extend(constraint_rhs);
+        (a, b)
+    });
+    // Shown: M q̈ = f + Jᵀλ, each multiplier by its name.
+    let shown_force: Vec<Expr> = (0..n)
+        .map(|i| {
+            constraints.iter().fold(force[i].clone(), |f, c| {
+                crate::expr::add(
+                    f,
+                    crate::expr::mul(c.gradient[i].clone(), velocity(&c.name)),
+                )
+            })
+        })
+        .collect();
+    let display = shown_equations(&mass, &shown_force, &coords).map_err(|e| {
         l.err_at(
             at(&kinetic),
             "lagrangian",
@@ -2039,7 +2519,7 @@ fn derive(
         shown.clear();
         size
     });
-    let solved = if hidden.is_some() || unsimplified > 0 {
+    let solved = if hidden.is_some() || unsimplified > 0 || m > 0 {
         Vec::new()
     } else {
         solved_accelerations(&display.mass, &display.force, &coords, &model.states).map_err(
@@ -2065,8 +2545,18 @@ fn derive(
         unsimplified,
         hidden,
         solved,
+        dissipation,
+        point_forces,
+        constraints,
+        augmented,
+        baumgarte,
     })
 }
+
+/// Baumgarte's rate α (1/s) when the file gives none: drift decays within a few tenths
+/// of a second, faster than a course mechanism moves, slow enough not to make the
+/// equations stiff for an explicit method.
+pub const DEFAULT_BAUMGARTE: f64 = 10.0;
 
 /// The error for a derivation that `stop`ped while differentiating `field` (written at
 /// `src`).
@@ -2618,4 +3108,21 @@ fn toml_error(source: &Source, text: &str, e: &toml::de::Error) -> ModelError {
         "file",
         message,
     )
+}
+
+/// The terms of a sum: `a - b + c` gives `a`, `b`, `c`.
+pub(crate) fn sum_terms(e: &Expr) -> Vec<&Expr> {
+    use crate::expr::BinOp;
+    let mut terms = Vec::new();
+    let mut stack = vec![e];
+    while let Some(e) = stack.pop() {
+        match &e.kind {
+            ExprKind::Bin(BinOp::Add | BinOp::Sub, a, b) => {
+                stack.push(b);
+                stack.push(a);
+            }
+            _ => terms.push(e),
+        }
+    }
+    terms
 }

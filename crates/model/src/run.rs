@@ -69,6 +69,7 @@ impl Model {
             Sym::State(i) => Some(Leaf::Input(1 + i)),
             Sym::Param(i) => Some(Leaf::Const(values[i])),
             Sym::Accel(i) => Some(Leaf::Accel(i)),
+            Sym::Multiplier(k) => Some(Leaf::Accel(self.n_accelerations().unwrap_or(0) + k)),
             Sym::Output(_) => None,
         }
     }
@@ -89,6 +90,7 @@ impl Model {
             Sym::State(i) => Some(Leaf::Input(1 + i)),
             Sym::Param(i) => Some(Leaf::Input(1 + n + i)),
             Sym::Accel(i) => Some(Leaf::Accel(i)),
+            Sym::Multiplier(k) => Some(Leaf::Accel(self.n_accelerations().unwrap_or(0) + k)),
             Sym::Output(_) => None,
         };
         self.compile(exprs, n + self.params.len(), &leaf)
@@ -162,6 +164,103 @@ impl Model {
         })
     }
 
+    /// Whether the start state for parameter values `values` satisfies a constrained
+    /// model's constraints, g = 0 and ġ = 0 (to 10⁻⁹ of the size of their terms), and
+    /// the system for q̈ and λ is solvable there. Ok for a model without constraints.
+    pub(crate) fn constraints_hold(&self, values: &[f64]) -> Result<(), ConstraintFault> {
+        use crate::expr::{Func, add, call, mul};
+        let Some(lag) = self.lagrange.as_ref().filter(|l| !l.constraints.is_empty()) else {
+            return Ok(());
+        };
+        let Ok(y) = self.initial_state(values) else {
+            // The run says why.
+            return Ok(());
+        };
+        let t = self.start_time(values);
+        let abs = |e: Expr| call(Func::Abs, vec![e]);
+        let n = lag.n();
+        let mut exprs = Vec::new();
+        for c in &lag.constraints {
+            let scale = crate::model::sum_terms(&c.value)
+                .into_iter()
+                .fold(Expr::num(0.0), |s, term| add(s, abs(term.clone())));
+            let mut rate_scale = abs(c.partial_t.clone());
+            for (d, v) in c.gradient.iter().zip(&self.states[n..2 * n]) {
+                let v = Expr::parse(&v.name).unwrap_or_else(|_| Expr::num(f64::NAN));
+                rate_scale = add(rate_scale, abs(mul(d.clone(), v)));
+            }
+            exprs.extend([c.value.clone(), scale, c.rate.clone(), rate_scale]);
+        }
+        let exhausted = |e: Exhausted| ConstraintFault {
+            constraint: None,
+            message: crate::limits::exhausted_message(&e, "checking the start state"),
+        };
+        let program = self.program(&exprs, values).map_err(exhausted)?;
+        let mut out = vec![0.0; exprs.len()];
+        program.eval(t, &y, &mut program.registers(), &mut out);
+        let state = || {
+            self.states
+                .iter()
+                .zip(&y)
+                .map(|(s, v)| format!("{} = {v}", s.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        for (k, (c, v)) in lag.constraints.iter().zip(out.chunks(4)).enumerate() {
+            let holds = |value: f64, scale: f64| value.abs() <= 1e-9 * scale;
+            if !holds(v[0], v[1]) {
+                return Err(ConstraintFault {
+                    constraint: Some(k),
+                    message: format!(
+                        "the start state does not satisfy the constraint: {} = {} there, not 0 ({}); write the start values so that it holds, as expressions of the parameters if need be (y = \"-sqrt(l^2 - x0^2)\")",
+                        c.g.text.trim(),
+                        v[0],
+                        state()
+                    ),
+                });
+            }
+            if !holds(v[2], v[3]) {
+                return Err(ConstraintFault {
+                    constraint: Some(k),
+                    message: format!(
+                        "the start velocities do not keep to the constraint: its rate dg/dt = {} there, not 0 ({}); start from velocities along the constraint (at rest, for a constraint that does not depend on t)",
+                        v[2],
+                        state()
+                    ),
+                });
+            }
+        }
+        // The system for q̈ and λ at the start.
+        let first = self.states[0].name.clone();
+        let acc = Expr {
+            kind: crate::expr::ExprKind::Var(crate::model::acceleration_name(&first)),
+            span: crate::expr::Span::default(),
+        };
+        let program = self.program(&[acc], values).map_err(exhausted)?;
+        let mut out = [0.0];
+        program.eval(t, &y, &mut program.registers(), &mut out);
+        if !out[0].is_finite()
+            && let Some(f) = program.diagnose(t, &y)
+            && f.what.contains("singular")
+        {
+            return Err(ConstraintFault {
+                constraint: None,
+                message: format!(
+                    "at the start state ({}) the constraints and the mass matrix make a singular system, so the accelerations and the constraint forces are not determined: are two constraints the same, or does a constraint's gradient vanish there (x^2 + y^2 - l^2 at x = y = 0)?",
+                    state()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The start time of a run with parameter values `values` (0 unless the model sets
+    /// `t0`).
+    pub fn start_time(&self, values: &[f64]) -> f64 {
+        let _ = values;
+        0.0
+    }
+
     /// The default parameter values.
     pub fn default_values(&self) -> Vec<f64> {
         self.params.iter().map(|p| p.value).collect()
@@ -196,6 +295,12 @@ impl Model {
     /// derivatives of q; those are counted against [`MAX_DERIVATION_WORK`].
     fn rate_of(&self, name: &str) -> Result<Expr, ActivityError> {
         let q = self.inline(&self.column_expr(name));
+        if crate::model::uses_multiplier(&q) {
+            // The rate of a constraint force is the rate of a solution of the augmented
+            // system, not a derivative of an expression: its extremes are taken at the
+            // step points (an event function that never crosses zero).
+            return Ok(Expr::num(1.0));
+        }
         let mut w = Work::new(MAX_DERIVATION_WORK);
         let stopped = |s: Stop| match s {
             Stop::Time(e) => exhausted_error(e),
@@ -262,6 +367,16 @@ impl Model {
             ),
         )))
     }
+}
+
+/// Why a constrained model's start state does not fit its constraints
+/// ([`Model::constraints_hold`]).
+#[derive(Debug, Clone)]
+pub(crate) struct ConstraintFault {
+    /// Which constraint (None: the system as a whole).
+    pub constraint: Option<usize>,
+    /// What is wrong there.
+    pub message: String,
 }
 
 /// A model that runs as an [`Activity`]: `dynlab solve FILE` runs it like `dynlab run`.
@@ -602,6 +717,15 @@ impl Activity for ModelActivity {
         let values = self.values(p);
         let sys = m.system(&values).map_err(exhausted_error)?;
         let y0 = m.initial_state(&values)?;
+        if let Err(fault) = m.constraints_hold(&values) {
+            let field = match fault.constraint {
+                Some(k) => m.lagrange.as_ref().map_or(String::new(), |l| {
+                    format!("lagrangian.constraints.{}", l.constraints[k].name)
+                }),
+                None => "lagrangian.constraints".to_string(),
+            };
+            return Err(ActivityError::Param(ParamError::new(field, fault.message)));
+        }
 
         // Event functions: the model's own, then one rate dq/dt per reported extremum.
         let mut event_exprs: Vec<Expr> = m.events.iter().map(|e| e.expr.expr.clone()).collect();

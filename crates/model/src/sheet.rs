@@ -476,7 +476,7 @@ pub fn plan(
                 Sym::Param(i) => Some(names[i].clone()),
                 Sym::State(i) => Some(at(if predictor { col_pred } else { col_state } + i, k)),
                 // Refused above: no Lagrangian or implicit model reaches here.
-                Sym::Accel(_) => None,
+                Sym::Accel(_) | Sym::Multiplier(_) => None,
                 Sym::Output(j) => {
                     if predictor {
                         let p = needed.iter().position(|&x| x == j)?;
