@@ -278,6 +278,7 @@ fn shared_range(a: &Model, b: &Model, name: &str) -> [f64; 2] {
 /// `t_end`, or an initial value written as a number (`R0` for `R = "0.75 m"`)?
 fn is_run_parameter(m: &Model, name: &str) -> bool {
     name == "t_end"
+        || (name == "t0" && m.has_start_time)
         || m.states
             .iter()
             .any(|s| s.initial.text == name && format!("{}0", s.name) == name)
@@ -337,6 +338,7 @@ pub fn check(
         .iter()
         .find(|p| p.name == "t_end")
         .map_or(10.0, |p| p.value);
+    let t_start = reference.start_time(&reference.default_values());
     let initial_ref = reference
         .initial_state(&reference.default_values())
         .map_err(|e| CheckError(format!("the reference's initial state: {e}")))?;
@@ -425,7 +427,7 @@ pub fn check(
             .zip(&initial_ref)
             .map(|(s, &y0)| state_value(&mut rng, regime, s.unit == "rad", y0, opts.decades))
             .collect();
-        let t = rng.between(0.0, t_end);
+        let t = rng.between(t_start, t_end);
         let mut dr = vec![0.0; n];
         inputs.clear();
         inputs.extend_from_slice(&y);

@@ -311,6 +311,9 @@ pub struct Model {
     /// right side made from them. Its coordinates are the first n states, as for a
     /// Lagrangian model.
     pub coupled: Option<Coupled>,
+    /// The file sets a start time (`[model] t0`): the parameter `t0`, the time of the
+    /// initial values. Without it a run starts at t = 0.
+    pub has_start_time: bool,
     /// The file, for locating run-time errors.
     pub source: Source,
 }
@@ -933,6 +936,39 @@ impl Model {
                 range: Some([f64::MIN_POSITIVE, f64::INFINITY]),
             });
             param_spans.push(at);
+        }
+
+        let has_start_time = m.t0.is_some();
+        if let Some(t0) = &m.t0 {
+            let text = t0.get_ref().text();
+            let v = parse_quantity(&text, Dimension::TIME)
+                .map_err(|e| l.err_at(t0.span(), "model.t0", format!("model.t0 {e}")))?;
+            if let Some(k) = params.iter().position(|p| p.name == "t0") {
+                return Err(l.err_at(
+                    param_spans[k].clone(),
+                    "params.t0",
+                    "params.t0: [model] t0 makes the parameter t0, the start time; give the start time there only, or rename this parameter".into(),
+                ));
+            }
+            let t_end = params
+                .iter()
+                .find(|p| p.name == "t_end")
+                .map_or(10.0, |p| p.value);
+            if !v.is_finite() || v >= t_end {
+                return Err(l.err_at(
+                    t0.span(),
+                    "model.t0",
+                    format!("model.t0 = {v} s must be before t_end = {t_end} s"),
+                ));
+            }
+            params.push(Param {
+                name: "t0".into(),
+                value: v,
+                dimension: Dimension::TIME,
+                meaning: "start of the integration (the time of the initial values)".into(),
+                range: None,
+            });
+            param_spans.push(t0.span());
         }
 
         // Equations: which states have derivatives, and of which order.
@@ -1745,6 +1781,7 @@ impl Model {
             second_order: all_second,
             lagrange: None,
             coupled: None,
+            has_start_time,
             source: source.clone(),
         };
         if !implicit_eqs.is_empty() {
@@ -1856,6 +1893,11 @@ impl Model {
         })
     }
 
+    /// How result meanings name the start of a run: `t0`, or `0`.
+    fn start_label(&self) -> &'static str {
+        if self.has_start_time { "t0" } else { "0" }
+    }
+
     /// The result keys, in order.
     pub fn result_keys(&self) -> Vec<(String, String, String)> {
         let unit_of = |name: &str| -> String {
@@ -1873,7 +1915,7 @@ impl Model {
                     keys.push((
                         format!("max_{name}"),
                         unit_of(name),
-                        format!("largest {name} over [0, t_end]"),
+                        format!("largest {name} over [{}, t_end]", self.start_label()),
                     ));
                     keys.push((
                         format!("t_max_{name}"),
@@ -1885,7 +1927,7 @@ impl Model {
                     keys.push((
                         format!("min_{name}"),
                         unit_of(name),
-                        format!("smallest {name} over [0, t_end]"),
+                        format!("smallest {name} over [{}, t_end]", self.start_label()),
                     ));
                     keys.push((
                         format!("t_min_{name}"),

@@ -257,8 +257,16 @@ impl Model {
     /// The start time of a run with parameter values `values` (0 unless the model sets
     /// `t0`).
     pub fn start_time(&self, values: &[f64]) -> f64 {
-        let _ = values;
-        0.0
+        self.start_index().map_or(0.0, |i| values[i])
+    }
+
+    /// The index of the parameter t0 among [`Model::params`], when the model sets a
+    /// start time (`[model] t0`).
+    pub fn start_index(&self) -> Option<usize> {
+        if !self.has_start_time {
+            return None;
+        }
+        self.params.iter().position(|p| p.name == "t0")
     }
 
     /// The default parameter values.
@@ -612,7 +620,7 @@ impl ModelActivity {
         let m = self.model();
         let values = self.values(p);
         let mut y = m.initial_state(&values).map_err(|e| e.to_string())?;
-        let mut t = 0.0;
+        let mut t = m.start_time(&values);
         let names: Vec<&str> = m.states.iter().map(|s| s.name.as_str()).collect();
         for pair in at.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let Some((name, text)) = pair.split_once('=') else {
@@ -771,7 +779,16 @@ impl Activity for ModelActivity {
             events.push(Event::record(format!("{name} peak"), dir, g(peak_index[j])));
         }
 
-        let span = (0.0, p.num("t_end"));
+        let span = (m.start_time(&values), p.num("t_end"));
+        if span.1 <= span.0 {
+            return Err(ActivityError::Param(ParamError::new(
+                "t_end",
+                format!(
+                    "t_end = {} s must be after the start time t0 = {} s",
+                    span.1, span.0
+                ),
+            )));
+        }
         let sol = match solve(&sys, span, y0.clone(), &numerics.options(), &events) {
             Ok(sol) => sol,
             Err(SolveError::NonFinite { t, component }) => {

@@ -293,7 +293,7 @@ pub fn column_letters(c: usize) -> String {
     String::from_utf8(s).unwrap_or_default()
 }
 
-/// The number of fixed steps from 0 to t_end, as `dynlab_core` takes them (a ratio
+/// The number of fixed steps over a run of length `t_end` (t_end − t0), as `dynlab_core` takes them (a ratio
 /// within 1e-9 of a whole number is that number; the last step ends on t_end).
 fn steps(t_end: f64, dt: f64) -> usize {
     let r = t_end / dt;
@@ -348,7 +348,8 @@ pub fn plan(
         .position(|p| p.name == "t_end")
         .ok_or_else(|| err("t_end", "the model has no t_end"))?;
     let t_end = values[t_end_index];
-    let n_steps = steps(t_end, dt);
+    let t0 = model.start_time(values);
+    let n_steps = steps(t_end - t0, dt);
     if n_steps + 1 > MAX_ROWS {
         return Err(err(
             "dt",
@@ -498,13 +499,21 @@ pub fn plan(
     // order (the compiled model), stored with the formulas so that a spreadsheet that
     // shows stored values before recalculating (LibreOffice's default for xlsx) shows
     // the right numbers from the start.
-    let values_grid = simulate(model, values, scheme, dt, t_end, n_steps, &needed)?;
+    let values_grid = simulate(model, values, scheme, dt, [t0, t_end], n_steps, &needed)?;
+    // A start time other than 0 is the parameter t0's cell.
+    let start = model
+        .start_index()
+        .map(|i| format!("{}+", names[i]))
+        .unwrap_or_default();
     let mut rows = Vec::with_capacity(n_steps + 1);
     for (k, cached) in values_grid.into_iter().enumerate() {
         let mut row: Vec<String> = Vec::with_capacity(columns.len());
         // t_k = k dt, the last row on t_end (as the core takes fixed steps); rows past
         // t_end (a larger step typed in the sheet) stay at t_end.
-        row.push(format!("=MIN({k}*{STEP_NAME},{})", names[t_end_index]));
+        row.push(format!(
+            "=MIN({start}{k}*{STEP_NAME},{})",
+            names[t_end_index]
+        ));
         for (i, s) in model.states.iter().enumerate() {
             row.push(if k == 0 {
                 formula(&s.initial.expr, &param_name)
@@ -602,7 +611,7 @@ fn simulate(
     values: &[f64],
     scheme: Scheme,
     dt: f64,
-    t_end: f64,
+    [t0, t_end]: [f64; 2],
     n_steps: usize,
     needed: &[usize],
 ) -> Result<Vec<Vec<f64>>, SheetError> {
@@ -622,7 +631,7 @@ fn simulate(
         .map_err(|e| err(e.field, e.message))?;
     let (n, m) = (y.len(), model.outputs.len());
     let (mut o, mut f, mut op, mut fp) = (vec![0.0; m], vec![0.0; n], vec![0.0; m], vec![0.0; n]);
-    let t_of = |k: usize| (k as f64 * dt).min(t_end);
+    let t_of = |k: usize| (t0 + k as f64 * dt).min(t_end);
     let mut grid = Vec::with_capacity(n_steps + 1);
     for k in 0..=n_steps {
         let t = t_of(k);
