@@ -338,7 +338,7 @@ fn compare_and_sweep_take_a_model_file() {
         "sweep",
         &example("double-pendulum-lagrange.toml"),
         "--vary",
-        "theta20=0deg..30deg:4",
+        "theta2_0=0deg..30deg:4",
         "--result",
         "final_E",
         "--set",

@@ -275,13 +275,14 @@ fn shared_range(a: &Model, b: &Model, name: &str) -> [f64; 2] {
 }
 
 /// Is `name` one of the parameters a model makes for its run rather than its equations:
-/// `t_end`, or an initial value written as a number (`R0` for `R = "0.75 m"`)?
+/// `t_end`, `t0`, or an initial value written as a number (`R0` for `R = "0.75 m"`,
+/// `x1_0` for `x1`)?
 fn is_run_parameter(m: &Model, name: &str) -> bool {
     name == "t_end"
         || (name == "t0" && m.has_start_time)
         || m.states
             .iter()
-            .any(|s| s.initial.text == name && format!("{}0", s.name) == name)
+            .any(|s| s.initial.text == name && crate::model::start_value_name(&s.name) == name)
 }
 
 /// Checks `yours` against `reference`.

@@ -481,6 +481,25 @@ pub(crate) fn uses_multiplier(e: &Expr) -> bool {
     found
 }
 
+/// The parameter that holds the start value of a state written as a number: `R0` for
+/// `R`, `thetadot0` for `thetadot`, and `theta1_0`, `theta1dot_0` for names with a
+/// digit in them (`theta10` would read as θ₁₀, `theta1dot0` as θ̇₁ times 0).
+///
+/// ```
+/// use dynlab_model::model::start_value_name;
+/// assert_eq!(start_value_name("R"), "R0");
+/// assert_eq!(start_value_name("thetadot"), "thetadot0");
+/// assert_eq!(start_value_name("theta1"), "theta1_0");
+/// assert_eq!(start_value_name("x2dot"), "x2dot_0");
+/// ```
+pub fn start_value_name(state: &str) -> String {
+    if state.contains(|c: char| c.is_ascii_digit()) {
+        format!("{state}_0")
+    } else {
+        format!("{state}0")
+    }
+}
+
 const RESERVED: &[&str] = &["t", "pi"];
 
 fn is_identifier(name: &str) -> bool {
@@ -1370,7 +1389,7 @@ impl Model {
                 if unit.is_none() {
                     state_unit = dim.si_unit().to_string();
                 }
-                let pname = format!("{name}0");
+                let pname = start_value_name(name);
                 if params.iter().any(|p| p.name == pname) {
                     Src {
                         expr: Expr::num(v),
@@ -2928,8 +2947,18 @@ fn check_names(
     let Some((name, span)) = bad else {
         return Ok(());
     };
+    // The start value of a state with a digit in its name was once `theta10`.
+    let renamed = name
+        .strip_suffix('0')
+        .filter(|stem| known.contains(stem) && known.contains(&start_value_name(stem).as_str()))
+        .filter(|stem| start_value_name(stem) != name);
     let hint = if FUNCTIONS.iter().any(|(f, ..)| *f == name) {
         format!("{name} is a function: write {name}(...)")
+    } else if let Some(stem) = renamed {
+        format!(
+            "the start value of {stem} is {} (a name with a digit takes _0, so that {name} is not read as a subscript)",
+            start_value_name(stem)
+        )
     } else {
         match closest(&name, known) {
             Some(c) => format!("did you mean {c}?"),

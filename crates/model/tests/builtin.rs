@@ -341,9 +341,9 @@ fn spring_throw_agrees() {
         1e-14
     ));
     compare(&throw(&[], &[]), &sampled(201), 1e-9);
-    // Positions: the built-in's parameter x1 is the model's x10.
+    // Positions: the built-in's parameter x1 is the model's x1_0.
     let sets = [("k", "200 N/m"), ("vy2", "10 m/s"), ("x1", "0.1 m")];
-    let model_sets = [("k", "200 N/m"), ("vy2", "10 m/s"), ("x10", "0.1 m")];
+    let model_sets = [("k", "200 N/m"), ("vy2", "10 m/s"), ("x1_0", "0.1 m")];
     compare(&throw(&sets, &model_sets), &sampled(201), 1e-9);
     // Mass 2 thrown down hits first.
     let sets = [("vy2", "-14 m/s")];

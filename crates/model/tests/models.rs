@@ -76,8 +76,8 @@ fn double_pendulum_small_swings_have_the_normal_mode_frequencies() {
     let a = load("double-pendulum.toml");
     let mut p = a.defaults();
     let th = 1e-4;
-    p.set_number("theta10", th).unwrap();
-    p.set_number("theta20", th * 2f64.sqrt()).unwrap();
+    p.set_number("theta1_0", th).unwrap();
+    p.set_number("theta2_0", th * 2f64.sqrt()).unwrap();
     let out = a.run(&p, &Numerics::default()).unwrap();
     let w = ((2.0 - 2f64.sqrt()) * 9.81_f64).sqrt();
     let t = &out.table.column("t").unwrap().values;

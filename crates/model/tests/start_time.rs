@@ -122,3 +122,44 @@ fn a_bad_start_time_is_refused() {
     let e = Model::parse(&DRIVEN.replace("[params]", "[params]\nt0 = \"3 s\"")).unwrap_err();
     assert_eq!(e.field, "params.t0");
 }
+
+#[test]
+fn start_values_of_states_with_digits_take_an_underscore() {
+    let text = r#"
+[model]
+id = "two"
+[params]
+k = "4 N/m"
+m = "1 kg"
+r = "2 1/s"
+[state]
+x1 = "0.1 m"
+x1dot = "0.5 m/s"
+x = "0.2 m"
+[equations]
+"x1''" = "-k/m*x1"
+"x'" = "-r*x"
+[outputs]
+moved = "x1 - x1_0"
+"#;
+    let m = Model::parse(text).unwrap_or_else(|e| panic!("{}", e.render("t.toml")));
+    let names: Vec<&str> = m.params.iter().map(|p| p.name.as_str()).collect();
+    for name in ["x1_0", "x1dot_0", "x0"] {
+        assert!(names.contains(&name), "{names:?}");
+    }
+    assert!(!names.contains(&"x10"));
+    // The old name is refused with the new one.
+    let e = Model::parse(&text.replace("x1 - x1_0", "x1 - x10")).unwrap_err();
+    assert!(
+        e.message.contains("the start value of x1 is x1_0"),
+        "{}",
+        e.message
+    );
+    // And the check does not vary them as parameters of the equations.
+    let r = dynlab_model::check::check(&m, &m, &Default::default()).unwrap();
+    assert!(
+        r.varied.iter().all(|p| !p.ends_with("_0")),
+        "{:?}",
+        r.varied
+    );
+}

@@ -105,7 +105,7 @@ async fn a_lagrangian_model_describes_its_derived_equations() {
             .as_array()
             .unwrap()
             .iter()
-            .any(|p| p["name"] == "theta10")
+            .any(|p| p["name"] == "theta1_0")
     );
     assert!(v["statement"].as_str().unwrap().contains("T = KE"));
 }
