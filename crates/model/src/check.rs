@@ -161,6 +161,9 @@ impl Regime {
 pub struct CheckReport {
     /// Every equation agrees at every point.
     pub agree: bool,
+    /// For a constrained model: whose constraints every point was moved onto ("the
+    /// reference's" or "yours"), and their names.
+    pub on_constraints: Option<String>,
     /// Points compared.
     pub points: usize,
     /// Points left out because the reference's equations are not finite there (a
@@ -285,6 +288,104 @@ fn is_run_parameter(m: &Model, name: &str) -> bool {
             .any(|s| s.initial.text == name && crate::model::start_value_name(&s.name) == name)
 }
 
+/// Moves a point onto a constrained model's constraints g(q, t) = 0 and their rates
+/// ġ = J q̇ + ∂g/∂t = 0: positions by Gauss–Newton steps of least length,
+/// q ← q − Jᵀ(JJᵀ)⁻¹g, then velocities by the projection v ← v − Jᵀ(JJᵀ)⁻¹(Jv + ∂g/∂t).
+/// On the constraints the multipliers' system is the same however g is written (its
+/// Baumgarte terms vanish there), so two ways of writing a constraint agree.
+struct Projection {
+    /// g (m), J (m × n, row major) and ∂g/∂t (m), of t, the state and the parameters.
+    program: crate::compile::Program,
+    regs: Vec<f64>,
+    n: usize,
+    m: usize,
+    /// Whose constraints: the reference's (true) or yours.
+    on_reference: bool,
+}
+
+impl Projection {
+    fn new(model: &Model, on_reference: bool) -> Result<Projection, Exhausted> {
+        let lag = model.lagrange.as_ref().expect("a constrained model");
+        let mut exprs: Vec<Expr> = lag.constraints.iter().map(|c| c.value.clone()).collect();
+        for c in &lag.constraints {
+            exprs.extend(c.gradient.iter().cloned());
+        }
+        exprs.extend(lag.constraints.iter().map(|c| c.partial_t.clone()));
+        let program = model.program_of_parameters(&exprs)?;
+        Ok(Projection {
+            regs: program.registers(),
+            program,
+            n: lag.n(),
+            m: lag.constraints.len(),
+            on_reference,
+        })
+    }
+
+    /// Moves state `z` (the model's own order) at time `t` onto the constraints for
+    /// parameter values `params`; false when it does not get there.
+    fn project(&mut self, t: f64, z: &mut [f64], params: &[f64]) -> bool {
+        let (n, m) = (self.n, self.m);
+        let mut out = vec![0.0; 2 * m + m * n];
+        let mut inputs: Vec<f64> = Vec::with_capacity(z.len() + params.len());
+        let mut eval = |z: &[f64], out: &mut [f64]| {
+            inputs.clear();
+            inputs.extend_from_slice(z);
+            inputs.extend_from_slice(params);
+            self.program.eval(t, &inputs, &mut self.regs, out);
+        };
+        // (JJᵀ)⁻¹ r, then Jᵀ of it, for the J in `out`.
+        let correction = |out: &[f64], r: &[f64]| -> Option<Vec<f64>> {
+            let j = &out[m..m + m * n];
+            let mut block = vec![0.0; m * m + m];
+            for a in 0..m {
+                for b in 0..m {
+                    block[a * m + b] = (0..n).map(|k| j[a * n + k] * j[b * n + k]).sum();
+                }
+                block[m * m + a] = r[a];
+            }
+            crate::compile::solve_in_place(&mut block, m);
+            let mu = &block[m * m..];
+            let dq: Vec<f64> = (0..n)
+                .map(|k| (0..m).map(|a| j[a * n + k] * mu[a]).sum())
+                .collect();
+            dq.iter().all(|v| v.is_finite()).then_some(dq)
+        };
+        let mut converged = false;
+        for _ in 0..60 {
+            eval(z, &mut out);
+            let g = out[..m].to_vec();
+            let Some(dq) = correction(&out, &g) else {
+                return false;
+            };
+            let size = z[..n].iter().fold(1.0_f64, |s, v| s.max(v.abs()));
+            for (q, d) in z[..n].iter_mut().zip(&dq) {
+                *q -= d;
+            }
+            if dq.iter().all(|d| d.abs() <= 1e-14 * size) {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return false;
+        }
+        eval(z, &mut out);
+        let rate: Vec<f64> = (0..m)
+            .map(|a| {
+                let j = &out[m + a * n..m + (a + 1) * n];
+                j.iter().zip(&z[n..2 * n]).map(|(d, v)| d * v).sum::<f64>() + out[m + m * n + a]
+            })
+            .collect();
+        let Some(dv) = correction(&out, &rate) else {
+            return false;
+        };
+        for (v, d) in z[n..2 * n].iter_mut().zip(&dv) {
+            *v -= d;
+        }
+        z.iter().all(|v| v.is_finite())
+    }
+}
+
 /// Checks `yours` against `reference`.
 pub fn check(
     yours: &Model,
@@ -357,6 +458,25 @@ pub fn check(
         .program_of_parameters(&right_sides(yours))
         .map_err(stopped)?;
     let (mut ref_regs, mut my_regs) = (ref_program.registers(), my_program.registers());
+    // For a model with constraints, every point is moved onto them (the reference's, or
+    // yours when only yours has any): off them the two sides solve different systems.
+    let constrained = |m: &Model| {
+        m.lagrange
+            .as_ref()
+            .is_some_and(|l| !l.constraints.is_empty())
+    };
+    let mut projection = if constrained(reference) {
+        Some(Projection::new(reference, true).map_err(stopped)?)
+    } else if constrained(yours) {
+        Some(Projection::new(yours, false).map_err(stopped)?)
+    } else {
+        None
+    };
+    // For each of your states, its place in the reference's order.
+    let order_mine: Vec<usize> = mine
+        .iter()
+        .map(|n| theirs.iter().position(|t| t == n).unwrap_or(0))
+        .collect();
     // The inputs after t: the state, then every parameter.
     let mut inputs: Vec<f64> = Vec::new();
 
@@ -422,13 +542,30 @@ pub fn check(
                 .collect()
         };
         let regime = Regime::of_point(attempt);
-        let y: Vec<f64> = reference
+        let mut y: Vec<f64> = reference
             .states
             .iter()
             .zip(&initial_ref)
             .map(|(s, &y0)| state_value(&mut rng, regime, s.unit == "rad", y0, opts.decades))
             .collect();
         let t = rng.between(t_start, t_end);
+        // A constrained model's equations hold on its constraints: move the point there.
+        if let Some(p) = &mut projection {
+            let fits = if p.on_reference {
+                p.project(t, &mut y, &values(reference))
+            } else {
+                let mut z: Vec<f64> = order_mine.iter().map(|&i| y[i]).collect();
+                let fits = p.project(t, &mut z, &values(yours));
+                for (k, &i) in order_mine.iter().enumerate() {
+                    y[i] = z[k];
+                }
+                fits
+            };
+            if !fits {
+                skipped += 1;
+                continue;
+            }
+        }
         let mut dr = vec![0.0; n];
         inputs.clear();
         inputs.extend_from_slice(&y);
@@ -558,7 +695,22 @@ pub fn check(
         }
         _ => None,
     };
+    let on_constraints = projection.as_ref().map(|p| {
+        let (whose, m) = if p.on_reference {
+            ("the reference's", reference)
+        } else {
+            ("your", yours)
+        };
+        let names: Vec<&str> = m
+            .lagrange
+            .iter()
+            .flat_map(|l| &l.constraints)
+            .map(|c| c.name.as_str())
+            .collect();
+        format!("{whose} constraints ({})", names.join(", "))
+    });
     Ok(CheckReport {
+        on_constraints,
         agree,
         points: samples.len(),
         skipped,
@@ -605,13 +757,24 @@ impl fmt::Display for CheckReport {
             },
             if self.skipped > 0 {
                 format!(
-                    "; {} points where the reference is not finite left out",
-                    self.skipped
+                    "; {} points where the reference is not finite{} left out",
+                    self.skipped,
+                    if self.on_constraints.is_some() {
+                        " or that could not be moved onto the constraints"
+                    } else {
+                        ""
+                    }
                 )
             } else {
                 String::new()
             }
         )?;
+        if let Some(c) = &self.on_constraints {
+            writeln!(
+                f,
+                "each point moved onto {c} and its velocities along them (where the equations of a constrained model hold)"
+            )?;
+        }
         if let Some(nf) = &self.yours_not_finite {
             writeln!(
                 f,

@@ -227,7 +227,7 @@ impl Op {
 /// replaces `f`, and the matrix is destroyed. A pivot below n·ε times the largest entry
 /// means the matrix is singular (to working precision): then `x` is NaN, which the
 /// diagnosis reports as a singular mass matrix.
-fn solve_in_place(block: &mut [f64], n: usize) {
+pub(crate) fn solve_in_place(block: &mut [f64], n: usize) {
     let (a, f) = block.split_at_mut(n * n);
     let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let tiny = scale * f64::EPSILON * 16.0 * n as f64;

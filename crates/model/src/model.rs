@@ -3180,20 +3180,3 @@ fn toml_error(source: &Source, text: &str, e: &toml::de::Error) -> ModelError {
         message,
     )
 }
-
-/// The terms of a sum: `a - b + c` gives `a`, `b`, `c`.
-pub(crate) fn sum_terms(e: &Expr) -> Vec<&Expr> {
-    use crate::expr::BinOp;
-    let mut terms = Vec::new();
-    let mut stack = vec![e];
-    while let Some(e) = stack.pop() {
-        match &e.kind {
-            ExprKind::Bin(BinOp::Add | BinOp::Sub, a, b) => {
-                stack.push(b);
-                stack.push(a);
-            }
-            _ => terms.push(e),
-        }
-    }
-    terms
-}

@@ -181,13 +181,11 @@ impl Model {
         let n = lag.n();
         let mut exprs = Vec::new();
         for c in &lag.constraints {
-            let scale = crate::model::sum_terms(&c.value)
-                .into_iter()
-                .fold(Expr::num(0.0), |s, term| add(s, abs(term.clone())));
-            let mut rate_scale = abs(c.partial_t.clone());
+            let scale = magnitude(&c.value);
+            let mut rate_scale = magnitude(&c.partial_t);
             for (d, v) in c.gradient.iter().zip(&self.states[n..2 * n]) {
                 let v = Expr::parse(&v.name).unwrap_or_else(|_| Expr::num(f64::NAN));
-                rate_scale = add(rate_scale, abs(mul(d.clone(), v)));
+                rate_scale = add(rate_scale, mul(magnitude(d), abs(v)));
             }
             exprs.extend([c.value.clone(), scale, c.rate.clone(), rate_scale]);
         }
@@ -374,6 +372,23 @@ impl Model {
                 state.join(", ")
             ),
         )))
+    }
+}
+
+/// The size against which the rounding of `e` is judged: `e` with every term of every
+/// sum counted by its magnitude (|a| + |b| for a − b, |a||b| for ab, |a|/|b| for a/b),
+/// so that g = (l² − x² − y²)/(2l) on its constraint is zero to a few ε of l/2, not of
+/// its own value. The expression is a constraint's (at most a thousand operations), so
+/// the recursion is shallow.
+fn magnitude(e: &Expr) -> Expr {
+    use crate::expr::{BinOp, ExprKind, Func, add, call, div, mul};
+    let abs = |e: Expr| call(Func::Abs, vec![e]);
+    match &e.kind {
+        ExprKind::Neg(a) => magnitude(a),
+        ExprKind::Bin(BinOp::Add | BinOp::Sub, a, b) => add(magnitude(a), magnitude(b)),
+        ExprKind::Bin(BinOp::Mul, a, b) => mul(magnitude(a), magnitude(b)),
+        ExprKind::Bin(BinOp::Div, a, b) => div(magnitude(a), abs((**b).clone())),
+        _ => abs(e.clone()),
     }
 }
 

@@ -339,3 +339,90 @@ fn a_constraint_force_is_an_output_for_events_and_results() {
     );
     assert!(out.number("slack_t").is_some());
 }
+
+#[test]
+fn the_check_compares_constrained_models_on_their_constraints() {
+    use dynlab_model::check::check;
+    let reference = Model::parse(PENDULUM_XY).unwrap();
+    // The same rod written another way: off the constraint the two systems differ (their
+    // Baumgarte terms and the scale of J), on it they are the same.
+    let squared = Model::parse(&PENDULUM_XY.replace(
+        "N = \"l - sqrt(x^2 + y^2)\"",
+        "N = \"(l^2 - x^2 - y^2)/(2*l)\"",
+    ))
+    .unwrap();
+    let r = check(&squared, &reference, &Default::default()).unwrap();
+    assert!(r.agree, "{r:?}");
+    assert!(r.points >= 900, "{r:?}");
+    // A student's Newton equations with the tension eliminated, typed: on the rod
+    // T = m(v²/l − g y/l), so x'' = −(v² − g y) x/l², y'' = −(v² − g y) y/l² − g.
+    let typed = r#"
+[model]
+id = "pendulum-xy-typed"
+t_end = "20 s"
+[params]
+m = "0.3 kg"
+l = "0.9 m"
+g = "9.81 m/s^2"
+th = "70 deg"
+[state]
+x = { initial = "l*sin(th)", unit = "m" }
+y = { initial = "-l*cos(th)", unit = "m" }
+[equations]
+"x''" = "-(xdot^2 + ydot^2 - g*y)*x/l^2"
+"y''" = "-(xdot^2 + ydot^2 - g*y)*y/l^2 - g"
+"#;
+    let typed = Model::parse(typed).unwrap();
+    let r = check(&typed, &reference, &Default::default()).unwrap();
+    assert!(r.agree, "{r:?}");
+    // With the centripetal term's sign slipped, it disagrees, and the point shown is on
+    // the rod.
+    let slipped = Model::parse(
+        r#"
+[model]
+id = "slipped"
+[params]
+m = "0.3 kg"
+l = "0.9 m"
+g = "9.81 m/s^2"
+th = "70 deg"
+[state]
+x = { initial = "l*sin(th)", unit = "m" }
+y = { initial = "-l*cos(th)", unit = "m" }
+[equations]
+"x''" = "-(-xdot^2 - ydot^2 - g*y)*x/l^2"
+"y''" = "-(-xdot^2 - ydot^2 - g*y)*y/l^2 - g"
+"#,
+    )
+    .unwrap();
+    let r = check(&slipped, &reference, &Default::default()).unwrap();
+    assert!(!r.agree);
+    let w = r.worst.unwrap();
+    let at = |n: &str| w.state.iter().find(|s| s.0 == n).unwrap().1;
+    let l = w.params.iter().find(|p| p.0 == "l").map_or(0.9, |p| p.1);
+    assert!(
+        (at("x").hypot(at("y")) - l.abs()).abs() < 1e-12 * l.abs(),
+        "{w:?}"
+    );
+    assert!(
+        (at("x") * at("xdot") + at("y") * at("ydot")).abs() < 1e-9,
+        "{w:?}"
+    );
+    // Either way round.
+    let r = check(&reference, &typed, &Default::default()).unwrap();
+    assert!(r.agree, "{r:?}");
+}
+
+#[test]
+fn the_check_report_says_the_points_are_on_the_constraints() {
+    let reference = Model::parse(PENDULUM_XY).unwrap();
+    let r = dynlab_model::check::check(&reference, &reference, &Default::default()).unwrap();
+    assert_eq!(
+        r.on_constraints.as_deref(),
+        Some("the reference's constraints (N)")
+    );
+    assert!(
+        r.to_string()
+            .contains("each point moved onto the reference's constraints (N)")
+    );
+}
