@@ -588,10 +588,10 @@ impl fmt::Display for Model {
         }
         let mut with = Vec::new();
         if lag.dissipation.is_some() {
-            with.push("Q ∋ −∂D/∂q̇");
+            with.push("Q includes −∂D/∂q̇");
         }
         if !lag.point_forces.is_empty() {
-            with.push("Q ∋ F·∂r/∂q");
+            with.push("Q includes F·∂r/∂q of each point force");
         }
         if !lag.constraints.is_empty() {
             with.push("each constraint force λ ∂g/∂q on the right, λ under the constraint's name");

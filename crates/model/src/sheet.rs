@@ -328,6 +328,12 @@ pub fn plan(
             explicit = model.with_solved_accelerations();
             &explicit
         }
+        Some(lag) if !lag.constraints.is_empty() => {
+            return Err(err(
+                "lagrangian.constraints",
+                "this [lagrangian] model has constraints: its accelerations and constraint forces come from solving M q'' = f + Jᵀλ with the constraints at every step, which the sheet's formulas do not do: write it in coordinates that satisfy the constraints (an angle for a rod), or type the equations solved for the accelerations, to get a live sheet",
+            ));
+        }
         Some(_) => {
             return Err(err(
                 "lagrangian",

@@ -426,3 +426,26 @@ fn the_check_report_says_the_points_are_on_the_constraints() {
             .contains("each point moved onto the reference's constraints (N)")
     );
 }
+
+#[test]
+fn the_live_sheet_refuses_a_constrained_model_saying_why() {
+    use dynlab_model::sheet::{Scheme, plan};
+    let m = Model::parse(PENDULUM_XY).unwrap();
+    let e = plan(&m, &m.default_values(), Scheme::Euler, 1e-3).unwrap_err();
+    assert_eq!(e.field, "lagrangian.constraints");
+    assert!(e.message.contains("constraints"), "{}", e.message);
+}
+
+#[test]
+fn the_cartesian_pendulum_example_reports_the_closed_form_tension() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/pendulum-cartesian.toml"
+    );
+    let a = load(&std::fs::read_to_string(path).unwrap());
+    let out = run(a);
+    for (n, t) in column(&out, "N").iter().zip(column(&out, "tension")) {
+        assert!((n - t).abs() < 1e-8 * 0.3 * 9.81, "{n} vs {t}");
+    }
+    assert!(out.number("final_drift").unwrap().abs() < 1e-10);
+}

@@ -269,3 +269,31 @@ fn bad_point_forces_are_refused_naming_the_field() {
     let e = refused(&unnamed.replace("F = [\"-c*abs(ydot)*ydot\"]", "F = []"));
     assert_eq!(e.field, "lagrangian.point_forces[1].F");
 }
+
+#[test]
+fn the_pendulum_drag_example_is_the_equation_in_its_header() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/pendulum-drag.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let example = Model::parse(&text).unwrap();
+    // m l² θ'' = −m g l sin θ − b θ̇ − c l³ |θ̇| θ̇, typed.
+    let typed = r#"
+[model]
+id = "pendulum-drag-typed"
+[params]
+m = { value = "0.2 kg", range = [1e-9, inf] }
+l = { value = "0.8 m", range = [1e-9, inf] }
+g = "9.81 m/s^2"
+b = { value = "0.004 N*m*s/rad", range = [0, inf] }
+c = { value = "0.05 kg/m", range = [0, inf] }
+[state]
+theta = "80 deg"
+[equations]
+"theta''" = "(-m*g*l*sin(theta) - b*thetadot - c*l^3*abs(thetadot)*thetadot)/(m*l^2)"
+"#;
+    let typed = Model::parse(typed).unwrap();
+    let r = dynlab_model::check::check(&typed, &example, &Default::default()).unwrap();
+    assert!(r.agree, "{r}");
+}

@@ -19,6 +19,8 @@ fn every_example_runs_and_draws() {
         "double-pendulum.toml",
         "double-pendulum-lagrange.toml",
         "damped-oscillator.toml",
+        "pendulum-cartesian.toml",
+        "pendulum-drag.toml",
     ] {
         let a = load(name);
         let p = a.defaults();

@@ -56,6 +56,14 @@ const EXAMPLES: &[(&str, &str)] = &[
         "damped-oscillator.toml",
         include_str!("../../../models/damped-oscillator.toml"),
     ),
+    (
+        "pendulum-cartesian.toml",
+        include_str!("../../../models/pendulum-cartesian.toml"),
+    ),
+    (
+        "pendulum-drag.toml",
+        include_str!("../../../models/pendulum-drag.toml"),
+    ),
 ];
 
 /// A refusal of a request about a model: an API error, or the model's own error with
