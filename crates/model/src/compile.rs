@@ -658,7 +658,7 @@ impl Program {
                     return Some(Fault {
                         output: origin.output,
                         span: origin.span,
-                        what: "the mass matrix (∂²L/∂q̇∂q̇, or the coefficients of the accelerations in implicit equations) is singular here, so the accelerations are not determined".into(),
+                        what: "the mass matrix (∂²L/∂q̇∂q̇, or the coefficients of the accelerations in implicit equations; with constraints, together with their gradients) is singular here, so the accelerations are not determined".into(),
                     });
                 }
                 continue;
