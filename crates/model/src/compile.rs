@@ -227,7 +227,7 @@ impl Op {
 /// replaces `f`, and the matrix is destroyed. A pivot below n·ε times the largest entry
 /// means the matrix is singular (to working precision): then `x` is NaN, which the
 /// diagnosis reports as a singular mass matrix.
-fn solve_in_place(block: &mut [f64], n: usize) {
+pub(crate) fn solve_in_place(block: &mut [f64], n: usize) {
     let (a, f) = block.split_at_mut(n * n);
     let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let tiny = scale * f64::EPSILON * 16.0 * n as f64;
@@ -658,7 +658,7 @@ impl Program {
                     return Some(Fault {
                         output: origin.output,
                         span: origin.span,
-                        what: "the mass matrix (∂²L/∂q̇∂q̇, or the coefficients of the accelerations in implicit equations) is singular here, so the accelerations are not determined".into(),
+                        what: "the mass matrix (∂²L/∂q̇∂q̇, or the coefficients of the accelerations in implicit equations; with constraints, together with their gradients) is singular here, so the accelerations are not determined".into(),
                     });
                 }
                 continue;
