@@ -71,7 +71,10 @@ dyn.el = function el(tag, attrs, ...children) {
   return e;
 };
 
-/** Busy answers (503 with Retry-After) are tried again this many times. */
+/**
+ * Busy answers (503 with Retry-After, or 429: this client has its share of the server's
+ * runs in progress) are tried again this many times.
+ */
 dyn.BUSY_RETRIES = 3;
 
 /**
@@ -82,7 +85,7 @@ dyn.BUSY_RETRIES = 3;
  */
 dyn.fetchPatiently = async function fetchPatiently(url, options, onBusy) {
   let r = await fetch(url, options);
-  for (let k = 0; k < dyn.BUSY_RETRIES && r.status === 503; k++) {
+  for (let k = 0; k < dyn.BUSY_RETRIES && (r.status === 503 || r.status === 429); k++) {
     const wait = Number(r.headers.get('Retry-After'));
     if (!(wait >= 0)) break;
     const seconds = Math.min(wait, 5);

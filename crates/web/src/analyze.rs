@@ -21,7 +21,6 @@
 use crate::api::{JsonBody, compute};
 use crate::error::ApiError;
 use axum::Json;
-use axum::extract::Extension;
 use dynlab_activities::pendulum_g::elliptic_k;
 use dynlab_activities::units::Dimension;
 use dynlab_analysis::AnalysisError;
@@ -29,7 +28,6 @@ use dynlab_analysis::measure::{pendulum, restitution, trials_from};
 use dynlab_analysis::table::Table;
 use serde_json::{Value, json};
 use std::f64::consts::PI;
-use std::sync::Arc;
 
 /// The example tables, compiled in from `data/` so the page and the files cannot drift.
 const PENDULUM_EXAMPLE: &str = include_str!("../../../data/pendulum-trials.csv");
@@ -205,31 +203,31 @@ fn table_json(table: &Table) -> Value {
 
 /// `POST /api/analyze/pendulum-g`.
 pub async fn pendulum_g(
-    Extension(limits): Extension<Arc<crate::Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
     Ok(Json(
-        compute(&limits, move || pendulum_json(&table(&raw)?)).await?,
+        compute(&gate, move || pendulum_json(&table(&raw)?)).await?,
     ))
 }
 
 /// `POST /api/analyze/restitution`.
 pub async fn restitution_route(
-    Extension(limits): Extension<Arc<crate::Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
     Ok(Json(
-        compute(&limits, move || restitution_json(&table(&raw)?)).await?,
+        compute(&gate, move || restitution_json(&table(&raw)?)).await?,
     ))
 }
 
 /// `POST /api/table`.
 pub async fn columns(
-    Extension(limits): Extension<Arc<crate::Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
     Ok(Json(
-        compute(&limits, move || Ok(table_json(&table(&raw)?))).await?,
+        compute(&gate, move || Ok(table_json(&table(&raw)?))).await?,
     ))
 }
 

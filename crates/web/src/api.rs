@@ -6,10 +6,11 @@
 //! shared link must not quietly give the default answer.
 
 use crate::error::ApiError;
+use crate::gate::{Gate, PER_CLIENT, Places, Refused, Workers};
 use axum::Json;
 use axum::body::Bytes;
+use axum::extract::Path;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{Extension, Path};
 use axum::http::{StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 use dynlab_activities::param::Value as ParamValue;
@@ -23,7 +24,6 @@ use dynlab_core::SolveError;
 use dynlab_core::budget::Budget;
 use serde_json::{Map, Value, json};
 use std::sync::Arc;
-use tokio::sync::Semaphore;
 
 /// Frames of the animation (and points of every time series) when the request does not
 /// say: smooth at 30 frames per second for the activities' default durations.
@@ -427,9 +427,10 @@ impl<S: Send + Sync> axum::extract::FromRequest<S> for JsonBody {
 /// having waited less than half its budget for a worker), 503 with `Retry-After` when it
 /// was the waiting (the server is busy).
 pub(crate) async fn compute<T: Send + 'static>(
-    limits: &Limits,
+    gate: &Gate,
     f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ApiError> {
+    let limits = &gate.limits;
     let busy = || ApiError {
         status: StatusCode::SERVICE_UNAVAILABLE,
         message: format!(
@@ -439,18 +440,37 @@ pub(crate) async fn compute<T: Send + 'static>(
         field: None,
     };
     let admitted = limits
-        .in_flight
-        .clone()
-        .try_acquire_owned()
-        .map_err(|_| busy())?;
+        .places
+        .take(gate.client, limits.per_client, limits.per_address)
+        .map_err(|refused| match refused {
+            Refused::Full => busy(),
+            Refused::Client(n) => ApiError {
+                status: StatusCode::TOO_MANY_REQUESTS,
+                message: format!(
+                    "you have {n} requests in progress, the most the server computes or \
+                     queues for one client at once (its limit per client); wait for their \
+                     answers, then try again"
+                ),
+                field: None,
+            },
+            Refused::Address(n) => ApiError {
+                status: StatusCode::TOO_MANY_REQUESTS,
+                message: format!(
+                    "your address has {n} requests in progress, the most the server computes \
+                     or queues for one address at once (its limit per address); wait for \
+                     their answers, then try again"
+                ),
+                field: None,
+            },
+        })?;
     let budget = Budget::new(limits.run_timeout.as_secs_f64());
     // Dropped with this future: on a timeout, or when the client goes away.
     let _cancel = budget.cancel_on_drop();
-    let workers = limits.workers.clone();
+    let (workers, client) = (limits.workers.clone(), gate.client.key);
     let queued = std::time::Instant::now();
     let limit = limits.run_timeout;
     let work = async move {
-        let worker = workers.acquire_owned().await.map_err(|_| busy())?;
+        let worker = workers.acquire(client).await;
         let waited = queued.elapsed();
         if budget.check().is_err() {
             return Err(over_time(limit, waited, None));
@@ -523,32 +543,52 @@ fn over_time(
 /// The server's default wall-time limit per run, waiting for a worker included.
 const RUN_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
 
-/// How much work the server takes on at once.
+/// How much work the server takes on at once, and from whom (see the `gate` module).
 #[derive(Debug, Clone)]
 pub struct Limits {
     /// Runs accepted at once (computing or waiting for a worker); more get a 503.
     pub max_in_flight: usize,
     /// A run not answered within this time (waiting included) gets a 503.
     pub run_timeout: std::time::Duration,
-    in_flight: Arc<Semaphore>,
-    workers: Arc<Semaphore>,
+    /// Runs one client may have accepted at once; more get a 429 at once. Default
+    /// [`PER_CLIENT`] (8); a client is its session cookie, or else its address.
+    pub per_client: usize,
+    /// Runs accepted at once from one address, whatever sessions they carry (a session
+    /// cookie is not checked here, so it can be made up); more get a 429. Default half of
+    /// `max_in_flight`.
+    pub per_address: usize,
+    /// Whether a client's address is the last one of `X-Forwarded-For` (the one a reverse
+    /// proxy in front added) rather than the connection's peer: set it only behind such a
+    /// proxy (`dynlab serve --behind-proxy`), else a client could name any address.
+    /// Default false.
+    pub trust_proxy: bool,
+    places: Arc<Places>,
+    workers: Arc<Workers>,
+    /// The key a session cookie is hashed with (drawn at random for each `Limits`).
+    pub(crate) hasher: std::collections::hash_map::RandomState,
 }
 
 impl Limits {
     /// `max_in_flight` runs accepted, `workers` computing at once, each answered within
-    /// `run_timeout`.
+    /// `run_timeout`; [`PER_CLIENT`] per client, half the places per address, the peer's
+    /// address as the client's.
     pub fn new(max_in_flight: usize, workers: usize, run_timeout: std::time::Duration) -> Self {
         Self {
             max_in_flight,
             run_timeout,
-            in_flight: Arc::new(Semaphore::new(max_in_flight)),
-            workers: Arc::new(Semaphore::new(workers.max(1))),
+            per_client: PER_CLIENT,
+            per_address: (max_in_flight / 2).max(PER_CLIENT),
+            trust_proxy: false,
+            places: Arc::new(Places::new(max_in_flight)),
+            workers: Arc::new(Workers::new(workers)),
+            hasher: Default::default(),
         }
     }
 }
 
 impl Default for Limits {
-    /// 256 runs accepted at once, one worker per core, 10 s per run.
+    /// 256 runs accepted at once, 8 per client and 128 per address, one worker per core,
+    /// 10 s per run.
     fn default() -> Self {
         let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
         Self::new(256, cores, RUN_TIMEOUT)
@@ -810,13 +850,13 @@ pub(crate) fn json_response(bytes: Vec<u8>, timing: String) -> Response {
 /// `POST /api/activities/{id}/run`. The `Server-Timing` header says how long the run and
 /// its plots and scene took (the page shows it; so do the browser's developer tools).
 pub async fn run(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     Path(id): Path<String>,
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &raw)?;
-    let (bytes, seconds) = compute(&limits, move || {
+    let (bytes, seconds) = compute(&gate, move || {
         let t0 = std::time::Instant::now();
         let v = run_json_bytes(a, &req)?;
         Ok((v, t0.elapsed().as_secs_f64()))
@@ -831,13 +871,13 @@ pub async fn run(
 
 /// `POST /api/activities/{id}/csv`: the run's table as `dynlab run --csv` writes it.
 pub async fn csv(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     Path(id): Path<String>,
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &raw)?;
-    let bytes = compute(&limits, move || {
+    let bytes = compute(&gate, move || {
         let outcome = req.run(a)?;
         let mut out = Vec::new();
         report::write_csv(&outcome.table, &mut out).map_err(|e| ApiError {
@@ -869,13 +909,13 @@ pub(crate) fn csv_response(name: &str, bytes: Vec<u8>) -> Response {
 /// `POST /api/activities/{id}/xlsx`: the run as the workbook `dynlab run --xlsx` writes
 /// (results, parameters, tables and a native chart; `dynlab_render::xlsx`).
 pub async fn xlsx(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     Path(id): Path<String>,
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ApiError> {
     let a = activity(&id)?;
     let req = RunRequest::parse(a, &raw)?;
-    let bytes = compute(&limits, move || {
+    let bytes = compute(&gate, move || {
         let outcome = req.run(a)?;
         let run = dynlab_render::xlsx::Run {
             name: "",

@@ -14,8 +14,8 @@ use serde_json::json;
 #[derive(Debug, Clone, PartialEq)]
 pub struct ApiError {
     /// 400 (malformed body), 404 (no such activity or page), 413 (body too large),
-    /// 422 (well-formed but not acceptable values), 500 (a defect), 503 (busy or over
-    /// the time limit).
+    /// 422 (well-formed but not acceptable values), 429 (the client has its share of
+    /// the server's places already), 500 (a defect), 503 (busy or over the time limit).
     pub status: StatusCode,
     /// What is wrong, in a sentence.
     pub message: String,
@@ -74,11 +74,14 @@ impl From<ActivityError> for ApiError {
 }
 
 impl IntoResponse for ApiError {
-    /// A 503 (busy, or over the time limit) carries `Retry-After: 1`: a client that
-    /// honours it waits a second instead of adding to the crowd at once.
+    /// A 503 (busy, or over the time limit) or a 429 (the client's share of the places
+    /// taken) carries `Retry-After: 1`: a client that honours it waits a second instead
+    /// of adding to the crowd at once.
     fn into_response(self) -> Response {
         let body = Json(json!({"error": self.message, "field": self.field}));
-        if self.status == StatusCode::SERVICE_UNAVAILABLE {
+        if self.status == StatusCode::SERVICE_UNAVAILABLE
+            || self.status == StatusCode::TOO_MANY_REQUESTS
+        {
             (self.status, [(header::RETRY_AFTER, "1")], body).into_response()
         } else {
             (self.status, body).into_response()

@@ -18,12 +18,10 @@
 use crate::api::{JsonBody, compute};
 use crate::error::ApiError;
 use axum::Json;
-use axum::extract::Extension;
 use dynlab_activities::units::{Dimension, parse_quantity};
 use dynlab_analysis::fit::{Model, fit as fit_curve};
 use serde_json::{Map, Value, json};
 use std::borrow::Cow;
-use std::sync::Arc;
 
 /// The request's top-level fields.
 const FIELDS: [&str; 4] = ["columns", "x", "y", "model"];
@@ -169,10 +167,10 @@ pub fn fit_json(raw: &[u8]) -> Result<Value, ApiError> {
 
 /// `POST /api/fit`.
 pub async fn fit(
-    Extension(limits): Extension<Arc<crate::Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let value = compute(&limits, move || fit_json(&raw)).await?;
+    let value = compute(&gate, move || fit_json(&raw)).await?;
     Ok(Json(value))
 }
 
@@ -370,9 +368,9 @@ fn activity_fit_json(raw: &[u8]) -> Result<Value, ApiError> {
 /// "activity", "estimate": ["g"], "params": {"L": "1.2 m"}}`. The answer is in SI units
 /// of the activity's column, with each estimate ± σ.
 pub async fn fit_activity(
-    Extension(limits): Extension<Arc<crate::Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
-    let value = compute(&limits, move || activity_fit_json(&raw)).await?;
+    let value = compute(&gate, move || activity_fit_json(&raw)).await?;
     Ok(Json(value))
 }

@@ -61,6 +61,7 @@ mod api;
 mod assets;
 mod error;
 mod fit;
+mod gate;
 mod models;
 pub mod pages;
 pub mod server;

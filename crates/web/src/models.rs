@@ -19,20 +19,17 @@
 //! A model the loader refuses is a 422 `{"error", "field": "model", "line", "column",
 //! "width"}`, the line and column of the mistake in the text.
 
-use crate::Limits;
 use crate::api::{
     JsonBody, RunRequest, compute, csv_response, detail_json, json_response, run_json_bytes,
 };
 use crate::error::ApiError;
 use axum::Json;
 use axum::body::Bytes;
-use axum::extract::Extension;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use dynlab_activities::{Activity, report};
 use dynlab_model::{Model, ModelActivity, ModelError};
 use serde_json::{Map, Value, json};
-use std::sync::Arc;
 
 /// The example models offered in the editor (the files of `models/`).
 const EXAMPLES: &[(&str, &str)] = &[
@@ -123,11 +120,11 @@ fn load(text: &str) -> Result<ModelActivity, ModelFailure> {
 /// Runs `f` on a worker within the server's limits (loading a model is work too: the
 /// derivation of a Lagrangian's equations happens there).
 async fn with_model<T: Send + 'static>(
-    limits: &Limits,
+    gate: &crate::gate::Gate,
     text: String,
     f: impl FnOnce(ModelActivity) -> Result<T, ApiError> + Send + 'static,
 ) -> Result<T, ModelFailure> {
-    compute(limits, move || {
+    compute(gate, move || {
         Ok(match load(&text) {
             Ok(a) => f(a).map_err(ModelFailure::Api),
             Err(e) => Err(e),
@@ -157,11 +154,11 @@ pub async fn examples() -> Json<Value> {
 
 /// `POST /api/models/detail`.
 pub async fn detail(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ModelFailure> {
     let (text, _) = split(raw)?;
-    let value = with_model(&limits, text, |a| {
+    let value = with_model(&gate, text, |a| {
         let mut v = detail_json(&a);
         let m = a.model();
         let equations: Vec<String> = m.to_string().lines().map(str::to_string).collect();
@@ -202,11 +199,11 @@ fn run_request(a: &ModelActivity, fields: Map<String, Value>) -> Result<RunReque
 
 /// `POST /api/models/run`.
 pub async fn run(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
-    let (bytes, seconds) = with_model(&limits, text, move |a| {
+    let (bytes, seconds) = with_model(&gate, text, move |a| {
         let t0 = std::time::Instant::now();
         let req = run_request(&a, fields)?;
         let v = run_json_bytes(&a, &req)?;
@@ -222,11 +219,11 @@ pub async fn run(
 
 /// `POST /api/models/csv`.
 pub async fn csv(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Response, ModelFailure> {
     let (text, fields) = split(raw)?;
-    let (id, bytes) = with_model(&limits, text, move |a| {
+    let (id, bytes) = with_model(&gate, text, move |a| {
         let req = run_request(&a, fields)?;
         let outcome = req.run(&a)?;
         let mut out = Vec::new();
@@ -244,7 +241,7 @@ pub async fn csv(
 /// `POST /api/models/check`: `{"model": YOURS, "against": REFERENCE}`, the reference a
 /// model text or a built-in activity's id.
 pub async fn check(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ModelFailure> {
     let (text, mut fields) = split(raw)?;
@@ -271,7 +268,7 @@ pub async fn check(
         )
         .into());
     }
-    let outcome: Result<Value, ModelFailure> = compute(&limits, move || {
+    let outcome: Result<Value, ModelFailure> = compute(&gate, move || {
         let yours = Model::parse(&text).map_err(ModelFailure::Model);
         let reference = Model::parse(&against).map_err(|e| {
             ModelFailure::Api(ApiError::invalid(

@@ -31,17 +31,16 @@
 //! budget ([`compute`]). Seeds are whole numbers up to 2⁵³ − 1, so a seed survives the
 //! browser's numbers and its links.
 
-use crate::Limits;
 use crate::api::{JsonBody, compute};
 use crate::error::ApiError;
 use axum::Json;
 use axum::extract::rejection::QueryRejection;
-use axum::extract::{Extension, Path, Query};
+use axum::extract::{Path, Query};
 use axum::http::StatusCode;
 use dynlab_activities::param::{Kind, Value as ParamValue, closest};
 use dynlab_worksheet::{History, Key, QuestionKind, Worksheet, check_answer};
 use serde_json::{Map, Value, json};
-use std::sync::{Arc, OnceLock};
+use std::sync::OnceLock;
 
 /// The worksheets served: the files of `worksheets/`, compiled in.
 const FILES: &[(&str, &str)] = &[
@@ -424,8 +423,8 @@ fn body_object(raw: &[u8], fields: &[&str], example: &str) -> Result<Map<String,
 }
 
 /// The key of team `seed`, computed under the request's budget.
-async fn key(limits: &Limits, ws: &'static Worksheet, seed: u64) -> Result<Key, ApiError> {
-    compute(limits, move || {
+async fn key(gate: &crate::gate::Gate, ws: &'static Worksheet, seed: u64) -> Result<Key, ApiError> {
+    compute(gate, move || {
         ws.key(seed).map_err(|e| ApiError {
             status: StatusCode::INTERNAL_SERVER_ERROR,
             message: format!(
@@ -473,7 +472,7 @@ fn check_error(e: dynlab_worksheet::CheckError) -> ApiError {
 
 /// `POST /api/worksheets/{id}/check`.
 pub async fn check(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     Path(id): Path<String>,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
@@ -515,7 +514,7 @@ pub async fn check(
         }
     };
     let history = history_from_json(ws, o.get("history"))?;
-    let key = key(&limits, ws, seed).await?;
+    let key = key(&gate, ws, seed).await?;
     let verdict = check_answer(ws, &key, &question, &history, &answer).map_err(check_error)?;
     Ok(Json(verdict_json(&verdict)?))
 }
@@ -523,7 +522,7 @@ pub async fn check(
 /// `POST /api/worksheets/{id}/progress`: for each question with entries in the history,
 /// the verdict its last entry got (replayed after the earlier ones), and the points.
 pub async fn progress(
-    Extension(limits): Extension<Arc<Limits>>,
+    gate: crate::gate::Gate,
     Path(id): Path<String>,
     JsonBody(raw): JsonBody,
 ) -> Result<Json<Value>, ApiError> {
@@ -535,7 +534,7 @@ pub async fn progress(
     )?;
     let seed = seed_from_json(o.get("seed"))?;
     let history = history_from_json(ws, o.get("history"))?;
-    let key = key(&limits, ws, seed).await?;
+    let key = key(&gate, ws, seed).await?;
     let mut points = 0.0;
     let mut questions = Vec::new();
     for q in &ws.questions {
