@@ -18,8 +18,9 @@ pub struct ServeArgs {
     #[arg(long)]
     pub secure_cookies: bool,
     /// The server sits behind a reverse proxy that sets X-Forwarded-For: the rate limits
-    /// of sign-in and join count per client address from that header (without it, every
-    /// client is the proxy, and a class shares one address's limit).
+    /// of sign-in and join, and the runs one client may have in progress, count per client
+    /// address from that header (without it, every client is the proxy, and a class shares
+    /// one address's limit).
     #[arg(long)]
     pub behind_proxy: bool,
     /// On a classroom with no account yet: make a demo instructor (user `demo`, a random
@@ -66,7 +67,11 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         let mut state = dynlab_classroom_web::ClassState::new(classroom.clone(), args.secure_cookies)
             .map_err(|e| Failure::Run(format!("the compiled-in worksheets do not load (a defect, please report it): {e}")))?;
         state.trust_proxy = args.behind_proxy;
-        let app = dynlab_classroom_web::app(state.clone(), dynlab_web::Limits::default());
+        // Behind a proxy every peer is the proxy: the runs' limit per client, like the
+        // classroom's rate limits, then goes by the address the proxy forwards.
+        let mut limits = dynlab_web::Limits::default();
+        limits.trust_proxy = args.behind_proxy;
+        let app = dynlab_classroom_web::app(state.clone(), limits);
         // Bind first, so the URL printed is one that answers (and shows the port of :0).
         let listener = tokio::net::TcpListener::bind(args.addr)
             .await
