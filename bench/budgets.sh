@@ -46,9 +46,11 @@ wrk -t2 -c400 -d20s --timeout 15s -s bench/route.lua "$url" -- POST /api/models/
 costly=$!
 sleep 2
 # Both cheap loads during the flood, for 15 of its 20 s.
-wrk -t1 -c2 -d15s --latency -s bench/route.lua "$url" -- GET /api/activities/pendulum-g > "$work/table.txt" &
+# They come from the flooder's address (loopback) but with a session cookie: another
+# client, as a signed-in student behind the same NAT would be.
+wrk -t1 -c2 -d15s --latency -s bench/route.lua "$url" -- GET /api/activities/pendulum-g - cheap-client > "$work/table.txt" &
 table=$!
-wrk -t1 -c2 -d15s --timeout 15s --latency -s bench/route.lua "$url" -- POST /api/activities/pendulum-g/run "$work/cheap-run.json" > "$work/run.txt" &
+wrk -t1 -c2 -d15s --timeout 15s --latency -s bench/route.lua "$url" -- POST /api/activities/pendulum-g/run "$work/cheap-run.json" cheap-client > "$work/run.txt" &
 run=$!
 wait $costly $table $run
 echo "   the expensive runs:"; report < "$work/costly.txt"
