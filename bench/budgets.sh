@@ -27,8 +27,9 @@ work = sys.argv[1]
 model = open("models/damped-oscillator.toml").read()
 json.dump({"model": model, "samples": 200}, open(f"{work}/model.json", "w"))
 force = " + ".join(f"sin(x + {k})" for k in range(300))
-slow = ('[model]\nid = "slow"\nt_end = "190 s"\n[params]\na = "0.001 m/s^2"\n'
-        '[state]\nx = "1 m"\nv = "0 m/s"\n[equations]\n"x\'" = "v"\n'
+# Without units: the sine of a length is refused (the model's dimension check).
+slow = ('[model]\nid = "slow"\nt_end = "190 s"\n[params]\na = 0.001\n'
+        '[state]\nx = 1\nv = 0\n[equations]\n"x\'" = "v"\n'
         f'"v\'" = "-a*({force})"\n')
 json.dump({"model": slow, "method": "rk4", "dt": 1e-3, "samples": 50},
           open(f"{work}/costly.json", "w"))
