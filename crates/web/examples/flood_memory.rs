@@ -14,8 +14,9 @@
 //! `/proc/PID/status` every 10 ms. The variants alternate within each round, so a busier
 //! moment of the machine falls on all of them alike.
 //!
-//! The expensive request is `bench/budgets.sh`'s: a model run of 1.9·10⁵ fixed steps with
-//! 300 sines in its force (about 3.5 s of computation on an idle core). The server has
+//! The expensive request is `bench/budgets.sh`'s, without its units: a model run of
+//! 1.9·10⁵ fixed steps with 300 sines in its force (about 3.5 s of computation on an idle
+//! core). The server has
 //! the default limits except one address's share (loopback is every client here), so the
 //! flood fills all 256 places as a class of 256 browsers could.
 
@@ -114,8 +115,8 @@ impl Variant {
 fn request_bytes() -> String {
     let force: Vec<String> = (0..300).map(|k| format!("sin(x + {k})")).collect();
     let model = format!(
-        "[model]\nid = \"slow\"\nt_end = \"190 s\"\n[params]\na = \"0.001 m/s^2\"\n\
-         [state]\nx = \"1 m\"\nv = \"0 m/s\"\n[equations]\n\"x'\" = \"v\"\n\
+        "[model]\nid = \"slow\"\nt_end = \"190 s\"\n[params]\na = 0.001\n\
+         [state]\nx = 1\nv = 0\n[equations]\n\"x'\" = \"v\"\n\
          \"v'\" = \"-a*({})\"\n",
         force.join(" + ")
     );
@@ -201,7 +202,8 @@ async fn measure(v: &Variant, requests: usize, body: Arc<String>) -> Measured {
     }
 }
 
-/// One expensive request from client `k` on a connection of its own; its status, or 0.
+/// One expensive request from client `k` on a connection of its own; its status, or 0
+/// when it could not connect, 1 when it could not send, 2 when no answer came back.
 async fn post(port: u16, k: usize, body: Arc<String>) -> u16 {
     let Ok(mut stream) = tokio::net::TcpStream::connect(("127.0.0.1", port)).await else {
         return 0;
@@ -214,7 +216,7 @@ async fn post(port: u16, k: usize, body: Arc<String>) -> u16 {
     if stream.write_all(head.as_bytes()).await.is_err()
         || stream.write_all(body.as_bytes()).await.is_err()
     {
-        return 0;
+        return 1;
     }
     let mut answer = Vec::new();
     let _ = stream.read_to_end(&mut answer).await;
@@ -222,5 +224,5 @@ async fn post(port: u16, k: usize, body: Arc<String>) -> u16 {
     std::str::from_utf8(answer.get(9..12).unwrap_or_default())
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(0)
+        .unwrap_or(2)
 }
