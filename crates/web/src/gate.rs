@@ -157,6 +157,7 @@ pub(crate) enum Refused {
 #[derive(Debug)]
 pub(crate) struct Places {
     all: Arc<Semaphore>,
+    size: usize,
     held: Mutex<Held>,
 }
 
@@ -175,6 +176,7 @@ impl Places {
     pub(crate) fn new(n: usize) -> Self {
         Self {
             all: Arc::new(Semaphore::new(n)),
+            size: n,
             held: Mutex::default(),
         }
     }
@@ -228,22 +230,48 @@ pub(crate) struct Place {
 
 impl Drop for Place {
     fn drop(&mut self) {
-        let mut held = lock(&self.places.held);
-        let held = &mut *held;
-        for (map, key) in [
-            (&mut held.by_client, self.client.key),
-            (&mut held.by_address, self.client.address),
-        ] {
-            if let Some(n) = map.get_mut(&key) {
-                *n -= 1;
-                if *n == 0 {
-                    map.remove(&key);
+        {
+            let mut held = lock(&self.places.held);
+            let held = &mut *held;
+            for (map, key) in [
+                (&mut held.by_client, self.client.key),
+                (&mut held.by_address, self.client.address),
+            ] {
+                if let Some(n) = map.get_mut(&key) {
+                    *n -= 1;
+                    if *n == 0 {
+                        map.remove(&key);
+                    }
                 }
             }
         }
         drop(self.permit.take());
+        if self.places.all.available_permits() == self.places.size {
+            idle();
+        }
     }
 }
+
+/// The gate has gone idle (its last request answered): the memory its work freed is
+/// handed back to the system, on a blocking thread, at most once per [`IDLE_TRIM_GAP`].
+fn idle() {
+    static LAST: Mutex<Option<std::time::Instant>> = Mutex::new(None);
+    {
+        let mut last = lock(&LAST);
+        if last.is_some_and(|t| t.elapsed() < IDLE_TRIM_GAP) {
+            return;
+        }
+        *last = Some(std::time::Instant::now());
+    }
+    match tokio::runtime::Handle::try_current() {
+        Ok(runtime) => drop(runtime.spawn_blocking(crate::server::trim_memory)),
+        Err(_) => crate::server::trim_memory(),
+    }
+}
+
+/// The shortest time between two trims when the gate goes idle: a lone client's runs,
+/// one after the other, would otherwise trim after each.
+const IDLE_TRIM_GAP: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// The workers, handed out in fair shares (see the module notes).
 #[derive(Debug)]

@@ -17,8 +17,13 @@
 //!   connection cap, not the default of 1024 files, is what limits connections.
 //!
 //! - memory freed after a burst (answers, a flood of connections, a large model) is given
-//!   back to the system every [`TRIM_EVERY`] (glibc keeps it otherwise, and the server's
-//!   size would stay at its peak).
+//!   back to the system when the last request computing is answered (the compute gate
+//!   goes idle, `gate::idle`) and every [`TRIM_EVERY`]; and allocations of
+//!   [`MMAP_THRESHOLD`] or more (a run's dense output, a large answer) are mappings of
+//!   their own, unmapped when freed. glibc keeps freed memory otherwise, and its
+//!   threshold for that rises with the largest block freed (to 32 MiB), so a flood of
+//!   expensive runs left the server at its peak size: measured in docs/reliability.md
+//!   (`examples/flood_memory.rs`).
 //!
 //! Ctrl-C or SIGTERM stops accepting, lets every connection finish the request it is
 //! answering (for at most [`SHUTDOWN_GRACE`]), then returns.
@@ -55,6 +60,7 @@ pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(30);
 /// Serves `app` on a bound listener until Ctrl-C or SIGTERM (see the module notes).
 pub async fn serve(listener: TcpListener, app: axum::Router) -> std::io::Result<()> {
     raise_open_file_limit();
+    map_large_allocations();
     let trimming = tokio::spawn(async {
         let mut every = tokio::time::interval(TRIM_EVERY);
         loop {
@@ -141,9 +147,27 @@ fn raise_open_file_limit() {
     }
 }
 
+/// Allocations of at least this many bytes get a mapping of their own (glibc's
+/// `M_MMAP_THRESHOLD`), handed back to the system when freed.
+pub const MMAP_THRESHOLD: usize = 1 << 20;
+
+/// Sets glibc's mapping threshold to [`MMAP_THRESHOLD`], unless the operator set it
+/// (`MALLOC_MMAP_THRESHOLD_`). A fixed threshold also stops glibc from raising its trim
+/// threshold with every large block freed, which kept tens of MB per arena after a flood.
+fn map_large_allocations() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    if std::env::var_os("MALLOC_MMAP_THRESHOLD_").is_none() {
+        let threshold = i32::try_from(MMAP_THRESHOLD).unwrap_or(i32::MAX);
+        // SAFETY: mallopt only changes a parameter of the allocator; it is thread-safe.
+        unsafe {
+            libc::mallopt(libc::M_MMAP_THRESHOLD, threshold);
+        }
+    }
+}
+
 /// Hands the memory the allocator holds free back to the system (glibc's
 /// `malloc_trim`, which walks every arena; a few milliseconds). Elsewhere, nothing.
-fn trim_memory() {
+pub(crate) fn trim_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: malloc_trim only releases free memory of the allocator's own arenas.
     unsafe {
