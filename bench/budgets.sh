@@ -27,8 +27,9 @@ work = sys.argv[1]
 model = open("models/damped-oscillator.toml").read()
 json.dump({"model": model, "samples": 200}, open(f"{work}/model.json", "w"))
 force = " + ".join(f"sin(x + {k})" for k in range(300))
-slow = ('[model]\nid = "slow"\nt_end = "190 s"\n[params]\na = "0.001 m/s^2"\n'
-        '[state]\nx = "1 m"\nv = "0 m/s"\n[equations]\n"x\'" = "v"\n'
+# Without units: the sine of a length is refused (the model's dimension check).
+slow = ('[model]\nid = "slow"\nt_end = "190 s"\n[params]\na = 0.001\n'
+        '[state]\nx = 1\nv = 0\n[equations]\n"x\'" = "v"\n'
         f'"v\'" = "-a*({force})"\n')
 json.dump({"model": slow, "method": "rk4", "dt": 1e-3, "samples": 50},
           open(f"{work}/costly.json", "w"))
@@ -46,9 +47,11 @@ wrk -t2 -c400 -d20s --timeout 15s -s bench/route.lua "$url" -- POST /api/models/
 costly=$!
 sleep 2
 # Both cheap loads during the flood, for 15 of its 20 s.
-wrk -t1 -c2 -d15s --latency -s bench/route.lua "$url" -- GET /api/activities/pendulum-g > "$work/table.txt" &
+# They come from the flooder's address (loopback) but with a session cookie: another
+# client, as a signed-in student behind the same NAT would be.
+wrk -t1 -c2 -d15s --latency -s bench/route.lua "$url" -- GET /api/activities/pendulum-g - cheap-client > "$work/table.txt" &
 table=$!
-wrk -t1 -c2 -d15s --timeout 15s --latency -s bench/route.lua "$url" -- POST /api/activities/pendulum-g/run "$work/cheap-run.json" > "$work/run.txt" &
+wrk -t1 -c2 -d15s --timeout 15s --latency -s bench/route.lua "$url" -- POST /api/activities/pendulum-g/run "$work/cheap-run.json" cheap-client > "$work/run.txt" &
 run=$!
 wait $costly $table $run
 echo "   the expensive runs:"; report < "$work/costly.txt"
