@@ -44,6 +44,12 @@ pub const RATE_BURST: f64 = 30.0;
 pub const RATE_PER_S: f64 = 10.0;
 /// Messages past the rate after which the connection is closed.
 const RATE_STRIKES: u32 = 100;
+/// A connection's read buffer (tungstenite's default is 128 KiB: 400 connections
+/// would hold 50 MiB for messages of at most [`MAX_MESSAGE`]).
+const READ_BUFFER: usize = 16 * 1024;
+/// What may wait unwritten to a client that does not read (a snapshot of a room with
+/// every note fits); past it the connection fails, and the room goes on.
+const MAX_WRITE_BUFFER: usize = 4 * 1024 * 1024;
 /// How often the server pings.
 pub const PING_EVERY: Duration = Duration::from_secs(15);
 
@@ -66,6 +72,9 @@ pub async fn room(
     upgrade
         .max_message_size(MAX_MESSAGE)
         .max_frame_size(MAX_MESSAGE)
+        .read_buffer_size(READ_BUFFER)
+        .write_buffer_size(0)
+        .max_write_buffer_size(MAX_WRITE_BUFFER)
         .on_upgrade(move |socket| async move {
             serve(&classroom, &room, snapshot, events, socket).await;
             if let Err(e) = classroom.leave_room(&room).await {
@@ -312,6 +321,9 @@ pub async fn live(
     upgrade
         .max_message_size(MAX_MESSAGE)
         .max_frame_size(MAX_MESSAGE)
+        .read_buffer_size(READ_BUFFER)
+        .write_buffer_size(0)
+        .max_write_buffer_size(MAX_WRITE_BUFFER)
         .on_upgrade(move |socket| async move {
             watch(&classroom, &staff, assignment_id, view, events, socket).await;
         })
