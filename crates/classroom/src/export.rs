@@ -7,7 +7,10 @@
 //! database); a mark names its marker by user name too. Sessions, setup tokens and
 //! rate-limit counts are not exported: after an import everyone signs in again.
 //!
-//! Version 2 added the marks; a version 1 file (no marks) still imports.
+//! Version 2 added the marks, version 3 the team rooms (the assignments' roles, the
+//! staff's roles of teams with their history, drafts, notes, raised hands, messages and
+//! the per-member counts); files of versions 1 and 2 still import. A room's shared view
+//! (parameters, overlays) and who is present are not kept: they start afresh.
 //!
 //! [`Classroom::import_class`] loads a file into a database with no class yet (either
 //! backend), in one transaction, keeping every id, so the export of the imported class
@@ -22,9 +25,9 @@ use sqlx::Row;
 
 /// The `format` field of an export.
 pub const EXPORT_FORMAT: &str = "dynlab-class";
-/// The `version` field of an export (2: with the marks of free-text answers). Files of
-/// versions 1 to this one import.
-pub const EXPORT_VERSION: u32 = 2;
+/// The `version` field of an export (2: with the marks of free-text answers; 3: with the
+/// team rooms). Files of versions 1 to this one import.
+pub const EXPORT_VERSION: u32 = 3;
 
 /// A class, exported.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,6 +53,85 @@ pub struct ClassExport {
     /// Every mark of a free-text answer, history included (absent in version 1).
     #[serde(default)]
     pub marks: Vec<MarkRow>,
+    /// The team rooms' stored state (absent before version 3).
+    #[serde(default)]
+    pub rooms: RoomRows,
+}
+
+/// The team rooms' rows (version 3); staff named by user name.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct RoomRows {
+    pub team_roles: Vec<TeamRolesRow>,
+    pub drafts: Vec<DraftRow>,
+    pub notes: Vec<NoteRow>,
+    pub hands: Vec<HandRow>,
+    pub messages: Vec<MessageRow>,
+    pub activity: Vec<ActivityRow>,
+}
+/// Roles the staff gave a team.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct TeamRolesRow {
+    pub id: i64,
+    pub team_id: i64,
+    pub roles: String,
+    pub staff_username: String,
+    pub created_at: i64,
+}
+/// A question's draft.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct DraftRow {
+    pub team_id: i64,
+    pub question: String,
+    pub text: String,
+    pub student_id: i64,
+    pub updated_at: i64,
+}
+/// A note (a student's, or a staff member's by user name).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct NoteRow {
+    pub id: i64,
+    pub team_id: i64,
+    pub question: String,
+    pub student_id: Option<i64>,
+    pub staff_username: Option<String>,
+    pub text: String,
+    pub created_at: i64,
+}
+/// A raised hand.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct HandRow {
+    pub id: i64,
+    pub team_id: i64,
+    pub student_id: i64,
+    pub question: Option<String>,
+    pub raised_at: i64,
+    pub lowered_at: Option<i64>,
+    pub lowered_by_username: Option<String>,
+}
+/// A staff message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct MessageRow {
+    pub id: i64,
+    pub assignment_id: i64,
+    pub team_id: Option<i64>,
+    pub staff_username: String,
+    pub text: String,
+    pub created_at: i64,
+}
+/// A member's count of one kind of room action.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct ActivityRow {
+    pub team_id: i64,
+    pub student_id: i64,
+    pub kind: String,
+    pub count: i64,
 }
 
 /// Row types of the export: the tables' columns.
@@ -95,6 +177,9 @@ pub struct AssignmentRow {
     pub team_size: i64,
     pub max_attempts: Option<i64>,
     pub created_at: i64,
+    /// The roles as stored (JSON), none before version 3.
+    #[serde(default)]
+    pub roles: Option<String>,
 }
 /// A team.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -238,7 +323,7 @@ impl Classroom {
         let assignments = rows!(
             pool,
             "SELECT id, title, worksheet_id, worksheet_toml, opens_at,
-                closes_at, team_size, max_attempts, created_at
+                closes_at, team_size, max_attempts, created_at, roles
              FROM assignments WHERE class_id = $1 ORDER BY id",
             id,
             AssignmentRow {
@@ -250,7 +335,8 @@ impl Classroom {
                 closes_at,
                 team_size,
                 max_attempts,
-                created_at
+                created_at,
+                roles
             }
         );
         let teams = rows!(
@@ -324,7 +410,38 @@ impl Classroom {
                 created_at
             }
         );
+        const OF_CLASS: &str = "JOIN teams t ON t.id = x.team_id JOIN assignments a ON a.id = t.assignment_id WHERE a.class_id = $1";
+        let rooms = RoomRows {
+            team_roles: rows!(pool, sqlx::AssertSqlSafe(format!(
+                "SELECT x.id, x.team_id, x.roles, st.username AS staff_username, x.created_at
+                 FROM team_roles x JOIN staff st ON st.id = x.staff_id {OF_CLASS} ORDER BY x.id")),
+                id, TeamRolesRow { id, team_id, roles, staff_username, created_at }),
+            drafts: rows!(pool, sqlx::AssertSqlSafe(format!(
+                "SELECT x.team_id, x.question, x.text, x.student_id, x.updated_at
+                 FROM room_drafts x {OF_CLASS} ORDER BY x.team_id, x.question")),
+                id, DraftRow { team_id, question, text, student_id, updated_at }),
+            notes: rows!(pool, sqlx::AssertSqlSafe(format!(
+                "SELECT x.id, x.team_id, x.question, x.student_id, st.username AS staff_username,
+                    x.text, x.created_at
+                 FROM room_notes x LEFT JOIN staff st ON st.id = x.staff_id {OF_CLASS} ORDER BY x.id")),
+                id, NoteRow { id, team_id, question, student_id, staff_username, text, created_at }),
+            hands: rows!(pool, sqlx::AssertSqlSafe(format!(
+                "SELECT x.id, x.team_id, x.student_id, x.question, x.raised_at, x.lowered_at,
+                    st.username AS lowered_by_username
+                 FROM room_hands x LEFT JOIN staff st ON st.id = x.lowered_by {OF_CLASS} ORDER BY x.id")),
+                id, HandRow { id, team_id, student_id, question, raised_at, lowered_at, lowered_by_username }),
+            messages: rows!(pool,
+                "SELECT x.id, x.assignment_id, x.team_id, st.username AS staff_username, x.text, x.created_at
+                 FROM room_messages x JOIN staff st ON st.id = x.staff_id
+                 JOIN assignments a ON a.id = x.assignment_id WHERE a.class_id = $1 ORDER BY x.id",
+                id, MessageRow { id, assignment_id, team_id, staff_username, text, created_at }),
+            activity: rows!(pool, sqlx::AssertSqlSafe(format!(
+                "SELECT x.team_id, x.student_id, x.kind, x.count
+                 FROM room_activity x {OF_CLASS} ORDER BY x.team_id, x.student_id, x.kind")),
+                id, ActivityRow { team_id, student_id, kind, count }),
+        };
         Ok(ClassExport {
+            rooms,
             format: EXPORT_FORMAT.into(),
             version: EXPORT_VERSION,
             class,
@@ -434,11 +551,11 @@ impl Classroom {
         for a in &e.assignments {
             with_tx!(&mut tx, c => sqlx::query(
                 "INSERT INTO assignments (id, class_id, title, worksheet_id, worksheet_toml,
-                     opens_at, closes_at, team_size, max_attempts, created_at)
-                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10)")
+                     opens_at, closes_at, team_size, max_attempts, created_at, roles)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)")
                 .bind(a.id).bind(k.id).bind(&a.title).bind(&a.worksheet_id).bind(&a.worksheet_toml)
                 .bind(a.opens_at).bind(a.closes_at).bind(a.team_size).bind(a.max_attempts)
-                .bind(a.created_at).execute(c).await?.rows_affected());
+                .bind(a.created_at).bind(&a.roles).execute(c).await?.rows_affected());
         }
         for t in &e.teams {
             with_tx!(&mut tx, c => sqlx::query(
@@ -482,6 +599,65 @@ impl Classroom {
                 .bind(m.id).bind(m.submission_id).bind(staff_id).bind(m.points)
                 .bind(&m.comment).bind(m.created_at).execute(c).await?.rows_affected());
         }
+        let staff_id = |field: &str, name: &str| -> Result<i64> {
+            staff_ids
+                .iter()
+                .find(|(u, _)| *u == name)
+                .map(|&(_, id)| id)
+                .ok_or_else(|| invalid(field, format!("'{name}' is not among the file's staff")))
+        };
+        let r = &e.rooms;
+        for x in &r.team_roles {
+            let by = staff_id("rooms.team_roles", &x.staff_username)?;
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO team_roles (id, team_id, roles, staff_id, created_at) VALUES ($1, $2, $3, $4, $5)")
+                .bind(x.id).bind(x.team_id).bind(&x.roles).bind(by).bind(x.created_at)
+                .execute(c).await?.rows_affected());
+        }
+        for x in &r.drafts {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO room_drafts (team_id, question, text, student_id, updated_at) VALUES ($1, $2, $3, $4, $5)")
+                .bind(x.team_id).bind(&x.question).bind(&x.text).bind(x.student_id).bind(x.updated_at)
+                .execute(c).await?.rows_affected());
+        }
+        for x in &r.notes {
+            let by = x
+                .staff_username
+                .as_deref()
+                .map(|u| staff_id("rooms.notes", u))
+                .transpose()?;
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO room_notes (id, team_id, question, student_id, staff_id, text, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7)")
+                .bind(x.id).bind(x.team_id).bind(&x.question).bind(x.student_id).bind(by)
+                .bind(&x.text).bind(x.created_at).execute(c).await?.rows_affected());
+        }
+        for x in &r.hands {
+            let by = x
+                .lowered_by_username
+                .as_deref()
+                .map(|u| staff_id("rooms.hands", u))
+                .transpose()?;
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO room_hands (id, team_id, student_id, question, raised_at, lowered_at, lowered_by)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7)")
+                .bind(x.id).bind(x.team_id).bind(x.student_id).bind(&x.question).bind(x.raised_at)
+                .bind(x.lowered_at).bind(by).execute(c).await?.rows_affected());
+        }
+        for x in &r.messages {
+            let by = staff_id("rooms.messages", &x.staff_username)?;
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO room_messages (id, assignment_id, team_id, staff_id, text, created_at)
+                 VALUES ($1, $2, $3, $4, $5, $6)")
+                .bind(x.id).bind(x.assignment_id).bind(x.team_id).bind(by).bind(&x.text)
+                .bind(x.created_at).execute(c).await?.rows_affected());
+        }
+        for x in &r.activity {
+            with_tx!(&mut tx, c => sqlx::query(
+                "INSERT INTO room_activity (team_id, student_id, kind, count) VALUES ($1, $2, $3, $4)")
+                .bind(x.team_id).bind(x.student_id).bind(&x.kind).bind(x.count)
+                .execute(c).await?.rows_affected());
+        }
         // PostgreSQL's identity sequences do not move for explicit ids: set each past the
         // largest id, or the next insert would collide. (SQLite takes max(id) + 1.)
         if let Pool::Postgres(_) = self.pool {
@@ -492,6 +668,10 @@ impl Classroom {
                 "teams",
                 "submissions",
                 "marks",
+                "team_roles",
+                "room_notes",
+                "room_hands",
+                "room_messages",
             ] {
                 let sql = format!(
                     "SELECT setval(pg_get_serial_sequence('{table}', 'id'),

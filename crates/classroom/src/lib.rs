@@ -117,8 +117,9 @@ pub use db::{BackendKind, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
 pub use demo::{DEMO_CLASS_NAME, DemoClass, DemoStudent};
 pub use error::{Error, Result};
 pub use export::{
-    AssignmentRow, ClassExport, ClassRow, ClassSummary, EXPORT_FORMAT, EXPORT_VERSION, MarkRow,
-    MemberRow, StaffRow, StudentRow, SubmissionRow, TeamRow,
+    ActivityRow, AssignmentRow, ClassExport, ClassRow, ClassSummary, DraftRow, EXPORT_FORMAT,
+    EXPORT_VERSION, HandRow, MarkRow, MemberRow, MessageRow, NoteRow, RoomRows, StaffRow,
+    StudentRow, SubmissionRow, TeamRolesRow, TeamRow,
 };
 pub use live::{
     AssignmentEvents, LiveTeam, LiveView, MemberWork, QuestionState, STUCK_AFTER_MS,

@@ -7,8 +7,8 @@ mod common;
 
 use common::{Backend, TestDb, WORKSHEET, fresh};
 use dynlab_classroom::{
-    AttemptsPolicy, Caller, Class, ClassRole, Classroom, Error, NewAssignment, Operator, Options,
-    Staff, StudentSession, now_ms,
+    Action, AttemptsPolicy, Caller, Class, ClassRole, Classroom, Error, NewAssignment, Operator,
+    Options, Staff, StudentSession, now_ms,
 };
 use dynlab_worksheet::{History, KeyAnswer, Worksheet, check_answer};
 use std::time::Duration;
@@ -1102,6 +1102,63 @@ async fn export_then_import_into_the_other_backend(b: Backend) {
     w.c.import_roster(&w.staff, w.class.id, None, "name,student_id\nRostered,77\n")
         .await
         .unwrap();
+    // The team's room: a draft, notes (a member's and a hint), a hand raised and
+    // answered, messages, roles the instructor gave on an assignment with roles.
+    let (room, _, _) =
+        w.c.enter_room(&Caller::Student(s1.clone()), t.id)
+            .await
+            .unwrap();
+    for act in [
+        Action::Draft {
+            question: "T2".into(),
+            text: "9 s".into(),
+        },
+        Action::Note {
+            question: "T".into(),
+            text: "units!".into(),
+        },
+        Action::Hand {
+            question: None,
+            raised: true,
+        },
+    ] {
+        w.c.act(&room, act).await.unwrap();
+    }
+    let (hint, _, _) =
+        w.c.enter_room(&Caller::Staff(w.staff.clone()), t.id)
+            .await
+            .unwrap();
+    w.c.act(
+        &hint,
+        Action::Note {
+            question: "T".into(),
+            text: "see §3".into(),
+        },
+    )
+    .await
+    .unwrap();
+    w.c.lower_hand(&w.staff, t.id).await.unwrap();
+    w.c.send_message(&w.staff, w.a.id, None, "Ten minutes")
+        .await
+        .unwrap();
+    w.c.send_message(&w.staff, w.a.id, Some(t.id), "Nice")
+        .await
+        .unwrap();
+    let mut with_roles = open_assignment(3);
+    with_roles.roles = Some(dynlab_classroom::Roles::pogil());
+    let a2 =
+        w.c.create_assignment(&w.staff, w.class.id, &with_roles)
+            .await
+            .unwrap();
+    let t2 = w.c.copy_teams(&w.staff, w.a.id, a2.id).await.unwrap()[0].clone();
+    let given = std::collections::BTreeMap::from([
+        (s1.student_id(), vec!["recorder".to_string()]),
+        (
+            s2.student_id(),
+            vec!["manager".to_string(), "skeptic".to_string()],
+        ),
+    ]);
+    w.c.set_roles(&w.staff, t2.id, &given).await.unwrap();
     let op = Operator::with_database_access();
     let json = w.c.export_json(op, w.class.id).await.unwrap();
     w.c.close().await;
@@ -1118,7 +1175,27 @@ async fn export_then_import_into_the_other_backend(b: Backend) {
     let e: dynlab_classroom::ClassExport = serde_json::from_str(&json).unwrap();
     assert_eq!(
         (e.students.len(), e.submissions.len(), e.teams.len()),
-        (3, 3, 1)
+        (3, 3, 2)
+    );
+    let r = &e.rooms;
+    assert_eq!(
+        (
+            r.drafts.len(),
+            r.notes.len(),
+            r.hands.len(),
+            r.messages.len(),
+            r.team_roles.len()
+        ),
+        (1, 2, 1, 2, 1)
+    );
+    assert_eq!(r.notes[1].staff_username.as_deref(), Some("prof"));
+    assert_eq!(r.hands[0].lowered_by_username.as_deref(), Some("prof"));
+    assert!(
+        e.assignments[1]
+            .roles
+            .as_deref()
+            .unwrap()
+            .contains("recorder")
     );
     // Both marks (the history) travel, the marker by user name.
     assert_eq!(e.version, dynlab_classroom::EXPORT_VERSION);
