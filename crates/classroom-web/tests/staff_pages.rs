@@ -393,6 +393,8 @@ async fn the_staff_pages_in_headless_chromium() {
     set_field(&driver, "na-worksheet", "ballistic-pendulum").await;
     set_field(&driver, "na-title", "Lab 4: the ballistic pendulum").await;
     set_field(&driver, "na-team-size", "2").await;
+    // Roles, but anyone hands in: the work below is handed in by every member.
+    click(&driver, "na-roles-open").await;
     desktop_screenshot(&driver, "staff-class-form").await;
     click(&driver, "na-create").await;
     wait_for(
@@ -419,6 +421,9 @@ async fn the_staff_pages_in_headless_chromium() {
     assert_eq!(made.title, "Lab 4: the ballistic pendulum");
     assert_eq!(made.team_size, 2);
     assert_eq!(made.attempts, dynlab_classroom::AttemptsPolicy::Worksheet);
+    let roles = made.roles.clone().expect("roles");
+    assert_eq!(roles.names, dynlab_classroom::POGIL_ROLES);
+    assert!(roles.submit.is_empty(), "{roles:?}");
     assert!(made.is_open(dynlab_classroom::now_ms()));
     no_errors(&driver, "the class page").await;
     desktop_screenshot(&driver, "staff-class").await;
