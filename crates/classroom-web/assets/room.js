@@ -105,6 +105,7 @@ window.dynRoom = (function () {
       if (button) {
         button.textContent = hand ? 'Lower the hand' : 'Raise a hand';
         button.setAttribute('aria-pressed', String(Boolean(hand)));
+        button.disabled = Boolean(on.readOnly && on.readOnly()) && !hand;
       }
       const handNote = $('#room-hand-note');
       if (handNote) handNote.textContent = hand ? `Hand raised by ${hand.by.name}${hand.question ? ` about ${hand.question}` : ''}: the instructor has been told.` : '';
@@ -142,7 +143,16 @@ window.dynRoom = (function () {
       if (!item) return;
       let box = document.getElementById(`notes-${q}`);
       const list = st.notes[q] || [];
-      if (!box) {
+      const readOnly = Boolean(on.readOnly && on.readOnly());
+      if (box && Boolean(box.dataset.readOnly) !== readOnly) {
+        box.remove();
+        box = null;
+      }
+      if (!box && readOnly) {
+        // A closed assignment: the thread is kept, nothing is added.
+        box = dyn.el('details', { class: 'notes', id: `notes-${q}`, 'data-read-only': '1' }, dyn.el('summary'), dyn.el('ol', { class: 'note-list' }));
+        item.append(box);
+      } else if (!box) {
         const input = dyn.el('input', { type: 'text', id: `note-in-${q}`, maxlength: '500', autocomplete: 'off',
           'aria-label': `a note on ${q} for your team`, placeholder: 'a note for your team…' });
         const form = dyn.el('form', { class: 'note-form' }, input,

@@ -193,6 +193,7 @@
     room = window.dynRoom.start(page.team.id, me, {
       submitted: () => refresh(),
       closed: () => location.reload(),
+      readOnly: () => Boolean(page && readOnly(page)),
     });
   }
   first.then(enterRoom, () => {});

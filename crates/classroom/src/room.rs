@@ -730,6 +730,23 @@ impl Classroom {
                 ))
             }
         };
+        // After the close the room is read-only: what it holds stays, nothing is added
+        // (exploring the parameters, moving between questions and lowering a hand go on).
+        let adds = matches!(
+            action,
+            Action::Draft { .. } | Action::Note { .. } | Action::Hand { raised: true, .. }
+        );
+        let closes_at = if adds {
+            crate::db::with_pool!(&self.pool, p => sqlx::query("SELECT closes_at FROM assignments WHERE id = $1")
+                .bind(room.of.assignment_id).fetch_one(p).await?.try_get::<i64, _>("closes_at")?)
+        } else {
+            i64::MAX
+        };
+        if now >= closes_at {
+            return Err(Error::Closed(
+                "the assignment is closed: its room keeps what it holds, read-only".into(),
+            ));
+        }
         let _order = self.hub.order().await;
         let mut tx = self.pool.begin().await?;
         self.ensure_room(&mut tx, room.of.team_id).await?;

@@ -390,6 +390,36 @@ async fn limits_name_their_field(b: Backend) {
         .await,
         Err(Error::Forbidden(_))
     ));
+    // Once the assignment closes, the room keeps what it holds and takes nothing new.
+    w.c.set_assignment_times(&w.staff, w.a.id, now_ms() - 7_200_000, now_ms() - 1000)
+        .await
+        .unwrap();
+    for act in [
+        Action::Draft {
+            question: "T".into(),
+            text: "1 s".into(),
+        },
+        Action::Note {
+            question: "T".into(),
+            text: "late".into(),
+        },
+        Action::Hand {
+            question: None,
+            raised: true,
+        },
+    ] {
+        assert!(matches!(w.c.act(&room, act).await, Err(Error::Closed(_))));
+    }
+    assert!(
+        w.c.act(
+            &room,
+            Action::Params {
+                query: "L=4".into()
+            }
+        )
+        .await
+        .is_ok()
+    );
     // An unknown message type is refused by its reader (the web layer's JSON).
     assert!(serde_json::from_str::<Action>(r#"{"type":"delete_team"}"#).is_err());
     assert!(serde_json::from_str::<Action>(r#"{"type":"ping","extra":1}"#).is_err());
