@@ -28,6 +28,7 @@
     activity: null, // the worksheet's activity, when it is in the catalogue
   };
   $('live-link').href = `/class/assignments/${assignmentId}/live`;
+  $('reports-link').href = `/class/assignments/${assignmentId}/reports`;
 
   function status(text, kind) {
     const s = $('status');

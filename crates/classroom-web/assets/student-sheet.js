@@ -59,6 +59,7 @@
     $('#team-members').textContent = team.members
       .map((m) => (m.student_id === me.id ? `${m.name} (you)` : m.name)).join(', ');
     $('#team-code').textContent = dynClass.code(team.code);
+    $('#team-report').href = `/class/teams/${encodeURIComponent(team.id)}/report`;
   }
 
   /** Points as the worksheet page shows them: at most two decimals. */

@@ -89,6 +89,7 @@ page_with_id!(
     staff_class => "staff-class.html",
     staff_assignment => "staff-assignment.html",
     staff_live => "staff-live.html",
+    report => "report.html",
     student_assignment => "student-assignment.html",
 );
 

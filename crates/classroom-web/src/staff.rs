@@ -502,3 +502,18 @@ pub async fn send_message(
             .await?,
     ))
 }
+
+/// `GET /api/assignments/{id}/reports`: every team's report, in team order (staff).
+pub async fn reports(
+    State(state): State<ClassState>,
+    AsStaff(staff): AsStaff,
+    Id(id): Id,
+) -> Result<Response, Refusal> {
+    let teams = state.classroom.teams(&staff, id).await?;
+    let caller = dynlab_classroom::Caller::Staff(staff);
+    let mut out = Vec::with_capacity(teams.len());
+    for t in teams {
+        out.push(crate::student::report_of(&state, &caller, t.id).await?);
+    }
+    Ok(private(json!({ "reports": out })))
+}

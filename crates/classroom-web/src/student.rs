@@ -192,3 +192,45 @@ pub async fn team_work(
         Caller::Student(me) => Ok(private(public_work(c.team_work(&me, id).await?)?)),
     }
 }
+
+/// A team's report: its record (roles and their changes, notes, the staff's messages),
+/// its worksheet on its variant (no keys) and its work, for one of its members (the
+/// verdicts made public) or the staff of its class (the verdicts whole).
+pub(crate) async fn report_of(
+    state: &ClassState,
+    caller: &Caller,
+    team_id: i64,
+) -> Result<Value, Refusal> {
+    let c = &state.classroom;
+    let record = c.team_record(caller, team_id).await?;
+    let ws = c.worksheet_of(&record.assignment).await?;
+    let sheet = dynlab_web::sheet_json(&ws, record.team.seed as u64)?;
+    let work = match caller {
+        Caller::Staff(staff) => serde_json::to_value(c.team_work_staff(staff, team_id).await?)
+            .map_err(|e| {
+                Refusal::from(dynlab_classroom::Error::Internal(format!(
+                    "a team's work as JSON: {e}"
+                )))
+            })?,
+        Caller::Student(me) => public_work(c.team_work(me, team_id).await?)?,
+    };
+    Ok(json!({
+        "assignment": record.assignment,
+        "team": record.team,
+        "roles": record.roles,
+        "role_changes": record.role_changes,
+        "notes": record.notes,
+        "messages": record.messages,
+        "sheet": sheet,
+        "work": work,
+    }))
+}
+
+/// `GET /api/teams/{id}/report`: a team's report (a member, or the staff of its class).
+pub async fn report(
+    State(state): State<ClassState>,
+    AsAnyone(caller): AsAnyone,
+    Id(id): Id,
+) -> Result<Response, Refusal> {
+    Ok(private(report_of(&state, &caller, id).await?))
+}

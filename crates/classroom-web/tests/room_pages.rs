@@ -6,8 +6,9 @@
 //! the recorder's answer appears on the others' pages at once (the periodic refresh is
 //! once a minute while the room is live); a note reaches the thread; the instructor's
 //! live view follows the team's questions (working, then correct), gets a raised hand,
-//! answers it and sends a hint that the team reads; and a member of another team sees
-//! none of it. Screenshots at desktop and phone widths land in
+//! answers it and sends a hint that the team reads; every team's report prints (a PDF
+//! through the browser) with the answers, roles, notes and hints; and a member of
+//! another team sees none of it, nor the team's report. Screenshots at desktop and phone widths land in
 //! `target/screenshots/`.
 
 #[path = "../../web/tests/common/mod.rs"]
@@ -458,6 +459,59 @@ async fn three_members_share_one_room() {
     on_a_phone(&ada).await;
     full_screenshot(&ada, "room-phone").await;
 
+    // ---- the team's report, and every team's for the instructor, printable -------------------
+    prof.goto(format!("{base}/class/assignments/{}/reports", a.id))
+        .await
+        .unwrap();
+    wait_for(
+        &prof,
+        "document.body.dataset.state === 'ready'",
+        "the reports",
+    )
+    .await;
+    let reports = js(
+        &prof,
+        "return [...document.querySelectorAll('article.report')].map((r) => [r.dataset.team, r.innerText]);",
+        vec![],
+    )
+    .await;
+    let reports = reports.as_array().unwrap();
+    assert_eq!(reports.len(), 2);
+    assert_eq!(reports[0][0], json!("Pendulums"));
+    let ours = reports[0][1].as_str().unwrap();
+    for expected in [
+        "Ben",
+        "recorder",
+        right.as_str(),
+        "correct",
+        "Cyd: g = 4π²L/T², with L in metres",
+        "Prof. Gray: Look at θ0 in radians",
+    ] {
+        assert!(
+            ours.contains(expected),
+            "the report lacks {expected:?}:\n{ours}"
+        );
+    }
+    let pdf = prof
+        .print_page(thirtyfour::common::print::PrintParameters::default())
+        .await
+        .expect("printed");
+    assert!(
+        pdf.starts_with(b"%PDF") && pdf.len() > 10_000,
+        "{} bytes",
+        pdf.len()
+    );
+    std::fs::write(screenshots().join("room-reports.pdf"), &pdf).unwrap();
+    full_screenshot(&prof, "room-reports").await;
+    // A member reads the team's own from the page's link.
+    let href = js(
+        &ada,
+        "return document.getElementById('team-report').getAttribute('href');",
+        vec![],
+    )
+    .await;
+    assert_eq!(href, json!(format!("/class/teams/{}/report", team.id)));
+
     // ---- a member of another team sees none of it ------------------------------------------
     open_as(&cyd, &base, &joined[3].session.token, a.id).await;
     let seen = js(
@@ -474,10 +528,28 @@ async fn three_members_share_one_room() {
     );
     assert_eq!(seen[2], json!(""));
     assert_eq!(
-        (seen[3].clone(), seen[4].clone()),
-        (json!(false), json!(false))
+        (seen[3].clone(), seen[4].clone(), seen[5].clone()),
+        (json!(false), json!(false), json!(false))
     );
-    for d in [&ada, &ben, &cyd] {
+    // …nor its report.
+    cyd.goto(format!("{base}/class/teams/{}/report", team.id))
+        .await
+        .unwrap();
+    wait_for(&cyd, "document.body.dataset.state === 'error'", "refused").await;
+    assert_eq!(
+        text_of(&cyd, "status").await,
+        "No such team or assignment among yours."
+    );
+    assert_eq!(
+        js(
+            &cyd,
+            "return document.querySelectorAll('article.report').length;",
+            vec![]
+        )
+        .await,
+        json!(0)
+    );
+    for d in [&ada, &ben, &prof] {
         no_errors(d, "the room").await;
     }
 }

@@ -100,6 +100,7 @@ mod error;
 mod export;
 mod live;
 mod mark;
+mod report;
 mod roles;
 mod room;
 pub mod secret;
@@ -126,6 +127,7 @@ pub use live::{
     STUCK_AFTER_WRONG, State,
 };
 pub use mark::{MAX_COMMENT, Mark};
+pub use report::{RoleChange, TeamRecord};
 pub use roles::{MAX_ROLE_NAME, MAX_ROLES, MemberRoles, POGIL_ROLES, Roles, SmallTeam, TeamRoles};
 pub use room::{
     Action, CHANNEL, Change, Draft, Hand, MAX_MESSAGE, MAX_MESSAGES, MAX_NOTE, MAX_NOTES,

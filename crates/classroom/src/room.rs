@@ -932,7 +932,11 @@ impl Classroom {
     }
 
     /// The assignment of a team the student is in (NotFound otherwise).
-    async fn assignment_of_member(&self, s: &StudentSession, team_id: i64) -> Result<Assignment> {
+    pub(crate) async fn assignment_of_member(
+        &self,
+        s: &StudentSession,
+        team_id: i64,
+    ) -> Result<Assignment> {
         let assignment_id: Option<i64> = crate::db::with_pool!(&self.pool, p => sqlx::query(
             "SELECT assignment_id FROM team_members WHERE team_id = $1 AND student_id = $2")
             .bind(team_id).bind(s.student_id()).fetch_optional(p).await?
