@@ -5,8 +5,10 @@
 //   params(qs)       a run of the form's values: shared unless it is what the room has
 //   draft(q, text)   typed into an answer box: shared (debounced; queued while offline)
 //   focus(q)         the question the student is on
+//   view(v)          the overlays or the animation changed (at most four a second)
 //
-// What comes from the room: the parameters (the form follows and runs), each draft
+// What comes from the room: the parameters (the form follows and runs), the overlays
+// (each run here from its parameters) and the animation's time, each draft
 // (into the answer box unless the student typed there), the note thread under each
 // question, who is here and on which question, the roles, raised hands, the staff's
 // messages, and a teammate's submission (the page asks for the team's work again at
@@ -236,6 +238,11 @@ window.dynRoom = (function () {
         // Before the page's first run the form is not built: params() applies it then.
         if (st.baseline !== null && window.dynPage) window.dynPage.apply(s.params);
       }
+      // The team's overlays and animation (once the page has run).
+      st.view = s.view;
+      if (st.baseline !== null && window.dynPage && window.dynPage.setView && s.view.overlays.length) {
+        window.dynPage.setView(s.view);
+      }
       showAll();
       // What was typed while offline goes now.
       for (const q of Object.keys(st.pending)) sendDraft(q);
@@ -286,6 +293,12 @@ window.dynRoom = (function () {
           if (!e.hand.lowered_at) st.hands.push(e.hand);
           showPresence();
           break;
+        case 'view': {
+          st.lastView = JSON.stringify(e.view);
+          const mine = st.you && e.by && e.by.kind === st.you.who.kind && e.by.id === st.you.who.id;
+          if (!mine && window.dynPage && window.dynPage.setView) window.dynPage.setView(e.view);
+          break;
+        }
         case 'submitted':
           if (on.submitted) on.submitted(e);
           break;
@@ -372,6 +385,7 @@ window.dynRoom = (function () {
           st.baseline = qs;
           if (st.params === null) st.params = qs;
           else if (st.params !== qs && window.dynPage) window.dynPage.apply(st.params);
+          if (st.view && st.view.overlays.length && window.dynPage && window.dynPage.setView) window.dynPage.setView(st.view);
           return;
         }
         if (qs === st.params || !st.you || (st.you && st.you.staff)) return;
@@ -386,6 +400,19 @@ window.dynRoom = (function () {
       },
       focus(q) {
         send({ type: 'focus', question: q });
+      },
+      view(v) {
+        // A drag of the time slider: at most four a second, the last one always.
+        st.pendingView = v;
+        if (st.timers.view) return;
+        st.timers.view = setTimeout(() => {
+          st.timers.view = null;
+          const next = st.pendingView;
+          const text = JSON.stringify(next);
+          if (text === st.lastView || !st.you || st.you.staff) return;
+          st.lastView = text;
+          send({ type: 'view', view: next });
+        }, 250);
       },
       state: st,
     };

@@ -201,6 +201,7 @@
 
   window.dynWorksheetBackend = {
     onParams: (qs) => { if (room) room.params(qs); },
+    onView: (v) => { if (room) room.view(v); },
     onDraft: (q, text) => { if (room) room.draft(q, text); },
     onFocus: (q) => { if (room) room.focus(q); },
     activity: null, // the sheet's

@@ -261,6 +261,32 @@ async fn three_members_share_one_room() {
         .await;
     }
 
+    // ---- Ada overlays the run and stops the animation at 3 s: the others follow ----------
+    click(&ada, "overlay").await;
+    js(
+        &ada,
+        "const s = document.getElementById('scrub'); s.value = String(Math.floor(Number(s.max) / 3)); s.dispatchEvent(new Event('input', {bubbles: true}));",
+        vec![],
+    )
+    .await;
+    let ada_t = js(
+        &ada,
+        "return document.getElementById('scrub').getAttribute('aria-valuetext');",
+        vec![],
+    )
+    .await;
+    for d in [&ben, &cyd] {
+        within(
+            d,
+            5.0,
+            &format!(
+                "!document.getElementById('clear-overlay').disabled && document.getElementById('play').textContent === 'Play' && document.getElementById('scrub').getAttribute('aria-valuetext') === {ada_t}"
+            ),
+            "Ada's overlay and the animation stopped at her time",
+        )
+        .await;
+    }
+
     // ---- a draft Ben types appears in the others' answer boxes, with his name -----------
     type_into(&ben, "ans-period_small", "4.7 s").await;
     for d in [&ada, &cyd] {

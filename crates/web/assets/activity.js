@@ -2,8 +2,9 @@
 // (debounced, stale requests aborted), results, charts, the animation, overlays,
 // downloads, and a URL that reproduces the run.
 //
-// `window.dynPage.apply(query)` sets the form to a query's values and runs (a team
-// room shares a teammate's parameters that way).
+// `window.dynPage.apply(query)` sets the form to a query's values and runs, and
+// `window.dynPage.setView(view)` takes another's overlays and animation time; a source's
+// `onView(view)` hears this page's (a team room shares them so).
 //
 // What it runs comes from a source: an activity of the API by default, or whatever a
 // page script set as `window.dynSource` before this one ran (the model editor: a model
@@ -250,6 +251,7 @@
       clearErrors();
       state.last = answer;
       state.lastBody = body;
+      state.lastQuery = query.toString();
       render(answer);
       const t2 = performance.now();
       const server = /dur=([0-9.]+)/.exec(state.serverTiming || '');
@@ -403,12 +405,16 @@
       play.textContent = p ? 'Pause' : 'Play';
       play.setAttribute('aria-pressed', String(p));
     }
-    play.addEventListener('click', () => setPlaying(!playing));
+    play.addEventListener('click', () => {
+      setPlaying(!playing);
+      announceView();
+    });
     scrub.addEventListener('input', () => {
       setPlaying(false);
       frame = Number(scrub.value);
       simT = scene ? scene.frames[frame].t : 0;
       show();
+      announceView();
     });
     speed.addEventListener('input', () => { speedOut.textContent = `${Number(speed.value)}×`; });
     trail.addEventListener('change', show);
@@ -417,6 +423,13 @@
     else setPlaying(true);
     requestAnimationFrame(tick);
     return {
+      at: () => ({ t: simT, playing }),
+      seek(t, p) {
+        simT = t;
+        if (scene && scene.frames.length) frame = frameAt(t);
+        setPlaying(p);
+        show();
+      },
       load(s) {
         const keepT = simT;
         scene = s;
@@ -439,18 +452,78 @@
     return parts.length ? parts.join(', ') : 'defaults';
   }
 
+  function ghost(body, query, answer) {
+    return { name: `run ${state.ghostCount = (state.ghostCount || 0) + 1}: ${describe(body)}`, plots: answer.plots, results: answer.results, query };
+  }
+
+  /** The view a source may share (a team room): the overlays' queries, the animation. */
+  function viewNow() {
+    const a = state.player ? state.player.at() : { t: 0, playing: true };
+    return { overlays: state.ghosts.map((g) => g.query || ''), t: a.t, playing: a.playing };
+  }
+  function announceView() {
+    if (source.onView) source.onView(viewNow());
+  }
+
+  /** A request body from a query of the form (what `request()` makes from the fields). */
+  function bodyOf(qs) {
+    const body = { params: {} };
+    for (const [k, v] of new URLSearchParams(qs)) {
+      if (!NUMERIC_FIELDS.includes(k)) body.params[k] = v;
+      else if (k === 'method') body.method = v;
+      else {
+        const num = Number(v);
+        body[k] = k === 'dt' && !Number.isFinite(num) ? v : Number.isFinite(num) ? num : v;
+      }
+    }
+    return body;
+  }
+
+  /** Takes a view another shared: the same overlays (each run here from its query) and
+   * the animation at the same time, playing or not. */
+  async function setView(view) {
+    if (!state.detail) return;
+    const want = (view.overlays || []).slice(-4);
+    const have = state.ghosts.map((g) => g.query || '');
+    if (want.join('\n') !== have.join('\n')) {
+      const ghosts = [];
+      for (const q of want) {
+        const old = state.ghosts.find((g) => g.query === q);
+        if (old) {
+          ghosts.push(old);
+          continue;
+        }
+        try {
+          const body = bodyOf(q);
+          const answer = await dyn.fetchJson(source.url('run'), {
+            method: 'POST',
+            headers: { 'Content-Type': 'application/json' },
+            body: JSON.stringify(source.body(body)),
+          });
+          ghosts.push(ghost(body, q, answer));
+        } catch (_) { /* an overlay that does not run here is left out */ }
+      }
+      state.ghosts = ghosts;
+      $('#clear-overlay').disabled = !ghosts.length;
+      if (state.last) render(state.last);
+    }
+    if (state.player && typeof view.t === 'number') state.player.seek(view.t, Boolean(view.playing));
+  }
+
   function wireButtons() {
     $('#overlay').addEventListener('click', () => {
       if (!state.last) return;
       if (state.ghosts.length >= 4) state.ghosts.shift();
-      state.ghosts.push({ name: `run ${state.ghostCount = (state.ghostCount || 0) + 1}: ${describe(state.lastBody)}`, plots: state.last.plots, results: state.last.results });
+      state.ghosts.push(ghost(state.lastBody, state.lastQuery, state.last));
       $('#clear-overlay').disabled = false;
       render(state.last);
+      announceView();
     });
     $('#clear-overlay').addEventListener('click', () => {
       state.ghosts = [];
       $('#clear-overlay').disabled = true;
       if (state.last) render(state.last);
+      announceView();
     });
     $('#reset').addEventListener('click', () => {
       for (const el of document.querySelectorAll('#params input[type=text], #params select, #numerics input, #numerics select')) {
@@ -590,6 +663,6 @@
     schedule(0);
   }
 
-  window.dynPage = { reload, apply };
+  window.dynPage = { reload, apply, setView };
   start();
 })();

@@ -26,6 +26,7 @@
 //   onError(e)      optional: true when it showed a failure to load itself
 //   notes           optional: {reset, given, written}: words of the page's buttons
 //   onParams(qs)    optional: the form's whole query after each run (a team room shares it)
+//   onView(v)       optional: the overlays or the animation changed ({overlays, t, playing})
 //   onDraft(q, t)   optional: the student typed or picked `t` as the answer to q
 //   onFocus(q)      optional: the student moved into question q
 //
@@ -234,6 +235,7 @@
       return q;
     },
     preset: () => sheetParams(),
+    onView: (v) => { if (backend.onView) backend.onView(v); },
   };
   $('#reset').textContent = notes.reset;
 
