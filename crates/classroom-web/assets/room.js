@@ -74,7 +74,8 @@ window.dynRoom = (function () {
 
     // ---- showing the room ----------------------------------------------------------------
 
-    const nameOf = (who) => (who.kind === 'student' && who.id === me.id ? `${who.name} (you)` : who.name);
+    const isMe = (kind, id) => kind === me.kind && id === me.id;
+    const nameOf = (who) => (isMe(who.kind, who.id) ? `${who.name} (you)` : who.name);
 
     function showPresence() {
       const line = $('#room-line');
@@ -128,11 +129,11 @@ window.dynRoom = (function () {
         return;
       }
       box.hidden = false;
-      const mine = st.roles.members.find((m) => m.student_id === me.id);
+      const mine = st.roles.members.find((m) => isMe('student', m.student_id));
       const canSubmit = !st.roles.submit.length || (mine && mine.roles.some((r) => st.roles.submit.includes(r)));
       box.append(dyn.el('strong', { text: 'Roles: ' }),
-        st.roles.members.map((m) => `${m.student_id === me.id ? 'you' : m.name} — ${m.roles.join(', ') || 'no role'}`).join('; '), '. ');
-      if (!canSubmit) {
+        st.roles.members.map((m) => `${isMe('student', m.student_id) ? 'you' : m.name} — ${m.roles.join(', ') || 'no role'}`).join('; '), '. ');
+      if (!canSubmit && me.kind === 'student') {
         const who = st.roles.members.filter((m) => m.roles.some((r) => st.roles.submit.includes(r))).map((m) => m.name);
         box.append(dyn.el('span', { class: 'note', id: 'room-submit-note',
           text: `Only the ${st.roles.submit.join(' or ')} (${who.join(', ')}) hands in answers: what you type is shared with the team as a draft.` }));
@@ -185,7 +186,7 @@ window.dynRoom = (function () {
     function showDraft(d) {
       const item = document.getElementById(`q-${d.question}`);
       if (!item) return;
-      if (d.by.kind === 'student' && d.by.id === me.id && !(d.question in st.pending)) {
+      if (isMe(d.by.kind, d.by.id) && !(d.question in st.pending)) {
         // My own draft, from another tab or before a reload: fill an empty box.
         if (window.dynSheet) window.dynSheet.setDraft(d.question, d.text);
       } else if (window.dynSheet && !(d.question in st.pending)) {

@@ -98,7 +98,8 @@
       const who = lopsided(t.work);
       const row = el('tr', { id: `team-${t.team_id}`, 'data-team': t.name },
         el('th', { scope: 'row' }, el('strong', { text: t.name }), t.hands.length ? el('span', { class: 'badge hand-up', text: 'hand up' }) : '',
-          ' ', el('a', { href: `/class/teams/${t.team_id}/report`, class: 'note', text: 'report' }),
+          ' ', el('a', { href: `/class/teams/${t.team_id}/room`, class: 'note', id: `room-link-${t.team_id}`, text: 'room' }),
+          ' · ', el('a', { href: `/class/teams/${t.team_id}/report`, class: 'note', text: 'report' }),
           el('ul', { class: 'members' }, ...members),
           who ? el('p', { class: 'msg warn lopsided', text: `${who} does most of the work` }) : '',
           form));

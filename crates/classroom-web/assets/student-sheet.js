@@ -17,8 +17,12 @@
 
 (function () {
   const $ = (sel) => document.querySelector(sel);
-  const id = location.pathname.split('/').filter(Boolean).pop(); // class, a, ID
-  const path = `/api/my/assignments/${encodeURIComponent(id)}`;
+  // `/class/a/{assignment}` for a student; `/class/teams/{team}/room` for the staff, who
+  // watch a team's room read-only (its report's data: the sheet, the work, whole).
+  const parts = location.pathname.split('/').filter(Boolean); // class, a, ID | class, teams, ID, room
+  const watching = parts[1] === 'teams';
+  const id = parts[2];
+  const path = watching ? `/api/teams/${encodeURIComponent(id)}/report` : `/api/my/assignments/${encodeURIComponent(id)}`;
   /** How often the team's work is asked for again, ms. */
   const POLL_MS = 10000;
   /** …and while the team room is live (it pushes teammates' answers). */
@@ -36,7 +40,11 @@
   const setClass = (kind) => { document.body.dataset.class = kind; };
 
   /** Why answers cannot be handed in now, or null. */
+  /** Past the assignment's close (notes and drafts are refused then too). */
+  const closedNow = (p) => Date.now() >= p.assignment.closes_at;
+
   function readOnly(p) {
+    if (watching) return `You are watching team ${p.team.name}’s room: what they do appears here as they do it. Notes you add are hints the team reads.`;
     if (p.open) return null;
     const a = p.assignment;
     return Date.now() < a.opens_at
@@ -48,18 +56,20 @@
     const a = p.assignment;
     const line = $('#a-when');
     line.textContent = '';
-    const kind = p.open ? 'open' : Date.now() < a.opens_at ? 'later' : 'closed';
+    const open = p.open !== undefined ? p.open : Date.now() >= a.opens_at && Date.now() < a.closes_at;
+    const kind = open ? 'open' : Date.now() < a.opens_at ? 'later' : 'closed';
     line.append(dyn.el('span', { class: `badge ${kind}`, text: kind === 'open' ? 'open' : kind === 'later' ? 'not open yet' : 'closed' }), ' ',
-      p.open ? `Open until ${dynClass.when(a.closes_at)}` : kind === 'later' ? `Opens ${dynClass.when(a.opens_at)}` : `Closed since ${dynClass.when(a.closes_at)}`);
+      open ? `Open until ${dynClass.when(a.closes_at)}` : kind === 'later' ? `Opens ${dynClass.when(a.opens_at)}` : `Closed since ${dynClass.when(a.closes_at)}`);
   }
 
   function showTeam(team) {
     $('#team-name').textContent = team.name;
     $('#team-size').textContent = `(${team.members.length} of ${page.assignment.team_size})`;
     $('#team-members').textContent = team.members
-      .map((m) => (m.student_id === me.id ? `${m.name} (you)` : m.name)).join(', ');
+      .map((m) => (me.kind === 'student' && m.student_id === me.id ? `${m.name} (you)` : m.name)).join(', ');
     $('#team-code').textContent = dynClass.code(team.code);
     $('#team-report').href = `/class/teams/${encodeURIComponent(team.id)}/report`;
+    if (watching) $('#team-report').textContent = 'The team’s report, to print';
   }
 
   /** Points as the worksheet page shows them: at most two decimals. */
@@ -194,7 +204,7 @@
     room = window.dynRoom.start(page.team.id, me, {
       submitted: () => refresh(),
       closed: () => location.reload(),
-      readOnly: () => Boolean(page && readOnly(page)),
+      readOnly: () => Boolean(page && (watching ? closedNow(page) : readOnly(page))),
     });
   }
   first.then(enterRoom, () => {});
@@ -255,6 +265,26 @@
     } catch (e) {
       fail('The classroom did not answer: ' + e.message);
       ready.reject(e);
+      return;
+    }
+    if (watching && me.signed_in && me.kind === 'staff') {
+      try {
+        page = await dynClass.api('GET', path);
+      } catch (e) {
+        fail(e.status === 404 ? 'No such team in your classes.' : 'The team did not load: ' + e.message,
+          { href: '/class', text: 'My classes →' });
+        ready.reject(e);
+        return;
+      }
+      $('#leave-team').hidden = true;
+      $('#room-hand').hidden = true;
+      $('#title').textContent = page.assignment.title;
+      $('#crumb-title').textContent = `${page.assignment.title}: team ${page.team.name}`;
+      document.title = `Team ${page.team.name}: ${page.assignment.title} — dynlab`;
+      showWhen(page);
+      showTeam(page.team);
+      setClass('team');
+      ready.resolve(page);
       return;
     }
     if (!me.signed_in || me.kind !== 'student') {

@@ -142,6 +142,7 @@ pub fn routes(state: ClassState) -> Router {
         .route("/api/teams/{id}/report", get(student::report))
         .route("/api/assignments/{id}/reports", get(staff::reports))
         .route("/class/teams/{id}/report", get(pages::report))
+        .route("/class/teams/{id}/room", get(pages::student_assignment))
         .route("/class/assignments/{id}/reports", get(pages::report))
         .route("/api/my/assignments", get(student::assignments))
         .route("/api/my/assignments/{id}", get(student::assignment))

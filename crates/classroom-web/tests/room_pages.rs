@@ -6,7 +6,8 @@
 //! the recorder's answer appears on the others' pages at once (the periodic refresh is
 //! once a minute while the room is live); a note reaches the thread; the instructor's
 //! live view follows the team's questions (working, then correct), gets a raised hand,
-//! answers it and sends a hint that the team reads; every team's report prints (a PDF
+//! answers it and sends a hint that the team reads, and opens the team's room read-only,
+//! where a member's draft appears as it is typed; every team's report prints (a PDF
 //! through the browser) with the answers, roles, notes and hints; and a member of
 //! another team sees none of it, nor the team's report. Screenshots at desktop and phone widths land in
 //! `target/screenshots/`.
@@ -484,6 +485,55 @@ async fn three_members_share_one_room() {
     full_screenshot(&ada, "room-desktop").await;
     on_a_phone(&ada).await;
     full_screenshot(&ada, "room-phone").await;
+
+    // ---- the instructor opens the team's room from the live view, read-only ----------------
+    let room_href = js(
+        &prof,
+        "return document.getElementById(arguments[0]).getAttribute('href');",
+        vec![json!(format!("room-link-{}", team.id))],
+    )
+    .await;
+    prof.goto(format!("{base}{}", room_href.as_str().unwrap()))
+        .await
+        .unwrap();
+    wait_for(
+        &prof,
+        "document.body.dataset.class === 'team' && document.body.dataset.sheet === 'ready' && document.body.dataset.room === 'live'",
+        "the team's room, watched",
+    )
+    .await;
+    within(
+        &prof,
+        5.0,
+        "document.getElementById('ans-period_numeric').value === '4.71 s' && document.getElementById('in-theta0').value === '12 deg'",
+        "the team's draft and parameters in the watched room",
+    )
+    .await;
+    let open_inputs = js(
+        &prof,
+        "return [...document.querySelectorAll('#questions .answer-line input, #questions .answer-line textarea, #questions button.check')].filter(e => !e.disabled).length;",
+        vec![],
+    )
+    .await;
+    assert_eq!(
+        open_inputs,
+        json!(0),
+        "the staff's view of the room is read-only"
+    );
+    assert!(
+        text_of(&prof, "ws-closed")
+            .await
+            .contains("watching team Pendulums")
+    );
+    type_into(&ada, "ans-g_small", "9.79 m/s^2").await;
+    within(
+        &prof,
+        5.0,
+        "document.getElementById('ans-g_small').value === '9.79 m/s^2'",
+        "Ada's new draft on the watching instructor's page",
+    )
+    .await;
+    full_screenshot(&prof, "room-watched").await;
 
     // ---- the team's report, and every team's for the instructor, printable -------------------
     prof.goto(format!("{base}/class/assignments/{}/reports", a.id))
