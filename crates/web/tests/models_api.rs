@@ -348,3 +348,34 @@ async fn models_that_blew_up_the_derivation_are_answered_within_the_limit() {
     .await;
     assert_eq!(status, StatusCode::OK);
 }
+
+/// A constrained model through the web: the pendulum in Cartesian coordinates, released
+/// from rest at θ0 = 120°, has the rod's tension N = m g (3 cos θ − 2 cos θ0) by energy
+/// conservation: 4 m g at the bottom, m g cos θ0 at the release, and it goes through
+/// zero (the string would go slack) where cos θ = (2/3) cos θ0.
+#[tokio::test]
+async fn a_constrained_model_runs_with_its_rod_tension() {
+    let _serial = SERIAL.lock().await;
+    let (status, v) = post(
+        "/api/models/run",
+        json!({"model": example("pendulum-cartesian.toml")}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{}", v["error"]);
+    let (m, g, th0) = (0.3, 9.81, 120f64.to_radians());
+    let r = &v["results"];
+    let close = |key: &str, want: f64| {
+        let got = r[key].as_f64().unwrap_or_else(|| panic!("no {key} in {r}"));
+        assert!(
+            (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+            "{key}: {got} against {want}"
+        );
+    };
+    close("max_N", 4.0 * m * g);
+    close("min_N", m * g * th0.cos());
+    let slack = r["slack_theta"].as_f64().unwrap().abs();
+    assert!(
+        (slack - (2.0 / 3.0 * th0.cos()).acos()).abs() < 1e-6,
+        "slack at {slack} rad"
+    );
+}
