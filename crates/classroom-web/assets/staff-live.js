@@ -7,8 +7,9 @@
 // question's state is the server's to compute (src/live.rs of the classroom crate). A
 // question being worked on with nothing new for `stuck_after_ms` shows as stuck too.
 // The histograms come from the gradebook (GET /api/assignments/{id}/gradebook), asked
-// for again after submissions. Hands are answered and messages sent through the REST
-// routes.
+// for again after submissions. Hands are answered, messages sent and roles given through
+// the REST routes (the roles editor sits outside the grid, which is redrawn on every
+// event; a hint being typed survives the redraw).
 'use strict';
 
 (function () {
@@ -71,7 +72,59 @@
     return total(top) / sum > 0.7 ? top.name : null;
   }
 
+  /** The roles editor of one team (outside the grid, which is redrawn on every event). */
+  function editRoles(teamId) {
+    const t = st.view.teams.find((x) => x.team_id === teamId);
+    if (!t || !st.view.roles) return;
+    const names = st.view.roles.names;
+    $('roles-team').textContent = t.name;
+    const table = $('roles-table');
+    table.textContent = '';
+    table.append(el('tr', {}, el('th', { text: 'member' }), ...names.map((n) => el('th', { text: n }))));
+    for (const m of t.roles.members) {
+      table.append(el('tr', { 'data-student': String(m.student_id) }, el('th', { scope: 'row', text: m.name }),
+        ...names.map((n) => el('td', {}, el('input', {
+          type: 'checkbox', value: n, id: `role-${m.student_id}-${n}`, 'aria-label': `${m.name}: ${n}`,
+          ...(m.roles.includes(n) ? { checked: true } : {}),
+        })))));
+    }
+    $('roles-msg').textContent = '';
+    $('roles-panel').dataset.team = String(teamId);
+    $('roles-panel').hidden = false;
+    $('roles-panel').scrollIntoView({ block: 'nearest' });
+  }
+
+  async function giveRoles(ev) {
+    ev.preventDefault();
+    const teamId = Number($('roles-panel').dataset.team);
+    const roles = {};
+    for (const row of $('roles-table').querySelectorAll('tr[data-student]')) {
+      roles[row.dataset.student] = [...row.querySelectorAll('input:checked')].map((i) => i.value);
+    }
+    $('roles-give').disabled = true;
+    try {
+      await dynClass.api('PUT', `/api/teams/${teamId}/roles`, { roles });
+      $('roles-msg').className = 'msg ok';
+      $('roles-msg').textContent = 'Given: the team sees its new roles.';
+    } catch (e) {
+      $('roles-msg').className = 'msg error';
+      $('roles-msg').textContent = 'Not given: ' + e.message;
+    } finally {
+      $('roles-give').disabled = false;
+    }
+  }
+
   function showGrid() {
+    // What the instructor is typing in a hint box survives the redraw.
+    const typed = {};
+    document.querySelectorAll('#grid input[id^="msg-"]').forEach((i) => { if (i.value) typed[i.id] = i.value; });
+    const focused = document.activeElement && document.activeElement.id;
+    showGridNow();
+    for (const [k, val] of Object.entries(typed)) if ($(k)) $(k).value = val;
+    if (focused && focused.startsWith('msg-') && $(focused)) $(focused).focus();
+  }
+
+  function showGridNow() {
     const v = st.view;
     const head = $('grid').querySelector('thead');
     head.textContent = '';
@@ -100,6 +153,7 @@
         el('th', { scope: 'row' }, el('strong', { text: t.name }), t.hands.length ? el('span', { class: 'badge hand-up', text: 'hand up' }) : '',
           ' ', el('a', { href: `/class/teams/${t.team_id}/room`, class: 'note', id: `room-link-${t.team_id}`, text: 'room' }),
           ' · ', el('a', { href: `/class/teams/${t.team_id}/report`, class: 'note', text: 'report' }),
+          v.roles ? ' · ' : '', v.roles ? el('button', { type: 'button', class: 'link note', id: `roles-${t.team_id}`, text: 'roles', onclick: () => editRoles(t.team_id) }) : '',
           el('ul', { class: 'members' }, ...members),
           who ? el('p', { class: 'msg warn lopsided', text: `${who} does most of the work` }) : '',
           form));
@@ -291,6 +345,8 @@
       return;
     }
     $('to-all').addEventListener('submit', (ev) => { ev.preventDefault(); send(null, $('to-all-text')); });
+    $('roles-form').addEventListener('submit', giveRoles);
+    $('roles-cancel').addEventListener('click', () => { $('roles-panel').hidden = true; });
     connect();
     loadBook();
     // Ages and time-stuck cells move on by themselves.

@@ -486,6 +486,51 @@ async fn three_members_share_one_room() {
     on_a_phone(&ada).await;
     full_screenshot(&ada, "room-phone").await;
 
+    // ---- the instructor makes Cyd the recorder from the live view: the team sees it --------
+    click(&prof, &format!("roles-{}", team.id)).await;
+    wait_for(
+        &prof,
+        "!document.getElementById('roles-panel').hidden",
+        "the roles editor",
+    )
+    .await;
+    for (sid, role, on) in [
+        (joined[1].student.student_id(), "recorder", false),
+        (joined[1].student.student_id(), "skeptic", true),
+        (joined[2].student.student_id(), "skeptic", false),
+        (joined[2].student.student_id(), "recorder", true),
+    ] {
+        js(
+            &prof,
+            "document.getElementById(arguments[0]).checked = arguments[1];",
+            vec![json!(format!("role-{sid}-{role}")), json!(on)],
+        )
+        .await;
+    }
+    click(&prof, "roles-give").await;
+    within(
+        &prof,
+        5.0,
+        "document.getElementById('roles-msg').textContent.startsWith('Given')",
+        "the roles given",
+    )
+    .await;
+    for d in [&ada, &ben, &cyd] {
+        within(
+            d,
+            5.0,
+            "document.getElementById('room-roles').textContent.includes('recorder') && /Cyd|you/.test(document.getElementById('room-roles').textContent.split('recorder')[0].split(';').pop())",
+            "Cyd the recorder on every page",
+        )
+        .await;
+    }
+    assert!(
+        text_of(&ben, "room-submit-note")
+            .await
+            .contains("Only the recorder (Cyd)")
+    );
+    assert_eq!(text_of(&cyd, "room-submit-note").await, "");
+
     // ---- the instructor opens the team's room from the live view, read-only ----------------
     let room_href = js(
         &prof,

@@ -111,6 +111,8 @@ pub struct LiveView {
     pub assignment_id: i64,
     /// The question ids, in the worksheet's order.
     pub questions: Vec<String>,
+    /// The assignment's roles (none: no roles).
+    pub roles: Option<crate::Roles>,
     /// [`STUCK_AFTER_WRONG`].
     pub stuck_after_wrong: u32,
     /// [`STUCK_AFTER_MS`].
@@ -330,6 +332,7 @@ impl Classroom {
         Ok((
             LiveView {
                 assignment_id: a.id,
+                roles: a.roles.clone(),
                 questions,
                 stuck_after_wrong: STUCK_AFTER_WRONG,
                 stuck_after_ms: STUCK_AFTER_MS,
