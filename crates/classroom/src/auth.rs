@@ -627,7 +627,7 @@ impl Classroom {
     }
 
     /// [`Classroom::throttle`] with its own most attempts per window.
-    async fn throttle_max(&self, bucket: &str, max: u32) -> Result<()> {
+    pub(crate) async fn throttle_max(&self, bucket: &str, max: u32) -> Result<()> {
         let bucket = truncate(bucket, 200);
         let now = now_ms();
         let window = self.options.rate_window.as_millis() as i64;

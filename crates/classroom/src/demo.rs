@@ -47,6 +47,10 @@ use dynlab_worksheet::{
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+/// Demo classes one staff member may make per rate-limit window (10 minutes by
+/// default).
+pub const DEMO_CLASSES_PER_WINDOW: u32 = 3;
+
 /// The demo class's name.
 pub const DEMO_CLASS_NAME: &str = "Demo — Interactive Dynamics";
 
@@ -115,12 +119,16 @@ impl Classroom {
     /// students in four teams (4, 4, 4 and 3), and their work: right, wrong and diagnosed
     /// answers, free-text answers marked and awaiting a mark, all checked by the real
     /// checker against each team's key (the `demo` module's comment says how). Refused
-    /// naming `catalog` when it holds fewer than two worksheets.
+    /// naming `catalog` when it holds fewer than two worksheets. A demo class costs
+    /// seconds of computing (every team's key): a staff member may make
+    /// [`DEMO_CLASSES_PER_WINDOW`] per rate-limit window (429 after).
     pub async fn create_demo_class(
         &self,
         staff: &Staff,
         catalog: &[CatalogEntry],
     ) -> Result<DemoClass> {
+        self.throttle_max(&format!("demo:{}", staff.id()), DEMO_CLASSES_PER_WINDOW)
+            .await?;
         let mut chosen: Vec<&CatalogEntry> = PREFERRED
             .iter()
             .filter_map(|id| catalog.iter().find(|e| e.id == *id))

@@ -115,7 +115,7 @@ pub use class::{
     MAX_TEAM_SIZE, Member, NewAssignment, RosterReport, Student, Team, load_worksheets,
 };
 pub use db::{BackendKind, POSTGRES_MIGRATIONS, SQLITE_MIGRATIONS};
-pub use demo::{DEMO_CLASS_NAME, DemoClass, DemoStudent};
+pub use demo::{DEMO_CLASS_NAME, DEMO_CLASSES_PER_WINDOW, DemoClass, DemoStudent};
 pub use error::{Error, Result};
 pub use export::{
     ActivityRow, AssignmentRow, ClassExport, ClassRow, ClassSummary, DraftRow, EXPORT_FORMAT,

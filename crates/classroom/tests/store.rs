@@ -1673,6 +1673,18 @@ async fn the_demo_class_shows_real_work(b: Backend) {
         .unwrap();
     let ids: Vec<i64> = list.iter().map(|c| c.id).collect();
     assert_eq!(ids, [w.class.id, demo.class_id, again.class_id]);
+    // A demo class costs seconds of computing: three per staff member per window (a
+    // call refused for its empty catalogue counts too), then 429.
+    for _ in 2..dynlab_classroom::DEMO_CLASSES_PER_WINDOW {
+        assert!(matches!(
+            c.create_demo_class(&w.staff, &[]).await,
+            Err(Error::Invalid { .. })
+        ));
+    }
+    assert!(matches!(
+        c.create_demo_class(&w.staff, &catalog).await,
+        Err(Error::RateLimited { .. })
+    ));
     let d = &list[1];
     assert_eq!(
         (d.students, d.assignments, d.instructors.clone()),
