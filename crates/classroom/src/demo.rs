@@ -33,12 +33,16 @@
 //! (their tokens were never shown); the instructor signs in as a student with a name and
 //! its rejoin code from [`DemoClass`].
 //!
+//! The first assignment has the POGIL roles (anyone hands in, since the work above is
+//! handed in by every member in turn), and its rooms hold a note per team, a raised
+//! hand and a draft, so the live view shows a class at work.
+//!
 //! The demo is made in many transactions, as a class would be: a failure part way (a
 //! database gone) leaves a partial demo class behind, which the instructor can ignore.
 
 use crate::error::{Error, Result, invalid};
 use crate::{
-    AttemptsPolicy, CatalogEntry, Classroom, NewAssignment, Staff, StudentSession, now_ms,
+    AttemptsPolicy, CatalogEntry, Classroom, NewAssignment, Roles, Staff, StudentSession, now_ms,
 };
 use dynlab_worksheet::{
     CLOSE_FACTOR, Family, Key, KeyAnswer, Mistake, MistakeKind, NumericSpec, QuestionKind,
@@ -46,6 +50,14 @@ use dynlab_worksheet::{
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
+
+/// The demo teams' notes, one per team.
+const DEMO_NOTES: [&str; 4] = [
+    "Check the units before we hand this in.",
+    "We are stuck here: which formula applies?",
+    "Mine differs from the plot by a factor of 2.",
+    "The skeptic asks: does the small-angle result hold at our amplitude?",
+];
 
 /// Demo classes one staff member may make per rate-limit window (10 minutes by
 /// default).
@@ -152,7 +164,7 @@ impl Classroom {
         let class = self.create_class(staff, DEMO_CLASS_NAME).await?;
         let now = now_ms();
         let mut assignments = Vec::new();
-        for e in &chosen {
+        for (k, e) in chosen.iter().enumerate() {
             let new = NewAssignment {
                 title: None,
                 worksheet_toml: e.toml.clone(),
@@ -160,7 +172,12 @@ impl Classroom {
                 closes_at: now + OPEN_MS,
                 team_size: 4,
                 attempts: AttemptsPolicy::Worksheet,
-                roles: None,
+                // The first with the POGIL roles (anyone hands in: the work below is
+                // handed in by every member in turn), the second without.
+                roles: (k == 0).then(|| Roles {
+                    submit: Vec::new(),
+                    ..Roles::pogil()
+                }),
             };
             assignments.push(self.create_assignment(staff, class.id, &new).await?);
         }
@@ -234,6 +251,50 @@ impl Classroom {
                     self.mark(staff, id, p, Some(comment)).await?;
                 }
             }
+        }
+        // The first assignment's rooms: a note in every team's thread, a draft, a raised
+        // hand, so the live view shows them.
+        let a0 = &assignments[0];
+        let questions: Vec<String> = first_ws.questions.iter().map(|q| q.id.clone()).collect();
+        for (i, members) in teams.iter().enumerate() {
+            let team_id = self
+                .team_of(a0.id, members[0].student_id())
+                .await?
+                .ok_or_else(|| Error::Internal("a demo student without a team".into()))?;
+            let by = &members[1 % members.len()];
+            let (room, _, _) = self
+                .enter_room(&crate::Caller::Student(by.clone()), team_id)
+                .await?;
+            let q = &questions[i % questions.len()];
+            self.act(
+                &room,
+                crate::Action::Note {
+                    question: q.clone(),
+                    text: DEMO_NOTES[i % DEMO_NOTES.len()].into(),
+                },
+            )
+            .await?;
+            if i == 1 {
+                self.act(
+                    &room,
+                    crate::Action::Hand {
+                        question: Some(q.clone()),
+                        raised: true,
+                    },
+                )
+                .await?;
+            }
+            if let Some(last) = questions.last().filter(|_| i == 2) {
+                self.act(
+                    &room,
+                    crate::Action::Draft {
+                        question: last.clone(),
+                        text: "about 2 %".into(),
+                    },
+                )
+                .await?;
+            }
+            self.leave_room(&room).await?;
         }
         // The sessions made by joining were never handed out.
         for s in teams.iter().flatten() {

@@ -1561,6 +1561,19 @@ async fn the_demo_class_shows_real_work(b: Backend) {
     );
     assert_eq!(demo.students.len(), 15);
     assert_eq!(demo.assignment_ids.len(), 2);
+    // Its first assignment's rooms: roles, a note per team, a raised hand, a draft.
+    let (live, _) =
+        w.c.live_view(&w.staff, demo.assignment_ids[0])
+            .await
+            .unwrap();
+    assert_eq!(live.teams.len(), 4);
+    assert!(live.roles.is_some());
+    assert_eq!(live.teams.iter().map(|t| t.hands.len()).sum::<usize>(), 1);
+    for t in &live.teams {
+        assert_eq!(t.roles.source, "rotation");
+        assert_eq!(t.work.iter().map(|m| m.notes).sum::<i64>(), 1, "{}", t.name);
+        assert!(t.present.is_empty(), "the demo students left their rooms");
+    }
     assert_eq!(w.c.roster(&w.staff, demo.class_id).await.unwrap().len(), 15);
     // The sessions made while building it are gone.
     assert_eq!(stored_session_hashes(&db).await.len(), sessions_before);
