@@ -69,18 +69,12 @@ pub async fn room(
         Err(e) => return from_classroom(&e),
     };
     let classroom = state.classroom.clone();
-    upgrade
-        .max_message_size(MAX_MESSAGE)
-        .max_frame_size(MAX_MESSAGE)
-        .read_buffer_size(READ_BUFFER)
-        .write_buffer_size(0)
-        .max_write_buffer_size(MAX_WRITE_BUFFER)
-        .on_upgrade(move |socket| async move {
-            serve(&classroom, &room, snapshot, events, socket).await;
-            if let Err(e) = classroom.leave_room(&room).await {
-                eprintln!("dynlab classroom: leaving a room: {e}");
-            }
-        })
+    bounded(upgrade).on_upgrade(move |socket| async move {
+        serve(&classroom, &room, snapshot, events, socket).await;
+        if let Err(e) = classroom.leave_room(&room).await {
+            eprintln!("dynlab classroom: leaving a room: {e}");
+        }
+    })
 }
 
 /// A browser sends the page's origin with every WebSocket handshake: it must name this
@@ -126,6 +120,22 @@ impl Bucket {
             false
         }
     }
+}
+
+/// Both sockets' bounds: message size, buffers (see the constants).
+fn bounded(upgrade: WebSocketUpgrade) -> WebSocketUpgrade {
+    upgrade
+        .max_message_size(MAX_MESSAGE)
+        .max_frame_size(MAX_MESSAGE)
+        .read_buffer_size(READ_BUFFER)
+        .write_buffer_size(0)
+        .max_write_buffer_size(MAX_WRITE_BUFFER)
+}
+
+fn event_message(event: &dynlab_classroom::RoomEvent) -> Message {
+    let mut v = serde_json::to_value(event).unwrap_or_default();
+    v["type"] = json!("event");
+    text(v)
 }
 
 fn text(v: Value) -> Message {
@@ -211,9 +221,7 @@ async fn serve(
                         Err(_) => return,
                     }
                 } else {
-                    let mut v = serde_json::to_value(&*event).unwrap_or_default();
-                    v["type"] = json!("event");
-                    text(v)
+                    event_message(&event)
                 }
             }
             _ = ping.tick() => Message::Ping(Default::default()),
@@ -318,15 +326,21 @@ pub async fn live(
         Err(e) => return from_classroom(&e),
     };
     let classroom = state.classroom.clone();
-    upgrade
-        .max_message_size(MAX_MESSAGE)
-        .max_frame_size(MAX_MESSAGE)
-        .read_buffer_size(READ_BUFFER)
-        .write_buffer_size(0)
-        .max_write_buffer_size(MAX_WRITE_BUFFER)
-        .on_upgrade(move |socket| async move {
-            watch(&classroom, &staff, assignment_id, view, events, socket).await;
-        })
+    bounded(upgrade).on_upgrade(move |socket| async move {
+        watch(&classroom, &staff, assignment_id, view, events, socket).await;
+    })
+}
+
+/// The view again, with a new subscription (None: the staff no longer teach it).
+async fn fresh_view(
+    classroom: &Classroom,
+    staff: &Staff,
+    assignment_id: i64,
+    events: &mut AssignmentEvents,
+) -> Option<Message> {
+    let (v, fresh) = classroom.live_view(staff, assignment_id).await.ok()?;
+    *events = fresh;
+    Some(live_message(&v))
 }
 
 fn live_message(view: &dynlab_classroom::LiveView) -> Message {
@@ -356,13 +370,8 @@ async fn watch(
                 // submission, say: a question's state is the server's to compute);
                 // anything else is a heartbeat.
                 Some(Ok(Message::Text(t))) if t.as_str().contains("\"refresh\"") => {
-                    match classroom.live_view(staff, assignment_id).await {
-                        Ok((v, fresh)) => {
-                            events = fresh;
-                            live_message(&v)
-                        }
-                        Err(_) => return,
-                    }
+                    let Some(m) = fresh_view(classroom, staff, assignment_id, &mut events).await else { return };
+                    m
                 }
                 Some(Ok(_)) => continue,
             },
@@ -370,17 +379,10 @@ async fn watch(
                 let Some(event) = event else { return };
                 if matches!(event.change, Change::Resync) {
                     // Lost events: the whole view again (and the staff still teach it).
-                    match classroom.live_view(staff, assignment_id).await {
-                        Ok((v, fresh)) => {
-                            events = fresh;
-                            live_message(&v)
-                        }
-                        Err(_) => return,
-                    }
+                    let Some(m) = fresh_view(classroom, staff, assignment_id, &mut events).await else { return };
+                    m
                 } else {
-                    let mut v = serde_json::to_value(&*event).unwrap_or_default();
-                    v["type"] = json!("event");
-                    text(v)
+                    event_message(&event)
                 }
             }
             _ = ping.tick() => Message::Ping(Default::default()),

@@ -6,7 +6,7 @@
 use crate::db::with_pool;
 use crate::error::{Error, Result};
 use crate::roles::TeamRoles;
-use crate::room::{Message, Note, Who, who_of};
+use crate::room::{Message, Note};
 use crate::{Assignment, Caller, Classroom, Team};
 use serde::Serialize;
 use sqlx::Row;
@@ -70,22 +70,12 @@ impl Classroom {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        let notes = with_pool!(&self.pool, p => {
-            let rows = sqlx::query(
-                "SELECT n.id, n.question, n.text, n.created_at, n.student_id, n.staff_id,
-                        COALESCE(s.name, st.display_name) AS name
-                 FROM room_notes n LEFT JOIN students s ON s.id = n.student_id
-                 LEFT JOIN staff st ON st.id = n.staff_id
-                 WHERE n.team_id = $1 ORDER BY n.id")
-                .bind(team_id).fetch_all(p).await?;
-            rows.iter().map(|r| Ok(Note {
-                id: r.try_get("id")?,
-                question: r.try_get("question")?,
-                text: r.try_get("text")?,
-                by: who_of!(r),
-                at: r.try_get("created_at")?,
-            })).collect::<Result<Vec<_>>>()?
-        });
+        let notes = {
+            let mut tx = self.pool.begin_read().await?;
+            let notes = self.notes_in(&mut tx, team_id).await?;
+            tx.commit().await?;
+            notes
+        };
         let messages = self.messages_of(assignment.id, Some(team_id)).await?;
         Ok(TeamRecord {
             assignment,

@@ -1054,6 +1054,26 @@ impl Classroom {
         })
     }
 
+    /// A team's notes, oldest first (the snapshot's and the report's).
+    pub(crate) async fn notes_in(&self, tx: &mut Tx, team_id: i64) -> Result<Vec<Note>> {
+        Ok(with_tx!(tx, c => {
+            let rows = sqlx::query(
+                "SELECT n.id, n.question, n.text, n.created_at, n.student_id, n.staff_id,
+                        COALESCE(s.name, st.display_name) AS name
+                 FROM room_notes n LEFT JOIN students s ON s.id = n.student_id
+                 LEFT JOIN staff st ON st.id = n.staff_id
+                 WHERE n.team_id = $1 ORDER BY n.id")
+                .bind(team_id).fetch_all(&mut *c).await?;
+            rows.iter().map(|r| Ok(Note {
+                id: r.try_get("id")?,
+                question: r.try_get("question")?,
+                text: r.try_get("text")?,
+                by: who_of!(r),
+                at: r.try_get("created_at")?,
+            })).collect::<Result<Vec<_>>>()?
+        }))
+    }
+
     /// Reads the state (call with the ordering lock held on SQLite).
     async fn snapshot_of(&self, room: &Room) -> Result<RoomSnapshot> {
         let team = self.team_by_id(room.of.team_id).await?;
@@ -1082,22 +1102,7 @@ impl Classroom {
                 at: r.try_get("updated_at")?,
             })).collect::<Result<Vec<_>>>()?
         });
-        let notes = with_tx!(&mut tx, c => {
-            let rows = sqlx::query(
-                "SELECT n.id, n.question, n.text, n.created_at, n.student_id, n.staff_id,
-                        COALESCE(s.name, st.display_name) AS name
-                 FROM room_notes n LEFT JOIN students s ON s.id = n.student_id
-                 LEFT JOIN staff st ON st.id = n.staff_id
-                 WHERE n.team_id = $1 ORDER BY n.id")
-                .bind(team_id).fetch_all(&mut *c).await?;
-            rows.iter().map(|r| Ok(Note {
-                id: r.try_get("id")?,
-                question: r.try_get("question")?,
-                text: r.try_get("text")?,
-                by: who_of!(r),
-                at: r.try_get("created_at")?,
-            })).collect::<Result<Vec<_>>>()?
-        });
+        let notes = self.notes_in(&mut tx, team_id).await?;
         let present = with_tx!(&mut tx, c => {
             let rows = sqlx::query(
                 "SELECT p.conn, p.question, p.student_id, p.staff_id,
